@@ -1,0 +1,88 @@
+"""Options shared by the commands that compile a recipe, and their conversion to `Options`."""
+from __future__ import annotations
+
+import argparse
+from typing import Optional, Tuple
+
+from ..model import LIGHTINGS, QUALITIES, VIEWS, Options, Selection
+
+
+def layer_list(text: str) -> Tuple[int, ...]:
+    """'1-20' / '7,9' / '3,5-8' -> layer numbers."""
+    out = []
+    try:
+        for part in text.split(","):
+            part = part.strip()
+            if not part:
+                continue
+            if "-" in part:
+                a, b = part.split("-", 1)
+                lo, hi = int(a), int(b)
+                if hi < lo or hi - lo > 10000:
+                    raise ValueError
+                out.extend(range(lo, hi + 1))
+            else:
+                out.append(int(part))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a list of layer numbers like 1-20 or 7,9") from None
+    if any(n < 1 for n in out):
+        raise argparse.ArgumentTypeError("layer numbers start at 1 (the base layer is always kept)")
+    return tuple(out)
+
+
+def positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a whole number") from None
+    if not 16 <= v <= 8192:
+        raise argparse.ArgumentTypeError(f"{v} is out of range (16 to 8192)")
+    return v
+
+
+def add_recipe_options(p: argparse.ArgumentParser, *, size: bool = True, layers: bool = True) -> None:
+    if size:
+        p.add_argument("--width", type=positive_int, help="image width in pixels (default: the recipe's)")
+        p.add_argument("--height", type=positive_int, help="image height in pixels (default: the recipe's)")
+        p.add_argument("--quality", choices=QUALITIES, help="draft/preview: point light, no antialiasing")
+        p.add_argument("--view", choices=VIEWS, help="front, or oblique to show the cornea's depth")
+        p.add_argument("--lighting", choices=LIGHTINGS, help="studio lights, or flat light from the camera")
+        p.add_argument("--no-cornea", action="store_true", help="leave the cornea out")
+        p.add_argument("--exact", action="store_true",
+                       help="every layer its own cone (the reference scene), no 2D pre-compositing")
+        p.add_argument("--nir", action="store_true", help="near-infrared-like grey render (paint NIR reflectance)")
+    if layers:
+        g = p.add_mutually_exclusive_group()
+        g.add_argument("--only", type=layer_list, metavar="LIST", help="keep only these layers, e.g. 1-20")
+        g.add_argument("--solo", type=int, metavar="N", help="the base plus layer N alone")
+        p.add_argument("--without", type=layer_list, default=(), metavar="LIST", help="drop these layers, e.g. 7,9")
+    p.add_argument("--allow-path", action="append", default=[], metavar="DIR",
+                   help="let texture files come from DIR too (they must stay in the recipe's folder otherwise)")
+
+
+def options_from(args: argparse.Namespace, **overrides) -> Options:
+    sel = Selection(only=getattr(args, "only", None), without=tuple(getattr(args, "without", ()) or ()),
+                    solo=getattr(args, "solo", None))
+    kw = dict(width=getattr(args, "width", None), height=getattr(args, "height", None),
+              quality=getattr(args, "quality", None), view=getattr(args, "view", None),
+              lighting=getattr(args, "lighting", None),
+              cornea=False if getattr(args, "no_cornea", False) else None,
+              exact=getattr(args, "exact", False), nir=getattr(args, "nir", False), selection=sel)
+    kw.update(overrides)
+    return Options(**kw)
+
+
+def check_selection(recipe, options: Options) -> None:
+    """Refuse --solo/--only numbers that name no layer, rather than silently rendering the base."""
+    from ..diagnostics import UserError
+
+    n = len(recipe.layers)
+    sel = options.selection
+    wanted = ([sel.solo] if sel.solo is not None else []) + list(sel.only or ()) + list(sel.without)
+    bad = sorted({w for w in wanted if not 1 <= w <= n})
+    if bad:
+        raise UserError(f"layer {bad[0]} does not exist: the recipe has {n} layers (1-{n}) over its base")
+
+
+def output_path(path: Optional[str], default: str) -> str:
+    return path or default

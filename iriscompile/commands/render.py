@@ -1,0 +1,42 @@
+"""`iriscompile render RECIPE -o IMAGE.png`: compile and run povray headless, atomically."""
+from __future__ import annotations
+
+import os
+import sys
+import time
+
+from .common import add_recipe_options, check_selection, options_from
+
+
+def configure(p) -> None:
+    p.add_argument("recipe", metavar="RECIPE")
+    p.add_argument("-o", "--output", metavar="IMAGE.png", required=True)
+    p.add_argument("--scene", metavar="SCENE.pov", help="also keep the compiled scene here")
+    p.add_argument("--deps", metavar="FILE.d", help="also write a make dependency file for the image")
+    p.add_argument("--threads", type=int, default=0, help="povray render threads (default: all cores)")
+    p.add_argument("--timeout", type=float, default=3600, help="stop povray after this many seconds")
+    add_recipe_options(p)
+
+
+def run(args) -> int:
+    from ..deps import write_deps
+    from ..pipeline import emit, load, render_scene, resolve
+    from ..povray import terminal_progress
+
+    if not args.output.lower().endswith(".png"):
+        from ..diagnostics import UserError
+        raise UserError(f"{args.output}: the output must be a .png file")
+    recipe = load(args.recipe, args.allow_path)
+    options = options_from(args)
+    check_selection(recipe, options)
+    scene = resolve(recipe, options)
+    text = emit(scene)
+    start = time.monotonic()
+    render_scene(scene, text, args.output, progress=terminal_progress(f"rendering {os.path.basename(args.output)}"),
+                 threads=args.threads, timeout=args.timeout, keep_scene=args.scene)
+    if args.deps:
+        write_deps(args.deps, args.output, recipe, scene)
+    if sys.stderr.isatty():
+        print(f"wrote {args.output} ({scene.camera.width}x{scene.camera.height}, {len(scene.layers)} layers, "
+              f"{time.monotonic() - start:.1f} s)", file=sys.stderr)
+    return 0

@@ -1,0 +1,289 @@
+"""The intermediate representation shared by every stage, as frozen dataclasses.
+
+Two halves:
+- the *Recipe* half is what the YAML said, validated, every node carrying its source `Pos`;
+- the *Scene* half is what POV-Ray will see: mixed colours (linear RGB), texture files, cones in
+  millimetres.  After `scene.resolve` nothing refers to YAML any more.
+
+Lengths are millimetres everywhere in Python; `templates/` converts to scene units.
+The eye axis is +z, pointing *into* the eye; the corneal apex is at z = 0 and the camera sits at
+negative z (POV-Ray is left-handed: +x right, +y up as seen by the camera).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Optional, Tuple
+
+RGB = Tuple[float, float, float]
+
+COMPONENT_KINDS = ("stroma", "collarette", "sphincter", "limbus", "pupil")
+STYLES = ("smeared", "dit-dot", "detail")
+BASE_FAMILIES = ("blue", "green", "brown")
+QUALITIES = ("draft", "preview", "final")
+VIEWS = ("front", "oblique")
+LIGHTINGS = ("studio", "flat")
+
+
+@dataclass(frozen=True)
+class Pos:
+    """Where a recipe node starts: 1-based line and column."""
+    path: str
+    line: int
+    col: int
+
+    def __str__(self) -> str:
+        return f"{self.path}:{self.line}:{self.col}"
+
+
+# ---------------------------------------------------------------------------------------------
+# Recipe: what the user wrote
+
+
+@dataclass(frozen=True)
+class Paint:
+    name: str
+    srgb: RGB            # sRGB-encoded, 0..1, as a colour chart gives it
+    nir: float           # near-infrared reflectance 0..1 (for the NIR render)
+    description: str = ""
+    pos: Optional[Pos] = None
+
+
+@dataclass(frozen=True)
+class ColourSpec:
+    """One paint, or two paints mixed in HSL: `ratio` is the share of the second paint."""
+    paints: Tuple[str, ...]
+    ratio: float
+    pos: Pos
+
+
+@dataclass(frozen=True)
+class ComponentSpec:
+    """One painted component of a layer: a component kind (the style picks a library texture),
+    a library texture by name, or a user texture file (relative to the recipe)."""
+    kind: Optional[str]
+    texture: Optional[str]
+    file: Optional[str]
+    rotate: Optional[float]       # degrees about the eye axis; None = derived from the seed
+    pos: Pos
+
+
+@dataclass(frozen=True)
+class LayerSpec:
+    number: int                   # 1-based, bottom to top, after `repeat` expansion
+    name: str
+    components: Tuple[ComponentSpec, ...]
+    colour: ColourSpec
+    opacity: float                # scales the opacity map
+    enabled: bool
+    note: str
+    style: Optional[str]          # overrides the recipe's style for this layer
+    seed: int                     # per-layer seed (recipe seed, layer number, repeat copy)
+    pos: Pos
+
+
+@dataclass(frozen=True)
+class BaseSpec:
+    texture: Optional[str]
+    family: str
+    colour: ColourSpec
+    under: Optional[ColourSpec]   # the iris button beneath the base paint (black by default)
+    pos: Pos
+
+
+@dataclass(frozen=True)
+class Profile:
+    """A 2D cross section: (distance along the axis, radius) points in mm, paper section 3.1."""
+    sclera: Tuple[Tuple[float, float], ...]
+    cornea_front: Tuple[Tuple[float, float], ...]
+    cornea_back: Tuple[Tuple[float, float], ...]
+    iris: Tuple[Tuple[float, float], ...]       # base layer, pupil margin first, root last
+    pos: Optional[Pos] = None
+
+
+@dataclass(frozen=True)
+class GeometrySpec:
+    iris_diameter: float = 12.0
+    pupil_diameter: float = 4.0
+    layer_spacing: float = 0.005
+    cornea_ior: float = 1.376
+    limbus_width: float = 0.8
+    limbus_softness: float = 0.5
+    segment_length: float = 0.25      # length of each traced segment of the default profile
+    sclera_radius: float = 11.5
+    cornea_radius: float = 7.8
+    sphere_distance: float = 4.7
+    cornea_thickness: float = 0.55
+    iris_rise: float = 0.4            # how far the pupillary margin sits in front of the root
+    profile: Optional[Profile] = None
+
+
+@dataclass(frozen=True)
+class RenderSpec:
+    width: int = 400
+    height: int = 400
+    quality: str = "final"
+    view: str = "front"
+    lighting: str = "studio"
+    cornea: bool = True
+
+
+@dataclass(frozen=True)
+class Recipe:
+    path: str
+    name: str
+    description: str
+    seed: int
+    style: str
+    palette: Tuple[Paint, ...]
+    base: BaseSpec
+    layers: Tuple[LayerSpec, ...]
+    geometry: GeometrySpec
+    render: RenderSpec
+    sclera_colour: Optional[ColourSpec] = None
+
+    def paint(self, name: str) -> Paint:
+        for p in self.palette:
+            if p.name == name:
+                return p
+        raise KeyError(name)
+
+
+# ---------------------------------------------------------------------------------------------
+# Scene: what POV-Ray sees
+
+
+@dataclass(frozen=True)
+class Cone:
+    """A frustum of a right circular cone on the eye axis (POV-Ray `cone { ... open }`)."""
+    z0: float
+    r0: float
+    z1: float
+    r1: float
+
+
+@dataclass(frozen=True)
+class Mask:
+    """An opacity map placed on the iris disc: image file name (found on the library path),
+    rotation about the axis in degrees."""
+    file: str
+    rotate: float
+
+
+@dataclass(frozen=True)
+class PaintedLayer:
+    """One painted layer as a cone: equation (1) for what the camera sees, (2) for shadows."""
+    number: int
+    label: str
+    cones: Tuple[Cone, ...]       # the iris profile, moved forward by number x spacing
+    masks: Tuple[Mask, ...]       # one or two components; combined as 1-(1-a)(1-b)
+    colour: RGB                   # linear RGB
+    nir: float
+    opacity: float
+
+
+@dataclass(frozen=True)
+class BaseLayer:
+    cones: Tuple[Cone, ...]
+    mask: Mask
+    colour: RGB
+    under: RGB
+    nir: float
+    under_nir: float
+
+
+@dataclass(frozen=True)
+class CompositeLayer:
+    """Several painted layers pre-composited in 2D into one cone (the optimised scene):
+    `image` is RGBA colour (straight alpha), `shadow` the RGB shadow filter of equation (2)."""
+    label: str
+    cones: Tuple[Cone, ...]
+    image: str
+    shadow: str
+    first: int
+    last: int
+
+
+@dataclass(frozen=True)
+class Camera:
+    location: Tuple[float, float, float]
+    look_at: Tuple[float, float, float]
+    angle: float                  # horizontal field of view, degrees
+    width: int
+    height: int
+
+
+@dataclass(frozen=True)
+class Light:
+    location: Tuple[float, float, float]
+    colour: RGB
+    size: float                   # area light edge in mm; 0 = point light
+    samples: int
+    panel: bool = True            # an emissive disc where the light is, for a corneal catch-light
+
+
+@dataclass(frozen=True)
+class Scene:
+    name: str
+    source_hash: str
+    camera: Camera
+    lights: Tuple[Light, ...]
+    sclera: Tuple[Cone, ...]
+    sclera_colour: RGB
+    sclera_vessels: Optional[str]
+    cornea_front: Tuple[Cone, ...]
+    cornea_back: Tuple[Cone, ...]
+    cornea_rim: Tuple[Cone, ...]
+    cornea_ior: float
+    show_cornea: bool
+    base: BaseLayer
+    layers: Tuple[PaintedLayer, ...]
+    composites: Tuple[CompositeLayer, ...]   # empty in the exact scene
+    limbus: Cone
+    limbus_colour: RGB
+    limbus_inner: float
+    limbus_outer: float
+    limbus_softness: float
+    pupil_margin: Cone
+    pupil_radius: float
+    iris_radius: float
+    quality: str
+    lighting: str
+    antialias: float              # 0 = off
+    max_trace_level: int
+    nir: bool = False
+    label_render: bool = False
+    search_path: Tuple[str, ...] = field(default_factory=tuple)
+
+
+@dataclass(frozen=True)
+class Selection:
+    """Which painted layers to keep, without editing the recipe (`--only`, `--without`, `--solo`).
+    Layer numbers are 1-based; the base layer is always kept."""
+    only: Optional[Tuple[int, ...]] = None
+    without: Tuple[int, ...] = ()
+    solo: Optional[int] = None
+    upto: Optional[int] = None        # keep layers 1..upto (progression frames)
+
+    def keeps(self, number: int) -> bool:
+        if self.solo is not None:
+            return number == self.solo
+        if self.upto is not None and number > self.upto:
+            return False
+        if self.only is not None and number not in self.only:
+            return False
+        return number not in self.without
+
+
+@dataclass(frozen=True)
+class Options:
+    """Command-line choices that override the recipe's render settings."""
+    width: Optional[int] = None
+    height: Optional[int] = None
+    quality: Optional[str] = None
+    view: Optional[str] = None
+    lighting: Optional[str] = None
+    cornea: Optional[bool] = None
+    exact: bool = False               # every layer its own cone (the reference), no 2D pre-compositing
+    nir: bool = False                 # near-infrared-like grey render
+    label: bool = False               # flat label colours for ground truth
+    selection: Selection = Selection()

@@ -1,0 +1,4 @@
+"""Placeholder until the depth-group optimiser lands."""
+
+def optimise(scene):
+    return scene

@@ -1,0 +1,129 @@
+"""The whole way through, named in a few lines each:
+
+    recipe = load(path)                      # YAML -> validated Recipe (or RecipeError)
+    scene  = resolve(recipe, options)        # Recipe -> Scene (textures ensured)
+    text   = emit(scene)                     # Scene -> SDL
+    render_scene(scene, text, "eye.png")     # SDL -> povray -> PNG, atomically
+
+Commands are thin paths through these functions.
+"""
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+from pathlib import Path
+from typing import Callable, Optional, Sequence, Tuple
+
+from .diagnostics import UserError
+from .model import Options, Recipe, Scene
+
+
+def load(path: str, allow_paths: Sequence[str] = ()) -> Recipe:
+    from .recipe import load_recipe
+    from .textures import load_manifest
+
+    names = [s.name for s in load_manifest()]
+    return load_recipe(path, texture_names=names, allow_paths=allow_paths)
+
+
+def resolve(recipe: Recipe, options: Options = Options()) -> Scene:
+    from . import scene as scenelib
+    from .textures import load_manifest
+
+    specs = load_manifest()
+    scene = scenelib.resolve(recipe, options, specs)
+    ensure_textures(scene, specs)
+    if not options.exact and scene.layers:
+        from . import optimise
+        scene = optimise.optimise(scene)
+    return scene
+
+
+def emit(scene: Scene) -> str:
+    from .sdl import emit as emit_sdl
+
+    return emit_sdl(scene)
+
+
+def compile_recipe(path: str, options: Options = Options(), allow_paths: Sequence[str] = ()) -> Tuple[Recipe, Scene, str]:
+    recipe = load(path, allow_paths)
+    scene = resolve(recipe, options)
+    return recipe, scene, emit(scene)
+
+
+def ensure_textures(scene: Scene, specs) -> None:
+    """Generate the library textures a scene uses if they are missing or stale."""
+    from .scene import texture_dir
+    from .textures import generate_library
+
+    wanted = {scene.base.mask.file} | {m.file for layer in scene.layers for m in layer.masks}
+    if scene.sclera_vessels:
+        wanted.add(scene.sclera_vessels)
+    names = {s.name for s in specs}
+    library = sorted(f[:-4] for f in wanted if f.endswith(".png") and f[:-4] in names)
+    if library:
+        generate_library(texture_dir(), names=library)
+
+
+def atomic_write_text(path: str, text: str) -> None:
+    """Write beside the target, then rename: a reader never sees half a file."""
+    folder = os.path.dirname(os.path.abspath(path))
+    _check_writable(folder)
+    fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".tmp", dir=folder)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except OSError as e:
+        _cleanup(tmp)
+        raise UserError(f"cannot write {path}: {e.strerror}", "is the disk full?") from None
+    except BaseException:
+        _cleanup(tmp)
+        raise
+
+
+def _check_writable(folder: str) -> None:
+    if not os.path.isdir(folder):
+        raise UserError(f"the output folder {folder} does not exist", "create it first")
+    if not os.access(folder, os.W_OK):
+        raise UserError(f"the output folder {folder} is not writable")
+
+
+def _cleanup(path: str) -> None:
+    try:
+        os.unlink(path)
+    except OSError:
+        pass
+
+
+def render_scene(scene: Scene, sdl_text: str, output: str, *, width: Optional[int] = None,
+                 height: Optional[int] = None, progress: Optional[Callable[[int, int], None]] = None,
+                 threads: int = 0, timeout: float = 3600, keep_scene: Optional[str] = None) -> str:
+    """Render SDL text to `output` (PNG). povray works in a private temporary folder (two renders
+    in one folder never clash); the PNG appears under its name only when it is complete."""
+    from . import povray
+
+    povray.check_povray()
+    folder = os.path.dirname(os.path.abspath(output))
+    _check_writable(folder)
+    work = tempfile.mkdtemp(prefix=".iriscompile-", dir=folder)
+    try:
+        scene_file = os.path.join(work, "scene.pov")
+        with open(scene_file, "w", encoding="utf-8") as f:
+            f.write(sdl_text)
+        tmp_png = os.path.join(work, "render.png")
+        job = povray.RenderJob(scene_file, tmp_png, width or scene.camera.width, height or scene.camera.height,
+                               scene.antialias, scene.search_path, threads=threads)
+        log = povray.run(job, progress=progress, timeout=timeout, cwd=work)
+        if not os.path.isfile(tmp_png) or os.path.getsize(tmp_png) == 0:
+            raise UserError("povray finished but wrote no image", povray.summarise_error(log))
+        try:
+            os.replace(tmp_png, output)
+        except OSError as e:
+            raise UserError(f"cannot write {output}: {e.strerror}") from None
+        if keep_scene:
+            atomic_write_text(keep_scene, sdl_text)
+        return log
+    finally:
+        shutil.rmtree(work, ignore_errors=True)

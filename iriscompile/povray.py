@@ -1,0 +1,171 @@
+"""Running POV-Ray 3.7: the argument list (a pure function, so tests can check it), progress,
+its error messages in a few clear lines, and atomic output.
+"""
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, List, Optional, Sequence
+
+from .diagnostics import UserError
+
+POVRAY = os.environ.get("IRISCOMPILE_POVRAY", "povray")
+DEFAULT_TIMEOUT_S = 3600
+
+
+@dataclass(frozen=True)
+class RenderJob:
+    scene_file: str            # the .pov, absolute
+    output_file: str           # where povray writes (a temporary name beside the final one)
+    width: int
+    height: int
+    antialias: float           # 0 = off
+    search_path: Sequence[str]
+    threads: int = 0           # 0 = povray's default (all cores)
+    alpha: bool = False
+    bits: int = 8
+
+
+def povray_args(job: RenderJob) -> List[str]:
+    """The povray command line. -D: Debian's povray.ini turns the display on. Output is sRGB PNG."""
+    args = [POVRAY, "-D", "-V", "-GR", "-GD",
+            f"+I{job.scene_file}", f"+O{job.output_file}", "+FN" + ("16" if job.bits == 16 else ""),
+            f"+W{job.width}", f"+H{job.height}", "File_Gamma=sRGB", "-P"]
+    if job.antialias > 0:
+        # +AM2 adaptive, no jitter: jitter is not reproducible between runs.
+        args += [f"+A{job.antialias:.2f}", "+AM2", "-J"]
+    else:
+        args += ["-A"]
+    if job.alpha:
+        args += ["+UA"]
+    if job.threads:
+        args += [f"+WT{job.threads}"]
+    for p in job.search_path:
+        args.append(f"+L{p}")
+    return args
+
+
+_ERROR_LINE = re.compile(r"^File '([^']*)' line (\d+): (.*)$")
+
+
+def summarise_error(stderr: str) -> str:
+    """povray's message without its banner: the 'File ... line N: Parse Error: ...' part, unwrapped."""
+    lines = [ln.rstrip() for ln in stderr.splitlines()]
+    keep: List[str] = []
+    for i, ln in enumerate(lines):
+        if "Parse Error" in ln or "Fatal" in ln or ln.startswith("File '") or "Possible Parse Error" in ln \
+                or "Error" in ln and "Render failed" not in ln and "povray.conf" not in ln:
+            keep.append(ln.strip())
+            # povray wraps long messages at ~80 columns: keep the continuation lines too
+            for cont in lines[i + 1:i + 3]:
+                if cont.strip() and not cont.startswith(("File", "Render", "-")) and cont[:1] != "=":
+                    keep.append(cont.strip())
+    if not keep:
+        keep = [ln.strip() for ln in lines if ln.strip() and "povray.conf" not in ln][-4:]
+    seen, out = set(), []
+    for k in keep:
+        if k not in seen:
+            seen.add(k)
+            out.append(k)
+    return "\n".join(out[:6])
+
+
+def check_povray() -> str:
+    exe = shutil.which(POVRAY)
+    if exe is None:
+        raise UserError("povray was not found on PATH",
+                        "install it with `apt-get install povray` (or run `make`, which does)")
+    return exe
+
+
+_PROGRESS = re.compile(rb"Rendered (\d+) of (\d+) pixels")
+
+
+def run(job: RenderJob, *, progress: Optional[Callable[[int, int], None]] = None,
+        timeout: float = DEFAULT_TIMEOUT_S, cwd: Optional[str] = None) -> str:
+    """Run povray; returns its stderr text. Raises UserError with povray's own message on failure.
+    On Ctrl-C or a timeout povray's whole process group is killed and nothing is left behind."""
+    check_povray()
+    args = povray_args(job)
+    if progress is not None:
+        args = [a for a in args if a != "-V"] + ["+V"]
+    proc = subprocess.Popen(args, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            stdin=subprocess.DEVNULL, start_new_session=True)
+    err = bytearray()
+    start = time.monotonic()
+    try:
+        fd = proc.stderr.fileno()
+        os.set_blocking(fd, False)
+        while True:
+            try:
+                chunk = os.read(fd, 65536)
+            except BlockingIOError:
+                chunk = None
+            if chunk:
+                err += chunk
+                if progress is not None:
+                    found = _PROGRESS.findall(bytes(err[-400:]))
+                    if found:
+                        done, total = found[-1]
+                        progress(int(done), int(total))
+                continue
+            if chunk == b"" and proc.poll() is not None:
+                break
+            if time.monotonic() - start > timeout:
+                _kill(proc)
+                raise UserError(f"povray took longer than {timeout:.0f} s and was stopped",
+                                "render smaller (--width/--height) or with --quality preview")
+            time.sleep(0.05)
+        rc = proc.wait()
+    except BaseException:
+        _kill(proc)
+        raise
+    text = err.decode("utf-8", "replace")
+    if rc != 0:
+        if rc < 0 or rc >= 128:
+            sig = -rc if rc < 0 else rc - 128
+            name = signal.Signals(sig).name if sig in signal.Signals._value2member_map_ else str(sig)
+            raise UserError(f"povray stopped abnormally ({name})\n{summarise_error(text)}",
+                            "this is a povray crash; please report the recipe")
+        raise UserError(f"povray failed:\n{summarise_error(text)}")
+    return text
+
+
+def _kill(proc: subprocess.Popen) -> None:
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)
+    except (ProcessLookupError, PermissionError):
+        pass
+    proc.wait()
+
+
+def trace_time(stderr: str) -> Optional[float]:
+    """'Trace Time:    0 hours  0 minutes  1 seconds (1.234 seconds)' -> 1.234"""
+    m = re.search(r"Trace Time:.*?\(([\d.]+) seconds\)", stderr)
+    return float(m.group(1)) if m else None
+
+
+def terminal_progress(label: str) -> Optional[Callable[[int, int], None]]:
+    """A one-line progress meter on a terminal; nothing when stderr is a file or pipe."""
+    if not sys.stderr.isatty():
+        return None
+    state = {"last": -1}
+
+    def show(done: int, total: int) -> None:
+        pct = int(100 * done / max(total, 1))
+        if pct != state["last"]:
+            state["last"] = pct
+            sys.stderr.write(f"\r{label}: {pct:3d}% ({done}/{total} px)")
+            sys.stderr.flush()
+            if done >= total:
+                sys.stderr.write("\n")
+
+    return show

@@ -1,0 +1,227 @@
+"""Resolve (lower) a validated Recipe into a Scene: paints mixed to linear colours, components to
+texture files, the profile to cones, layers to stacked cones, limbus and pupil-margin cones, cornea,
+lights and camera.  After this point nothing refers to YAML any more.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import random
+from dataclasses import asdict, replace
+from pathlib import Path
+from typing import Dict, List, Optional, Sequence, Tuple
+
+from . import geometry, paint
+from .diagnostics import Diagnostic, RecipeError
+from .model import (RGB, BaseLayer, Camera, ColourSpec, Light, Mask, Options, PaintedLayer, Recipe,
+                    Scene)
+
+ROOT = Path(__file__).resolve().parent.parent
+TEMPLATES_DIR = ROOT / "templates"
+DEFAULT_TEXTURE_DIR = ROOT / "build" / "textures"
+
+FRAME_MM = 16.0            # what the front view shows across: the iris and a rim of sclera
+CAMERA_DISTANCE_MM = 70.0
+OBLIQUE_DEGREES = 40.0
+VESSEL_COLOUR_SRGB = (0.62, 0.16, 0.14)
+VESSEL_SPAN_MM = 11.5
+
+
+def texture_dir() -> Path:
+    return Path(os.environ.get("IRISCOMPILE_TEXTURES", DEFAULT_TEXTURE_DIR))
+
+
+def mix(recipe: Recipe, spec: ColourSpec) -> RGB:
+    """The layer colour in sRGB: one paint, or two mixed in HSL (paper 3.2)."""
+    a = recipe.paint(spec.paints[0]).srgb
+    if len(spec.paints) == 1:
+        return a
+    return paint.mix_hsl(a, recipe.paint(spec.paints[1]).srgb, spec.ratio)
+
+
+def mix_nir(recipe: Recipe, spec: ColourSpec) -> float:
+    a = recipe.paint(spec.paints[0]).nir
+    if len(spec.paints) == 1:
+        return a
+    return a + spec.ratio * (recipe.paint(spec.paints[1]).nir - a)
+
+
+def recipe_hash(recipe: Recipe) -> str:
+    """A hash of the resolved recipe (its meaning, not its formatting or file location)."""
+    data = asdict(replace(recipe, path=""))
+
+    def strip(o):
+        if isinstance(o, dict):
+            return {k: strip(v) for k, v in o.items() if k != "pos"}
+        if isinstance(o, (list, tuple)):
+            return [strip(v) for v in o]
+        return o
+
+    text = json.dumps(strip(data), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+class TexturePicker:
+    """Chooses library textures: a component named by kind gets a variant of the layer's style,
+    picked by the layer's seed, so the same recipe always gets the same textures."""
+
+    def __init__(self, specs):
+        self.specs = list(specs)
+        self.by_name = {s.name: s for s in self.specs}
+
+    def variants(self, component: str, style: Optional[str], family: Optional[str] = None):
+        out = [s for s in self.specs if s.component == component
+               and (style is None or s.style in (style, "any"))
+               and (family is None or s.family == family)]
+        return sorted(out, key=lambda s: s.name)
+
+    def pick(self, component: str, style: Optional[str], seed: int, family: Optional[str] = None) -> str:
+        choices = self.variants(component, style, family) or self.variants(component, None, family)
+        if not choices:
+            raise RecipeError([Diagnostic(None, f"the texture library has no '{component}' texture",
+                                          "check textures/manifest.yaml")])
+        return choices[random.Random(seed).randrange(len(choices))].name
+
+
+def _rotation(seed: int, given: Optional[float]) -> float:
+    if given is not None:
+        return float(given)
+    return round(random.Random(seed * 31 + 7).uniform(0.0, 360.0), 3)
+
+
+def resolve(recipe: Recipe, options: Options = Options(), texture_specs=None) -> Scene:
+    if texture_specs is None:
+        from .textures import load_manifest
+        texture_specs = load_manifest()
+    picker = TexturePicker(texture_specs)
+    g = recipe.geometry
+    r = recipe.render
+    quality = options.quality or r.quality
+    view = options.view or r.view
+    lighting = options.lighting or r.lighting
+    cornea = r.cornea if options.cornea is None else options.cornea
+    width = options.width or r.width
+    height = options.height or r.height
+
+    eye = geometry.resolve_profile(g)
+    kept = [layer for layer in recipe.layers if layer.enabled and options.selection.keeps(layer.number)]
+    clearance = geometry.stack_clearance(eye, len(recipe.layers), g.layer_spacing)
+    if clearance < 0.02:
+        raise RecipeError([Diagnostic(recipe.layers[-1].pos if recipe.layers else None,
+                                      f"{len(recipe.layers)} layers {g.layer_spacing} mm apart reach the back "
+                                      "of the cornea", "use a smaller layer_spacing")])
+
+    def colour_of(spec: ColourSpec) -> Tuple[RGB, float]:
+        nir = mix_nir(recipe, spec)
+        if options.nir:
+            return (nir, nir, nir), nir      # a reflectance is already linear
+        return paint.to_linear(mix(recipe, spec)), nir
+
+    # The base layer (number 0): opaque.
+    b = recipe.base
+    base_tex = b.texture or picker.pick("base", None, recipe.seed, family=b.family)
+    base_colour, base_nir = colour_of(b.colour)
+    under_spec = b.under or ColourSpec(("ivory_black",), 0.0, b.pos)
+    under_colour, under_nir = colour_of(under_spec)
+    base = BaseLayer(geometry.cones_from_profile(geometry.iris_layer_points(eye, 0, g.layer_spacing)),
+                     Mask(base_tex + ".png", _rotation(recipe.seed, None)), base_colour, under_colour,
+                     base_nir, under_nir)
+
+    layers: List[PaintedLayer] = []
+    # Kept layers keep their depth: removing layer 7 leaves a gap rather than moving 8..N.
+    for layer in kept:
+        masks = []
+        for k, comp in enumerate(layer.components):
+            seed = layer.seed * 4 + k
+            if comp.file is not None:
+                name = comp.file
+            elif comp.texture is not None:
+                name = comp.texture + ".png"
+            else:
+                name = picker.pick(comp.kind, layer.style or recipe.style, seed) + ".png"
+            masks.append(Mask(name, _rotation(seed, comp.rotate)))
+        colour, nir = colour_of(layer.colour)
+        pts = geometry.iris_layer_points(eye, layer.number, g.layer_spacing)
+        layers.append(PaintedLayer(layer.number, layer.name,
+                                   geometry.cones_from_profile(pts), tuple(masks), colour, nir,
+                                   layer.opacity))
+
+    top_number = (recipe.layers[-1].number if recipe.layers else 0) + 1
+    top_pts = geometry.iris_layer_points(eye, top_number, g.layer_spacing)
+    limbus = geometry.limbus_cone(eye, top_pts, g.limbus_width, g.layer_spacing)
+    pupil_margin = geometry.pupil_margin_cone(eye, top_pts, g.layer_spacing)
+
+    sclera_srgb = mix(recipe, recipe.sclera_colour) if recipe.sclera_colour else (0.93, 0.91, 0.87)
+    sclera_colour = paint.to_linear(sclera_srgb) if not options.nir else (0.85, 0.85, 0.85)
+
+    iris_centre_z = geometry.iris_z_at(eye.profile.iris, eye.pupil_radius)
+    camera = _camera(view, width, height, iris_centre_z)
+    lights = _lights(quality, lighting, camera)
+    antialias = {"draft": 0.0, "preview": 0.0, "final": 0.3}[quality]
+    cones_crossed = sum(len(x.cones) for x in layers) + len(base.cones) + 2
+    search = [str(TEMPLATES_DIR), str(texture_dir())]
+    if recipe.path and recipe.path != "<text>":
+        search.append(os.path.dirname(os.path.abspath(recipe.path)))
+
+    cf = geometry.cones_from_profile
+    rim = ((eye.profile.cornea_front[-1][0], eye.profile.cornea_front[-1][1]),
+           (eye.profile.cornea_back[-1][0], eye.profile.cornea_back[-1][1]))
+    return Scene(
+        name=recipe.name,
+        source_hash=recipe_hash(recipe),
+        camera=camera,
+        lights=lights,
+        sclera=cf(eye.profile.sclera),
+        sclera_colour=sclera_colour,
+        sclera_vessels=None if options.nir else "sclera-vessels.png",
+        cornea_front=cf(eye.profile.cornea_front),
+        cornea_back=cf(eye.profile.cornea_back),
+        cornea_rim=cf(rim),
+        cornea_ior=g.cornea_ior,
+        show_cornea=cornea,
+        base=base,
+        layers=tuple(layers),
+        composites=(),
+        limbus=limbus,
+        limbus_colour=sclera_colour,
+        limbus_inner=limbus.r0,
+        limbus_outer=limbus.r1,
+        limbus_softness=g.limbus_softness,
+        pupil_margin=pupil_margin,
+        pupil_radius=eye.pupil_radius,
+        iris_radius=eye.iris_radius,
+        quality=quality,
+        lighting=lighting,
+        antialias=antialias,
+        max_trace_level=min(256, 16 + 2 * cones_crossed),
+        nir=options.nir,
+        label_render=options.label,
+        search_path=tuple(search),
+    )
+
+
+def _camera(view: str, width: int, height: int, iris_z: float) -> Camera:
+    # Slightly off the axis: a ray exactly on it can hit a cone apex's undefined normal.
+    d = CAMERA_DISTANCE_MM
+    if view == "front":
+        loc = (0.011, 0.007, -d)
+    else:
+        a = math.radians(OBLIQUE_DEGREES)
+        loc = (round(d * math.sin(a), 6), 0.007, round(iris_z - (d + iris_z) * math.cos(a), 6))
+    frame = FRAME_MM * max(1.0, width / height)
+    dist = math.dist(loc, (0.0, 0.0, iris_z))
+    angle = round(math.degrees(2 * math.atan(frame / 2 / dist)), 6)
+    return Camera(loc, (0.0, 0.0, round(iris_z, 6)), angle, width, height)
+
+
+def _lights(quality: str, lighting: str, camera: Camera) -> Tuple[Light, ...]:
+    area = quality == "final"
+    if lighting == "flat":
+        # Light from the camera: what flatten's "lit flat" means in the ray tracer.
+        return (Light(camera.location, (1.0, 1.0, 1.0), 0.0, 1, panel=False),)
+    return (
+        Light((-45.0, 40.0, -75.0), (1.35, 1.32, 1.28), 24.0 if area else 0.0, 5),
+        Light((50.0, -10.0, -80.0), (0.30, 0.31, 0.33), 30.0 if area else 0.0, 3),
+    )

@@ -1,0 +1,147 @@
+"""Safe YAML loading that keeps the source position of every node.
+
+The YAML is *composed* (never constructed) with PyYAML's SafeLoader, so no tag can build an object;
+we then turn the node graph into `Node`s ourselves, which lets us refuse duplicate keys, bound alias
+expansion ("billion laughs"), and remember where every value came from.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Dict, List, Tuple, Union
+
+import yaml
+
+from .diagnostics import Diagnostic, RecipeError
+from .model import Pos
+
+MAX_FILE_BYTES = 1_000_000        # a 70-layer recipe is ~10 kB
+MAX_NODES = 50_000                # after alias expansion
+MAX_DEPTH = 64
+
+
+@dataclass(frozen=True)
+class Node:
+    """A YAML value with its position. `value` is a str/int/float/bool/None scalar,
+    a list of Nodes, or a dict of key -> Node (keys are plain strings, in file order)."""
+    value: Any
+    pos: Pos
+    key_pos: Dict[str, Pos] = None  # for mappings: where each key was written
+
+    @property
+    def kind(self) -> str:
+        if isinstance(self.value, dict):
+            return "mapping"
+        if isinstance(self.value, list):
+            return "list"
+        return "scalar"
+
+
+def _pos(path: str, mark) -> Pos:
+    return Pos(path, mark.line + 1, mark.column + 1)
+
+
+def load_text(text: str, path: str) -> Node:
+    try:
+        root = yaml.compose(text, Loader=yaml.SafeLoader)
+    except yaml.MarkedYAMLError as e:
+        mark = e.problem_mark or e.context_mark
+        pos = _pos(path, mark) if mark else Pos(path, 1, 1)
+        raise RecipeError([Diagnostic(pos, f"YAML syntax: {e.problem or e.context}",
+                                      "check indentation and quoting")]) from None
+    except yaml.YAMLError as e:  # pragma: no cover - PyYAML raises marked errors in practice
+        raise RecipeError([Diagnostic(Pos(path, 1, 1), f"YAML: {e}")]) from None
+    if root is None:
+        raise RecipeError([Diagnostic(Pos(path, 1, 1), "the recipe is empty",
+                                      "start from `iriscompile new NAME`")])
+    counter = [0]
+    return _convert(root, path, counter, 0)
+
+
+def load_file(path: str) -> Node:
+    try:
+        with open(path, "rb") as f:
+            data = f.read(MAX_FILE_BYTES + 1)
+    except OSError as e:
+        raise RecipeError([Diagnostic(Pos(path, 1, 1), f"cannot read the recipe: {e.strerror}")]) from None
+    if len(data) > MAX_FILE_BYTES:
+        raise RecipeError([Diagnostic(Pos(path, 1, 1),
+                                      f"the file is larger than {MAX_FILE_BYTES // 1000} kB",
+                                      "a recipe is a short text file; is this the right file?")])
+    if b"\x00" in data:
+        raise RecipeError([Diagnostic(Pos(path, 1, 1), "this is a binary file, not a YAML recipe")])
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        line = data[: e.start].count(b"\n") + 1
+        col = e.start - (data.rfind(b"\n", 0, e.start) + 1) + 1
+        raise RecipeError([Diagnostic(Pos(path, line, col), "the file is not valid UTF-8",
+                                      "save the recipe as UTF-8")]) from None
+    if text.startswith("\ufeff"):
+        text = text[1:]
+    return load_text(text, path)
+
+
+def _convert(node, path: str, counter: List[int], depth: int) -> Node:
+    counter[0] += 1
+    pos = _pos(path, node.start_mark)
+    if counter[0] > MAX_NODES:
+        raise RecipeError([Diagnostic(pos, f"the recipe expands to more than {MAX_NODES} values",
+                                      "YAML aliases (*name) are expanded; is an alias repeated recursively?")])
+    if depth > MAX_DEPTH:
+        raise RecipeError([Diagnostic(pos, f"the recipe nests deeper than {MAX_DEPTH} levels")])
+    if isinstance(node, yaml.ScalarNode):
+        return Node(_scalar(node, pos), pos)
+    if isinstance(node, yaml.SequenceNode):
+        return Node([_convert(n, path, counter, depth + 1) for n in node.value], pos)
+    if isinstance(node, yaml.MappingNode):
+        out: Dict[str, Node] = {}
+        key_pos: Dict[str, Pos] = {}
+        for key_node, value_node in node.value:
+            kpos = _pos(path, key_node.start_mark)
+            if key_node.tag == "tag:yaml.org,2002:merge":
+                raise RecipeError([Diagnostic(kpos, "merge keys (<<) are not supported",
+                                              "write the keys out")])
+            if not isinstance(key_node, yaml.ScalarNode):
+                raise RecipeError([Diagnostic(kpos, "a key must be a plain name")])
+            key = str(key_node.value)
+            if key in out:
+                raise RecipeError([Diagnostic(kpos, f"duplicate key '{key}'",
+                                              f"first given at line {key_pos[key].line}")])
+            key_pos[key] = kpos
+            out[key] = _convert(value_node, path, counter, depth + 1)
+        return Node(out, pos, key_pos)
+    raise RecipeError([Diagnostic(pos, "unsupported YAML node")])  # pragma: no cover
+
+
+def _scalar(node: yaml.ScalarNode, pos: Pos) -> Union[str, int, float, bool, None]:
+    """Resolve a scalar by its YAML 1.1 core tag, as SafeLoader would, without constructing objects."""
+    tag, text = node.tag, node.value
+    if tag == "tag:yaml.org,2002:null":
+        return None
+    if tag == "tag:yaml.org,2002:bool":
+        return text.lower() in ("yes", "true", "on", "y")
+    if tag == "tag:yaml.org,2002:int":
+        try:
+            return int(text.replace("_", ""), 0)
+        except ValueError:
+            return text
+    if tag == "tag:yaml.org,2002:float":
+        t = text.replace("_", "").lower()
+        if t in (".nan",):
+            return math.nan
+        if t in (".inf", "+.inf"):
+            return math.inf
+        if t == "-.inf":
+            return -math.inf
+        try:
+            return float(t)
+        except ValueError:
+            return text
+    if tag == "tag:yaml.org,2002:str" or tag == "!":
+        return text
+    if tag.startswith("tag:yaml.org,2002:"):
+        # timestamps, binary, sets...: keep the text; the schema will refuse it as a wrong type
+        return text
+    raise RecipeError([Diagnostic(pos, f"YAML tag '{tag}' is not allowed in a recipe",
+                                  "remove the !tag")])

@@ -1,0 +1,247 @@
+// iriscompile.inc - the eye, its painted iris layers, cornea, lights.
+//
+// Everything in these macros is in millimetres; the scene wraps the eye in `scale IC_Unit`
+// (1 POV-Ray unit = 10 um) because POV-Ray ignores surfaces closer than 1e-4 units to a ray's start
+// (1e-3 for shadow rays) and painted layers are only a few micrometres apart.
+// The eye axis is +z, pointing into the eye; the corneal apex is at the origin.
+//
+// The paint model (paper, section 3.3):
+//   (1) what the camera sees through a layer:  R  = (1 - a) T + a C L
+//   (2) what a shadow ray keeps through it:    L' = (1 - a) C L
+// POV-Ray has no single material that does both, so every painted layer is two copies of one cone:
+//   - a visible copy, `no_shadow`, whose pigment is rgbt <C, 1-a>: transmit 1-a gives exactly (1);
+//   - a shadow copy, `no_image no_reflection`, whose pigment is rgbf <C, 1-a>: filter 1-a gives
+//     (1-a) C L for shadow rays, which is (2). The paper applies (2) where a shadow ray "intersects
+//     a semi-transparent texture": where there is paint. A texel with no paint at all (a = 0) is clear
+//     varnish and passes the light untouched; without that, every layer would tint the whole iris by
+//     its colour C and a 50-layer stack would be black (C^50).
+// `a` is the layer's opacity map (an image_pattern, read linear) times the layer's opacity.
+
+#ifndef (IC_Unit)
+  #declare IC_Unit = 100;        // scene units per millimetre
+#end
+#ifndef (IC_IrisRadius)
+  #declare IC_IrisRadius = 6;    // the opacity maps span the iris disc: image edge = iris root
+#end
+#ifndef (IC_Ambient)
+  #declare IC_Ambient = 0;       // equation (1) has no ambient term
+#end
+
+// Paint is matte: a highlight would shine through fully transparent texels (specular is not
+// reduced by transmit), so layers carry no specular at all.
+// Below this opacity a texel counts as clear varnish for shadow rays (see IC_PaintedSurface).
+#ifndef (IC_PaintThreshold)
+  #declare IC_PaintThreshold = 1 / 256;
+#end
+
+#declare IC_PaintFinish = finish { ambient IC_Ambient diffuse 1 specular 0 phong 0 }
+
+// -- shapes -------------------------------------------------------------------------------------
+
+// A surface of revolution: Cones is an array of {z0, r0, z1, r1} frustums (mm), one per profile segment.
+#macro IC_Revolution(Cones)
+  union {
+    #local I = 0;
+    #while (I < dimension_size(Cones, 1))
+      cone { <0, 0, Cones[I][0]>, Cones[I][1], <0, 0, Cones[I][2]>, Cones[I][3] open }
+      #local I = I + 1;
+    #end
+  }
+#end
+
+// -- opacity maps --------------------------------------------------------------------------------
+
+// An opacity map laid on the iris disc, projected along the eye axis, turned by Rotation degrees.
+// `once` keeps the map from tiling; image_pattern always reads a grey PNG linearly.
+#macro IC_MaskFunction(File, Rotation)
+  function {
+    pattern {
+      image_pattern { png File interpolate 2 once }
+      translate <-0.5, -0.5, 0>
+      scale 2 * IC_IrisRadius
+      rotate z * Rotation
+    }
+  }
+#end
+
+// -- painted layers ------------------------------------------------------------------------------
+
+// The two copies of one painted surface. Density is a function of (x, y, z) in 0..1 (opacity a),
+// Colour the layer's paint (linear rgb).
+#macro IC_PaintedSurface(Shape, Density, Colour)
+  #local C = color Colour;
+  object {
+    Shape
+    texture {
+      pigment { function { Density(x, y, z) }
+        color_map { [0 rgbt <C.red, C.green, C.blue, 1>] [1 rgbt <C.red, C.green, C.blue, 0>] } }
+      finish { IC_PaintFinish }
+    }
+    no_shadow
+  }
+  object {
+    Shape
+    texture {
+      // Clear varnish (a = 0) passes light untouched; from the faintest paint on (a >= IC_PaintThreshold)
+      // the shadow ray keeps (1 - a) C, equation (2).
+      pigment { function { Density(x, y, z) }
+        color_map { [0 rgbf <1, 1, 1, 1>]
+                    [IC_PaintThreshold rgbf <C.red, C.green, C.blue, 1 - IC_PaintThreshold>]
+                    [1 rgbf <C.red, C.green, C.blue, 0>] } }
+      finish { IC_PaintFinish }
+    }
+    no_image
+    no_reflection
+  }
+#end
+
+// One painted layer with one component (Mask2 = "") or two (combined as 1-(1-a)(1-b): the same paint
+// laid twice), its paint colour and its opacity scale.
+#macro IC_PaintedLayer(Cones, Mask1, Rotation1, Mask2, Rotation2, Colour, Opacity)
+  #local M1 = IC_MaskFunction(Mask1, Rotation1)
+  #if (strlen(Mask2) > 0)
+    #local M2 = IC_MaskFunction(Mask2, Rotation2)
+    #local D = function { Opacity * (1 - (1 - M1(x, y, z)) * (1 - M2(x, y, z))) }
+  #else
+    #local D = function { Opacity * M1(x, y, z) }
+  #end
+  IC_PaintedSurface(IC_Revolution(Cones), D, Colour)
+#end
+
+// The base layer: opaque, painted on the black iris button: mix(Under, Colour, map).
+#macro IC_BaseLayer(Cones, Mask, Rotation, Colour, Under)
+  #local M = IC_MaskFunction(Mask, Rotation)
+  object {
+    IC_Revolution(Cones)
+    texture {
+      pigment { function { M(x, y, z) } color_map { [0 color Under] [1 color Colour] } }
+      finish { IC_PaintFinish }
+    }
+  }
+#end
+
+// A pre-composited group of layers (the optimised scene): Image is straight-alpha RGBA of the
+// group's equation (1) result, Shadow the RGB product of its equation (2) factors.
+#macro IC_CompositeLayer(Cones, Image, Shadow)
+  #local S = IC_Revolution(Cones)
+  object {
+    S
+    texture {
+      pigment { image_map { png Image gamma 1.0 interpolate 2 once } translate <-0.5, -0.5, 0> scale 2 * IC_IrisRadius }
+      finish { IC_PaintFinish }
+    }
+    no_shadow
+  }
+  object {
+    S
+    texture {
+      pigment { image_map { png Shadow gamma 1.0 interpolate 2 once filter all 1 }
+                translate <-0.5, -0.5, 0> scale 2 * IC_IrisRadius }
+      finish { IC_PaintFinish }
+    }
+    no_image
+    no_reflection
+  }
+#end
+
+// A radial ramp of opacity: 0 at radius R0, 1 at radius R1 (or the reverse when R1 < R0).
+#macro IC_RadialRamp(R0, R1)
+  function { min(1, max(0, (sqrt(x * x + y * y) - R0) / (R1 - R0))) }
+#end
+
+// The limbus (paper 3.3): a small cone just above the top-most layer that blends the iris into the
+// sclera, transparent at its inner edge and opaque where it meets the sclera. Softness 1 spreads the
+// ramp over the whole cone, 0 makes it a hard edge at the sclera.
+#macro IC_Limbus(Cone1, RInner, ROuter, Softness, Colour)
+  #local RampStart = ROuter - max(0.05, Softness * (ROuter - RInner));
+  IC_PaintedSurface(IC_Revolution(Cone1), IC_RadialRamp(RampStart, ROuter), Colour)
+#end
+
+// The pupillary margin, softened the same way: opaque black at the pupil edge, clear outwards.
+#macro IC_PupilMargin(Cone1, RPupil, Width)
+  IC_PaintedSurface(IC_Revolution(Cone1), IC_RadialRamp(RPupil + Width, RPupil), rgb 0)
+#end
+
+// -- the rest of the eye ---------------------------------------------------------------------------
+
+// The sclera: opaque, wet (a small highlight), with blood vessels from a density map that spans its
+// front disc (radius SpanRadius) projected along the axis. Inside it is black, so the pupil is dark.
+#macro IC_Sclera(Cones, Colour, Vessels, SpanRadius, VesselColour)
+  object {
+    IC_Revolution(Cones)
+    texture {
+      #if (strlen(Vessels) > 0)
+        #local V = IC_VesselFunction(Vessels, SpanRadius)
+        pigment { function { V(x, y, z) } color_map { [0 color Colour] [1 color VesselColour] } }
+      #else
+        pigment { color Colour }
+      #end
+      finish { ambient IC_Ambient diffuse 0.9 specular 0.25 roughness 0.02 }
+    }
+    interior_texture { pigment { rgb 0 } finish { ambient 0 diffuse 0 } }
+  }
+#end
+
+#macro IC_VesselFunction(File, SpanRadius)
+  function {
+    pattern {
+      image_pattern { png File interpolate 2 once }
+      translate <-0.5, -0.5, 0>
+      scale 2 * SpanRadius
+    }
+  }
+#end
+
+// The cornea: one closed shell (front, back and the rim that joins them) with one interior, so
+// refraction is right on both faces (an interior on each cone would leave the back unrefracted).
+// The iris sits in air behind it, never inside it. Only the front face reflects (the tear film's
+// catch-lights): with a reflecting back face, rays bounce inside the shell to max_trace_level, each
+// bounce a few percent, and the render costs 4x more for no visible change.
+#macro IC_Cornea(Front, Back, Rim, Ior)
+  #local Clear = pigment { rgbf <1, 1, 1, 1> }
+  union {
+    object { IC_Revolution(Front)
+      texture { pigment { Clear }
+        finish { ambient 0 diffuse 0 specular 0.8 roughness 0.0015 reflection { 0, 1 fresnel on } conserve_energy } } }
+    object { IC_Revolution(Back) texture { pigment { Clear } finish { ambient 0 diffuse 0 } } }
+    object { IC_Revolution(Rim) texture { pigment { Clear } finish { ambient 0 diffuse 0 } } }
+    interior { ior Ior }
+  }
+#end
+
+// -- lights and surroundings -------------------------------------------------------------------------
+
+// Location in mm; Size 0 = point light, else a square area light of Size mm with N x N samples,
+// adaptive, not jittered (jitter is not reproducible with two threads). A visible emissive panel
+// stands where the light is, so the cornea reflects a catch-light.
+#macro IC_Light(Location, Colour, Size, N, Panel)
+  light_source {
+    Location * IC_Unit
+    color Colour
+    #if (Size > 0)
+      area_light <Size * IC_Unit, 0, 0>, <0, Size * IC_Unit, 0>, N, N
+      adaptive 1
+      circular
+      orient
+    #end
+  }
+  #if (Panel)
+    disc {
+      Location * IC_Unit, -Location, max(Size, 8) * 0.5 * IC_Unit
+      texture { pigment { color Colour } finish { ambient 0 diffuse 0 emission 1 } }
+      no_shadow
+    }
+  #end
+#end
+
+// A dim studio around the eye for the cornea to reflect.
+#macro IC_Environment()
+  sky_sphere {
+    pigment {
+      gradient y
+      color_map { [0 rgb <0.015, 0.014, 0.013>] [0.5 rgb <0.05, 0.05, 0.055>] [1 rgb <0.12, 0.12, 0.13>] }
+      translate -0.5 * y
+      scale 2
+    }
+  }
+#end
