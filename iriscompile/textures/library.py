@@ -1,0 +1,346 @@
+"""The standard texture library: manifest, generation, up-to-date checks, opacity-map PNG I/O.
+
+Manifest (``textures/manifest.yaml``)::
+
+    size: 1024                       # default edge length of generated textures, px
+    textures:
+      - name: stroma-radial-detail-1  # [a-z0-9-] only; unique
+        component: stroma             # stroma collarette sphincter limbus pupil base sclera
+        style: detail                 # smeared dit-dot detail (iris components); any (base, sclera)
+        generator: stroma_fibres      # a function in generators.GENERATORS, or "scan"
+        params: {fibres: 160}         # keyword arguments of the generator (rho units)
+        seed: 101                     # numpy default_rng seed
+        description: fine radial fibres over the whole stroma
+      - name: base-blue-1
+        component: base
+        family: blue                  # base entries only: blue green brown
+        ...
+
+Imported scans (``iriscompile import-scan``) live in ``textures/scans/NAME.png`` and are committed.
+They are used by name like generated textures once they have a manifest entry with
+``generator: scan`` and ``file: scans/NAME.png`` (relative to the manifest); no seed or params.
+Files in ``textures/scans/`` without an entry are not part of the library: an entry is what says
+which component and style a scan is. ``import-scan --register`` appends the entry for you.
+
+Generated images are build outputs: ``<out_dir>/NAME.png`` (default ``build/textures``) plus a
+``NAME.stamp`` sidecar holding a hash of everything the image depends on (generator, params,
+seed, size, and the source of generators.py). A texture is regenerated only when its stamp
+differs or its PNG is missing, so running ``iriscompile textures`` from make is cheap.
+
+PNG convention: 16-bit, one channel, value = paint density, gAMA 1.0 (linear data, not sRGB),
+no timestamps, so the same seed gives the same bytes. Renderers should read it as linear data
+(POV-Ray: ``png "NAME.png" gamma 1.0``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import inspect
+import json
+import os
+import re
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Callable, Iterable, Sequence
+
+import numpy as np
+import OpenImageIO as oiio
+import yaml
+
+from . import generators
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+DEFAULT_MANIFEST = REPO_ROOT / "textures" / "manifest.yaml"
+DEFAULT_OUT_DIR = REPO_ROOT / "build" / "textures"
+
+COMPONENTS = ("stroma", "collarette", "sphincter", "limbus", "pupil", "base", "sclera")
+IRIS_COMPONENTS = ("stroma", "collarette", "sphincter", "limbus", "pupil")
+STYLES = ("smeared", "dit-dot", "detail")
+BASE_FAMILIES = ("blue", "green", "brown")
+SCAN_GENERATOR = "scan"
+NAME_PATTERN = re.compile(r"^[a-z0-9]+(-[a-z0-9]+)*$")
+DEFAULT_SIZE = 1024
+
+
+class TextureError(Exception):
+    """A problem with the manifest, a texture name, or a texture file; message is user-facing."""
+
+
+@dataclasses.dataclass(frozen=True)
+class TextureSpec:
+    """One manifest entry. ``file`` is the absolute path of an imported scan, else None."""
+
+    name: str
+    component: str
+    style: str
+    family: str | None
+    generator: str
+    params: dict
+    seed: int | None
+    description: str
+    size: int
+    file: Path | None = None
+
+    @property
+    def is_scan(self) -> bool:
+        return self.generator == SCAN_GENERATOR
+
+
+# ----------------------------------------------------------------------------------------------
+# Manifest
+# ----------------------------------------------------------------------------------------------
+
+_ENTRY_KEYS = {"name", "component", "style", "family", "generator", "params", "seed",
+               "description", "file"}
+
+
+def load_manifest(path: str | os.PathLike | None = None) -> list[TextureSpec]:
+    """Read and validate the manifest; raises TextureError with a one-line message."""
+    path = Path(path) if path is not None else DEFAULT_MANIFEST
+    try:
+        document = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise TextureError(f"cannot read texture manifest {path}: {exc.strerror}") from None
+    except yaml.YAMLError as exc:
+        raise TextureError(f"{path}: not valid YAML: {exc}".splitlines()[0]) from None
+    if not isinstance(document, dict) or not isinstance(document.get("textures"), list):
+        raise TextureError(f"{path}: expected a mapping with a 'textures' list")
+    size = document.get("size", DEFAULT_SIZE)
+    if not isinstance(size, int) or size < 16:
+        raise TextureError(f"{path}: size must be an integer >= 16, not {size!r}")
+    specs: list[TextureSpec] = []
+    seen: set[str] = set()
+    for index, entry in enumerate(document["textures"]):
+        spec = _parse_entry(entry, index, size, path)
+        if spec.name in seen:
+            raise TextureError(f"{path}: texture name {spec.name!r} appears twice")
+        seen.add(spec.name)
+        specs.append(spec)
+    return specs
+
+
+def _parse_entry(entry, index: int, size: int, manifest_path: Path) -> TextureSpec:
+    where = f"{manifest_path}: textures[{index}]"
+    if not isinstance(entry, dict):
+        raise TextureError(f"{where}: expected a mapping")
+    name = entry.get("name")
+    if isinstance(name, str):
+        where = f"{manifest_path}: texture {name!r}"
+    unknown = set(entry) - _ENTRY_KEYS
+    if unknown:
+        raise TextureError(f"{where}: unknown keys {sorted(unknown)}")
+    if not isinstance(name, str) or not NAME_PATTERN.match(name):
+        raise TextureError(f"{where}: name must match [a-z0-9-]+, got {name!r}")
+    component = entry.get("component")
+    if component not in COMPONENTS:
+        raise TextureError(f"{where}: component must be one of {', '.join(COMPONENTS)}")
+    style = entry.get("style")
+    allowed_styles = STYLES if component in IRIS_COMPONENTS else ("any",) + STYLES
+    if style not in allowed_styles:
+        raise TextureError(f"{where}: style must be one of {', '.join(allowed_styles)}")
+    family = entry.get("family")
+    if component == "base":
+        if family not in BASE_FAMILIES:
+            raise TextureError(f"{where}: base family must be one of {', '.join(BASE_FAMILIES)}")
+    elif family is not None:
+        raise TextureError(f"{where}: only base textures have a family")
+    generator = entry.get("generator")
+    params = entry.get("params") or {}
+    if not isinstance(params, dict):
+        raise TextureError(f"{where}: params must be a mapping")
+    seed = entry.get("seed")
+    file = None
+    if generator == SCAN_GENERATOR:
+        if not isinstance(entry.get("file"), str):
+            raise TextureError(f"{where}: a scan needs file: scans/NAME.png")
+        file = (manifest_path.parent / entry["file"]).resolve()
+        if params or seed is not None:
+            raise TextureError(f"{where}: a scan has no params or seed")
+    else:
+        if generator not in generators.GENERATORS:
+            raise TextureError(f"{where}: unknown generator {generator!r} (known: "
+                               f"{', '.join(sorted(generators.GENERATORS))}, scan)")
+        if "file" in entry:
+            raise TextureError(f"{where}: only scans have a file")
+        if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+            raise TextureError(f"{where}: seed must be a non-negative integer")
+        # Catch misspelt parameters now, with the manifest location, not deep inside generation.
+        accepted = inspect.signature(generators.GENERATORS[generator]).parameters
+        bad = [key for key in params if key not in accepted or key in ("rng", "size")]
+        if bad:
+            raise TextureError(f"{where}: {generator} has no parameter(s) {', '.join(bad)}")
+    description = entry.get("description", "")
+    if not isinstance(description, str):
+        raise TextureError(f"{where}: description must be text")
+    return TextureSpec(name=name, component=component, style=style, family=family,
+                       generator=generator, params=dict(params), seed=seed,
+                       description=description.strip(), size=size, file=file)
+
+
+def find_texture(name: str, specs: Iterable[TextureSpec]) -> TextureSpec | None:
+    for spec in specs:
+        if spec.name == name:
+            return spec
+    return None
+
+
+def texture_path(spec: TextureSpec, out_dir: str | os.PathLike) -> Path:
+    """Where the texture's PNG is: the committed scan file, or ``out_dir/NAME.png``."""
+    if spec.is_scan:
+        return spec.file
+    return Path(out_dir) / f"{spec.name}.png"
+
+
+# ----------------------------------------------------------------------------------------------
+# Generation
+# ----------------------------------------------------------------------------------------------
+
+
+def generate_texture(spec: TextureSpec, size: int | None = None) -> np.ndarray:
+    """The texture as a float32 (size, size) array in [0, 1]. Pure: no I/O, same seed same array."""
+    if spec.is_scan:
+        raise TextureError(f"{spec.name} is an imported scan: read {spec.file}, do not generate it")
+    size = int(size or spec.size)
+    rng = np.random.default_rng(spec.seed)
+    image = generators.GENERATORS[spec.generator](rng, size, **spec.params)
+    return np.ascontiguousarray(np.clip(image, 0.0, 1.0), dtype=np.float32)
+
+
+def _generator_source_hash() -> str:
+    return hashlib.sha256(Path(generators.__file__).read_bytes()).hexdigest()
+
+
+def texture_stamp(spec: TextureSpec, size: int) -> str:
+    """Hash of everything the generated image depends on (including the generator code)."""
+    recipe = {"generator": spec.generator, "params": spec.params, "seed": spec.seed,
+              "size": size, "code": _generator_source_hash(), "format": 1}
+    return hashlib.sha256(json.dumps(recipe, sort_keys=True).encode()).hexdigest()
+
+
+def _stamp_path(png: Path) -> Path:
+    return png.with_suffix(".stamp")
+
+
+def is_up_to_date(spec: TextureSpec, out_dir, size: int | None = None) -> bool:
+    if spec.is_scan:
+        return spec.file.is_file()
+    png = texture_path(spec, out_dir)
+    stamp = _stamp_path(png)
+    try:
+        return png.is_file() and stamp.read_text().strip() == texture_stamp(spec, size or spec.size)
+    except OSError:
+        return False
+
+
+def _generate_one(spec: TextureSpec, out_dir: Path, size: int) -> Path:
+    png = texture_path(spec, out_dir)
+    write_opacity_png(png, generate_texture(spec, size))
+    _atomic_write_text(_stamp_path(png), texture_stamp(spec, size) + "\n")
+    return png
+
+
+def generate_library(out_dir=None, manifest=None, names: Sequence[str] | None = None,
+                     size: int | None = None, force: bool = False, jobs: int | None = None,
+                     on_generated: Callable[[TextureSpec, Path], None] | None = None
+                     ) -> list[Path]:
+    """Make every (or the named) texture exist and be current; returns their paths.
+
+    manifest: a path, a list of TextureSpec, or None for the default manifest. Textures whose
+    stamp matches are left alone unless force. Scans are not generated, only checked to exist.
+    jobs: worker processes (default: one per CPU); generation is numpy-bound, so this scales.
+    """
+    out_dir = Path(out_dir) if out_dir is not None else DEFAULT_OUT_DIR
+    specs = manifest if isinstance(manifest, list) else load_manifest(manifest)
+    if names:
+        selected = []
+        for name in names:
+            spec = find_texture(name, specs)
+            if spec is None:
+                raise TextureError(f"no texture named {name!r} in the manifest")
+            selected.append(spec)
+    else:
+        selected = list(specs)
+    for spec in selected:
+        if spec.is_scan and not spec.file.is_file():
+            raise TextureError(f"scan texture {spec.name}: file {spec.file} is missing")
+    todo = [spec for spec in selected if not spec.is_scan
+            and (force or not is_up_to_date(spec, out_dir, size))]
+    if todo:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        jobs = jobs or os.cpu_count() or 1
+        if jobs > 1 and len(todo) > 1:
+            with ProcessPoolExecutor(max_workers=min(jobs, len(todo))) as pool:
+                futures = [pool.submit(_generate_one, spec, out_dir, size or spec.size)
+                           for spec in todo]
+                for spec, future in zip(todo, futures):
+                    png = future.result()
+                    if on_generated:
+                        on_generated(spec, png)
+        else:
+            for spec in todo:
+                png = _generate_one(spec, out_dir, size or spec.size)
+                if on_generated:
+                    on_generated(spec, png)
+    return [texture_path(spec, out_dir) for spec in selected]
+
+
+# ----------------------------------------------------------------------------------------------
+# Opacity-map PNG I/O
+# ----------------------------------------------------------------------------------------------
+
+
+def write_opacity_png(path: str | os.PathLike, image: np.ndarray) -> Path:
+    """Write a [0,1] array as a 16-bit one-channel PNG, atomically (temp file + os.replace)."""
+    path = Path(path)
+    image = np.asarray(image, dtype=np.float32)
+    if image.ndim != 2:
+        raise ValueError(f"opacity map must be 2-D, got shape {image.shape}")
+    height, width = image.shape
+    # Quantise ourselves (round, not truncate) so the bytes do not depend on OIIO's conversion.
+    # Pass (H, W, 1): OIIO's Python binding misreads plain 2-D arrays.
+    pixels = np.round(np.clip(image, 0.0, 1.0) * 65535.0).astype(np.uint16)[:, :, np.newaxis]
+    spec = oiio.ImageSpec(width, height, 1, oiio.UINT16)
+    spec.channelnames = ("Y",)
+    spec.attribute("oiio:ColorSpace", "lin_rec709")  # PNG gAMA 1.0: values are linear density
+    # Speed: deflate level 1 without PNG row filters writes ~3x faster than the defaults, and
+    # for these noise-like maps the file is no bigger (measured: 566 kB vs 553 kB at 1024 px).
+    spec.attribute("png:compressionLevel", 1)
+    spec.attribute("png:filter", 8)  # PNG_FILTER_NONE
+    # The temp name keeps the .png extension (OIIO picks the writer from it) and is unique per
+    # process, so parallel writers never share one.
+    tmp = path.with_name(f".{path.stem}.tmp{os.getpid()}.png")
+    output = oiio.ImageOutput.create(str(tmp))
+    if output is None:
+        raise OSError(f"cannot create PNG writer: {oiio.geterror()}")
+    try:
+        if not output.open(str(tmp), spec) or not output.write_image(pixels):
+            raise OSError(f"cannot write {path}: {output.geterror()}")
+    finally:
+        output.close()
+    try:
+        os.replace(tmp, path)
+    except OSError:
+        tmp.unlink(missing_ok=True)
+        raise
+    return path
+
+
+def read_opacity_png(path: str | os.PathLike) -> np.ndarray:
+    """Read an opacity map as float32 (H, W) in [0, 1] (first channel)."""
+    image_input = oiio.ImageInput.open(str(path))
+    if image_input is None:
+        raise TextureError(f"cannot read {path}: {oiio.geterror().strip()}")
+    try:
+        pixels = image_input.read_image(0, 0, 0, 1, oiio.FLOAT)
+    finally:
+        image_input.close()
+    if pixels is None:
+        raise TextureError(f"cannot read {path}: {image_input.geterror().strip()}")
+    return np.asarray(pixels, dtype=np.float32).reshape(pixels.shape[0], pixels.shape[1])
+
+
+def _atomic_write_text(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    tmp.write_text(text)
+    os.replace(tmp, path)
