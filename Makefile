@@ -1,0 +1,83 @@
+# iriscompile - two commands on a fresh Debian machine (as root):
+#   make        installs what is missing, then renders every recipe in recipes/ into build/
+#   make test   runs the test suite (POV-Ray renders included)
+# Other targets: goldens, texture-sheet, textures, bench, fuzz, catalog, clean.  See README.md.
+
+SHELL := /bin/bash
+.DELETE_ON_ERROR:
+.SUFFIXES:
+
+VENV    := .venv
+PY      := $(VENV)/bin/python
+IRIS    := $(PY) -m iriscompile
+STAMP   := $(VENV)/.installed
+RECIPES := $(wildcard recipes/*.yaml)
+IMAGES  := $(patsubst recipes/%.yaml,build/%.png,$(RECIPES))
+APT_UPDATED := build/.apt-updated
+
+.PHONY: all setup test goldens textures texture-sheet bench fuzz catalog clean
+
+all: $(IMAGES)
+
+# ---- installing what is missing -------------------------------------------------------------
+# Debian packages: povray (the ray tracer), python3-venv (for the venv), fonts-dejavu-core (labels
+# on contact sheets), chromium (only for the gallery test). `apt-get update` runs once, and only
+# when something has to be installed.
+define apt_install
+	@missing=""; \
+	for spec in $(1); do cmd=$${spec%%:*}; pkg=$${spec##*:}; \
+	  case $$cmd in /*) test -e $$cmd || missing="$$missing $$pkg";; \
+	               *) command -v $$cmd >/dev/null 2>&1 || missing="$$missing $$pkg";; esac; done; \
+	if [ -n "$$missing" ]; then \
+	  echo "installing Debian packages:$$missing"; \
+	  if [ ! -e $(APT_UPDATED) ]; then apt-get update -qq && mkdir -p build && touch $(APT_UPDATED); fi; \
+	  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing; \
+	fi
+endef
+
+setup: $(STAMP)
+
+$(STAMP): pyproject.toml
+	$(call apt_install,povray:povray python3:python3 /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf:fonts-dejavu-core)
+	@python3 -c 'import ensurepip' 2>/dev/null || { apt-get update -qq && \
+	  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq python3-venv; }
+	python3 -m venv $(VENV)
+	$(VENV)/bin/pip install --quiet --disable-pip-version-check -e '.[test]'
+	touch $@
+
+# ---- rendering the bundled recipes ----------------------------------------------------------
+build/%.png: recipes/%.yaml $(STAMP)
+	@mkdir -p build
+	$(IRIS) render $< -o $@ --scene build/$*.pov --deps build/$*.d
+
+build/textures/%.png: textures/manifest.yaml $(STAMP)
+	$(IRIS) textures --out build/textures $*
+
+-include $(wildcard build/*.d)
+
+textures: $(STAMP)
+	$(IRIS) textures --out build/textures
+
+texture-sheet: $(STAMP)
+	$(IRIS) texture-sheet --out build/texture-sheet.png
+
+# ---- tests, goldens, benchmark ----------------------------------------------------------------
+test: $(STAMP)
+	$(call apt_install,povray:povray /usr/bin/chromium:chromium)
+	$(PY) -m pytest -q
+
+goldens: $(STAMP)
+	$(PY) -m pytest -q tests/test_golden.py --update-goldens
+	@echo "goldens rewritten in tests/golden/: look at them, then commit"
+
+bench: $(STAMP)
+	$(PY) bench/run.py
+
+fuzz: $(STAMP)
+	IRISCOMPILE_FUZZ_CASES=5000 $(PY) -m pytest -q tests/test_fuzz.py
+
+catalog: $(STAMP)
+	$(IRIS) catalog build recipes/catalogs/example.yaml -o build/catalog
+
+clean:
+	rm -rf build
