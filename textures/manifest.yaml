@@ -102,7 +102,7 @@ textures:
     component: stroma
     style: detail
     generator: stroma_fibres
-    params: {fibres: 130, threshold: 0.7, width: 0.15, ridged: true, crypts: 1.0, crypt_cells: 40}
+    params: {fibres: 150, threshold: 0.78, width: 0.12, streak_cells: 3, ridged: true, crypts: 1.0, crypt_cells: 56}
     seed: 124
     description: fibres with radially elongated crypts (holes in the paint)
 
@@ -111,7 +111,7 @@ textures:
     component: collarette
     style: smeared
     generator: collarette_spokes
-    params: {spokes: 60, ridged: false, threshold: 0.4, width: 0.3, ring_width: 0.014, blur: 0.006}
+    params: {spokes: 60, ridged: false, threshold: 0.4, width: 0.4, ring_width: 0.014, blur: 0.011}
     seed: 201
     description: soft smeared spokes into a soft wavy ring
   - name: collarette-spokes-smeared-2

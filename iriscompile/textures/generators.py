@@ -267,12 +267,18 @@ def splat_dots(image, rho, theta, radius, *, elongation=1.0, sharpness=2.0, ampl
     return image
 
 
-def finish(image, blur_rho=0.0, keep_outside=False):
-    """Blur (sigma in rho units), clamp to [0, 1], and clear everything outside the iris disc."""
+def finish(image, blur_rho=0.0, keep_outside=False, limits=None):
+    """Blur (sigma in rho units), clamp to [0, 1], and clear everything outside the iris disc.
+
+    limits=(inner, outer, soft): radial band the paint must stay in, applied *after* the blur so
+    blurring never carries paint out of it (e.g. the collarette past rho = 0.5).
+    """
     size = image.shape[0]
     rho, _ = polar_grid(size)
     if blur_rho:
         image = gaussian_blur(image, blur_rho * size / 2)
+    if limits is not None:
+        image = image * band(rho, *limits)
     if not keep_outside:
         # One-pixel soft edge at rho = 1 so the disc boundary is anti-aliased, not stair-stepped.
         pixel = 2.0 / size
@@ -298,7 +304,6 @@ def stroma_fibres(rng, size, *, fibres=220, streak_cells=6, threshold=0.55, widt
     ridged=True paints the level crossings of the noise (1 - |2n - 1|): thin lines of nearly even
     width, i.e. fine fibres, instead of wedge-shaped smears that widen towards the root.
     """
-    rho, _ = canvas_coords(size)
     fibre = fibre_field(rng, size, fibres, 3, octaves=2, warp=warp)
     if ridged:
         fibre = 1.0 - np.abs(2.0 * fibre - 1.0)
@@ -309,8 +314,7 @@ def stroma_fibres(rng, size, *, fibres=220, streak_cells=6, threshold=0.55, widt
     if crypts:
         crypt_field = polar_noise(rng, size, crypt_cells, 10)
         paint *= 1.0 - crypts * contrast(crypt_field, 0.68, 0.08)
-    paint *= band(rho, inner, outer, 0.03)
-    return finish(polar_to_square(paint, size), blur)
+    return finish(polar_to_square(paint, size), blur, limits=(inner, outer, 0.03))
 
 
 def stroma_dots(rng, size, *, count=900, radius=0.012, radius_jitter=0.4, sharpness=8.0,
@@ -329,7 +333,7 @@ def stroma_dots(rng, size, *, count=900, radius=0.012, radius_jitter=0.4, sharpn
     dot_amp = amplitude * (1 - amplitude_jitter * rng.random(count))
     splat_dots(image, dot_rho, dot_theta, dot_radius, elongation=elongation,
                sharpness=sharpness, amplitude=dot_amp)
-    return finish(image, blur)
+    return finish(image, blur, limits=(inner - 0.03, outer + 0.03, 0.01))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -347,10 +351,8 @@ def _collarette_ring(rng, size, ring_radius, ring_wave, ring_width, harmonics):
     return ring, ring_r
 
 
-def _inner_half_mask(size):
-    """Canvas row vector: ink allowed only between the pupil and (strictly inside) rho = 0.5."""
-    rho, _ = canvas_coords(size)
-    return band(rho, PUPIL_RHO + 0.008, COLLARETTE_LIMIT - 0.012, 0.008)
+# Ink allowed only between the pupil and (strictly inside) rho = 0.5.
+COLLARETTE_BAND = (PUPIL_RHO + 0.008, COLLARETTE_LIMIT - 0.012, 0.008)
 
 
 def collarette_spokes(rng, size, *, spokes=120, threshold=0.5, width=0.15, ring_radius=0.45,
@@ -366,8 +368,8 @@ def collarette_spokes(rng, size, *, spokes=120, threshold=0.5, width=0.15, ring_
     # Spokes fade in just outside the pupil and stop at the ring, which they feed into.
     spoke_paint *= smoothstep(PUPIL_RHO, PUPIL_RHO + 0.025, rho)
     spoke_paint *= 1.0 - smoothstep(ring_r - 0.01, ring_r + 0.005, rho)
-    paint = np.maximum(spoke_paint, ring_strength * ring) * _inner_half_mask(size)
-    return finish(polar_to_square(paint, size), blur)
+    paint = np.maximum(spoke_paint, ring_strength * ring)
+    return finish(polar_to_square(paint, size), blur, limits=COLLARETTE_BAND)
 
 
 def collarette_dots(rng, size, *, count=260, radius=0.009, radius_jitter=0.4, sharpness=8.0,
@@ -386,11 +388,8 @@ def collarette_dots(rng, size, *, count=260, radius=0.009, radius_jitter=0.4, sh
         rows = (bead_theta / (2 * np.pi) * ring_r.shape[0]).astype(np.int64) % ring_r.shape[0]
         splat_dots(image, ring_r[rows, 0], bead_theta, radius * 0.9, elongation=elongation,
                    sharpness=sharpness, amplitude=0.9)
-    ring_image = polar_to_square(ring_strength * ring * _inner_half_mask(size), size)
-    rho, _ = polar_grid(size)
-    # Dots are masked in the image plane with the same radial limits as the ring.
-    dots = image * band(rho, PUPIL_RHO + 0.008, COLLARETTE_LIMIT - 0.012, 0.008)
-    return finish(np.maximum(dots, ring_image), blur)
+    ring_image = polar_to_square(ring_strength * ring, size)
+    return finish(np.maximum(image, ring_image), blur, limits=COLLARETTE_BAND)
 
 
 # ----------------------------------------------------------------------------------------------

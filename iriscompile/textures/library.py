@@ -104,6 +104,8 @@ def load_manifest(path: str | os.PathLike | None = None) -> list[TextureSpec]:
         raise TextureError(f"cannot read texture manifest {path}: {exc.strerror}") from None
     except yaml.YAMLError as exc:
         raise TextureError(f"{path}: not valid YAML: {exc}".splitlines()[0]) from None
+    if isinstance(document, dict) and document.get("textures", []) is None:
+        document["textures"] = []  # "textures:" with nothing under it yet
     if not isinstance(document, dict) or not isinstance(document.get("textures"), list):
         raise TextureError(f"{path}: expected a mapping with a 'textures' list")
     size = document.get("size", DEFAULT_SIZE)

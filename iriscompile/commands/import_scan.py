@@ -1,0 +1,84 @@
+"""`iriscompile import-scan SCAN -o textures/scans/NAME.png [--crop x,y,w,h | --centre cx,cy,r]
+[--black B] [--white W] [--size N] [--register --component C --style S]`
+
+Turn a flat-bed scan of a painted layer into an opacity map: gray-scale, invert (white paper ->
+no paint), black/white points. With --register, also append its manifest entry so recipes can
+use it by name.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from ..textures.library import (COMPONENTS, DEFAULT_MANIFEST, NAME_PATTERN, STYLES,
+                                TextureError, find_texture, load_manifest)
+from ..textures.scan import import_scan, manifest_entry_text, register_scan
+
+
+def _numbers(count: int):
+    def parse(text: str):
+        try:
+            values = tuple(float(part) for part in text.split(","))
+        except ValueError:
+            values = ()
+        if len(values) != count:
+            raise argparse.ArgumentTypeError(f"expected {count} comma-separated numbers, "
+                                             f"got {text!r}")
+        return values
+    return parse
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("scan", type=Path, help="scanned image (any format OpenImageIO reads)")
+    parser.add_argument("-o", "--output", type=Path, required=True,
+                        help="opacity map to write, e.g. textures/scans/NAME.png")
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--crop", type=_numbers(4), metavar="X,Y,W,H",
+                       help="pixel rectangle holding the iris disc")
+    where.add_argument("--centre", "--center", type=_numbers(3), metavar="CX,CY,R",
+                       help="iris disc centre and root radius, pixels")
+    parser.add_argument("--black", type=float, default=0.0,
+                        help="luma at or below this is full paint (default 0)")
+    parser.add_argument("--white", type=float, default=1.0,
+                        help="luma at or above this is bare paper (default 1)")
+    parser.add_argument("--size", type=int, default=1024, help="output edge length, px")
+    parser.add_argument("--register", action="store_true",
+                        help="append a manifest entry (generator: scan) for the output")
+    parser.add_argument("--component", choices=COMPONENTS, help="with --register")
+    parser.add_argument("--style", choices=STYLES + ("any",), help="with --register")
+    parser.add_argument("--family", help="with --register, base layers only")
+    parser.add_argument("--description", default="", help="with --register")
+    parser.add_argument("--manifest", type=Path, default=DEFAULT_MANIFEST)
+
+
+def run(args: argparse.Namespace) -> int:
+    try:
+        name = args.output.stem
+        if args.output.suffix.lower() != ".png":
+            raise TextureError(f"output must be a .png file, got {args.output}")
+        if args.register:
+            if not NAME_PATTERN.match(name):
+                raise TextureError(f"texture name {name!r} (from the output file) must be [a-z0-9-]")
+            if not args.component or not args.style:
+                raise TextureError("--register needs --component and --style")
+            if find_texture(name, load_manifest(args.manifest)) is not None:
+                raise TextureError(f"the manifest already has a texture named {name!r}")
+        written = import_scan(args.scan, args.output, crop=args.crop, centre=args.centre,
+                              black=args.black, white=args.white, size=args.size)
+        if args.register:
+            try:
+                relative = written.resolve().relative_to(args.manifest.resolve().parent)
+            except ValueError:
+                raise TextureError(f"{written} is not under {args.manifest.parent}; "
+                                   "put scans in textures/scans/") from None
+            register_scan(args.manifest, manifest_entry_text(
+                name, relative.as_posix(), args.component, args.style, args.description,
+                args.family))
+            load_manifest(args.manifest)  # the appended entry must be valid
+    except (TextureError, OSError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    print(f"import-scan: wrote {written}" + (" and registered it" if args.register else ""))
+    return 0

@@ -1,0 +1,37 @@
+"""`iriscompile texture-sheet [--out build/texture-sheet.png] [--thumb 192] [--columns 8]`
+
+Contact sheet of the whole library (generated textures and registered scans), generating
+whatever is missing or out of date first.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from ..textures.library import (DEFAULT_MANIFEST, DEFAULT_OUT_DIR, REPO_ROOT, TextureError,
+                                generate_library, load_manifest)
+from ..textures.sheet import contact_sheet
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--out", type=Path, default=REPO_ROOT / "build" / "texture-sheet.png")
+    parser.add_argument("--textures", type=Path, default=DEFAULT_OUT_DIR,
+                        help="generated textures folder (default: build/textures)")
+    parser.add_argument("--manifest", type=Path, default=DEFAULT_MANIFEST)
+    parser.add_argument("--thumb", type=int, default=192, help="thumbnail size, px")
+    parser.add_argument("--columns", type=int, default=8)
+
+
+def run(args: argparse.Namespace) -> int:
+    try:
+        specs = load_manifest(args.manifest)
+        paths = generate_library(args.textures, specs)
+        sheet = contact_sheet(zip(paths, (spec.name for spec in specs)), args.out,
+                              thumb=args.thumb, columns=args.columns)
+    except (TextureError, OSError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    print(f"texture-sheet: wrote {sheet} ({len(specs)} textures)")
+    return 0

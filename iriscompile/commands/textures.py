@@ -1,0 +1,52 @@
+"""`iriscompile textures [--out build/textures] [--size N] [--force] [--jobs N] [NAME...]`
+
+Generate the standard texture library from textures/manifest.yaml; only textures whose recipe
+(generator, params, seed, size, generator code) changed are regenerated.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from ..textures.library import (DEFAULT_MANIFEST, DEFAULT_OUT_DIR, TextureError,
+                                generate_library, load_manifest)
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("names", nargs="*", metavar="NAME", help="only these textures")
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT_DIR,
+                        help="output folder (default: build/textures)")
+    parser.add_argument("--manifest", type=Path, default=DEFAULT_MANIFEST,
+                        help="texture manifest (default: textures/manifest.yaml)")
+    parser.add_argument("--size", type=int, default=None,
+                        help="edge length in px (default: the manifest's size)")
+    parser.add_argument("--force", action="store_true", help="regenerate even if up to date")
+    parser.add_argument("--jobs", type=int, default=None, help="worker processes (default: CPUs)")
+    parser.add_argument("--list", action="store_true", help="list the textures and exit")
+
+
+def run(args: argparse.Namespace) -> int:
+    try:
+        if args.size is not None and args.size < 16:
+            raise TextureError(f"--size must be at least 16, got {args.size}")
+        specs = load_manifest(args.manifest)
+        if args.list:
+            for spec in specs:
+                kind = spec.family or spec.style
+                print(f"{spec.name:32s} {spec.component:10s} {kind:8s} {spec.description}")
+            return 0
+        generated = []
+        start = time.perf_counter()
+        paths = generate_library(args.out, specs, names=args.names or None, size=args.size,
+                                 force=args.force, jobs=args.jobs,
+                                 on_generated=lambda spec, path: generated.append(path))
+        elapsed = time.perf_counter() - start
+    except (TextureError, OSError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    print(f"textures: {len(generated)} generated, {len(paths) - len(generated)} up to date "
+          f"in {args.out} ({elapsed:.1f} s)")
+    return 0

@@ -1,0 +1,117 @@
+"""Import a flat-bed scan of a painted layer as an opacity map (paper section 3.2).
+
+The paper scanned each semi-transparent painted layer, converted it to gray-scale and inverted it:
+white paper -> opacity 0, black paint -> opacity 1, "interpreted as paint density". This module
+does the same with any image OpenImageIO can read:
+
+  1. read, convert to Rec.709 luma (alpha ignored; a one-channel image is used as is);
+  2. cut out the iris disc: ``crop=(x, y, w, h)`` a pixel rectangle, or ``centre=(cx, cy, r)``
+     the disc's centre and radius in pixels (the square [cx-r, cx+r] x [cy-r, cy+r]), so that the
+     result follows the library convention (square spans the iris disc, half-width = root radius);
+  3. resample to ``size`` x ``size`` (OIIO resize, filtered);
+  4. black/white points: luma <= black -> full paint, luma >= white -> no paint, linear between;
+  5. invert and write a 16-bit one-channel PNG atomically.
+
+To use the result by name, give it a manifest entry (generator: scan, file: scans/NAME.png);
+``iriscompile import-scan --register`` appends one.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import OpenImageIO as oiio
+
+from .library import TextureError, write_opacity_png
+
+REC709_LUMA = (0.2126, 0.7152, 0.0722)
+
+
+def scan_to_opacity(luma: np.ndarray, black: float = 0.0, white: float = 1.0) -> np.ndarray:
+    """Luma of paper (bright) and paint (dark) -> paint density in [0, 1]."""
+    if not white > black:
+        raise TextureError(f"white point ({white}) must be above black point ({black})")
+    level = np.clip((luma - black) / (white - black), 0.0, 1.0)
+    return (1.0 - level).astype(np.float32)
+
+
+def _read_luma(src: Path) -> oiio.ImageBuf:
+    buf = oiio.ImageBuf(str(src))
+    if buf.has_error or not buf.read(force=True):
+        message = (buf.geterror() or oiio.geterror()).strip().splitlines()
+        raise TextureError(f"cannot read scan {src}: {message[0] if message else 'unknown format'}")
+    channels = buf.nchannels
+    if channels >= 3:
+        luma = oiio.ImageBufAlgo.channel_sum(buf, REC709_LUMA + (0.0,) * (channels - 3))
+    else:
+        luma = oiio.ImageBufAlgo.channels(buf, (0,))  # gray (+ alpha): keep the gray
+    return luma
+
+
+def import_scan(src, dst, *, crop=None, centre=None, black: float = 0.0, white: float = 1.0,
+                size: int = 1024) -> Path:
+    """Read scan ``src``, write opacity map ``dst`` (see module docstring). Returns dst."""
+    src, dst = Path(src), Path(dst)
+    if crop is not None and centre is not None:
+        raise TextureError("give either crop or centre, not both")
+    luma = _read_luma(src)
+    spec = luma.spec()
+    if centre is not None:
+        cx, cy, radius = centre
+        if radius <= 0:
+            raise TextureError(f"centre radius must be positive, got {radius}")
+        crop = (cx - radius, cy - radius, 2 * radius, 2 * radius)
+    if crop is not None:
+        x, y, w, h = (int(round(v)) for v in crop)
+        if w <= 0 or h <= 0:
+            raise TextureError(f"crop width and height must be positive, got {w}x{h}")
+        luma = _cut_on_paper(luma, x, y, w, h)
+    elif spec.width != spec.height:
+        raise TextureError(f"scan {src} is {spec.width}x{spec.height}, not square: "
+                           "give --crop or --centre to select the iris disc")
+    resized = oiio.ImageBufAlgo.resize(luma, roi=oiio.ROI(0, size, 0, size, 0, 1, 0, 1))
+    if resized.has_error:
+        raise TextureError(f"cannot resample scan {src}: {resized.geterror().strip()}")
+    pixels = resized.get_pixels(oiio.FLOAT).reshape(size, size)
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        return write_opacity_png(dst, scan_to_opacity(pixels, black, white))
+    except OSError as exc:
+        raise TextureError(f"cannot write {dst}: {exc}") from None
+
+
+def _cut_on_paper(luma: oiio.ImageBuf, x: int, y: int, w: int, h: int) -> oiio.ImageBuf:
+    """The (x, y, w, h) rectangle of the scan; parts off the scan are white paper (no paint)."""
+    spec = luma.spec()
+    pixels = luma.get_pixels(oiio.FLOAT).reshape(spec.height, spec.width)
+    out = np.ones((h, w, 1), dtype=np.float32)
+    x0, y0 = max(x, 0), max(y, 0)
+    x1, y1 = min(x + w, spec.width), min(y + h, spec.height)
+    if x1 > x0 and y1 > y0:
+        out[y0 - y:y1 - y, x0 - x:x1 - x, 0] = pixels[y0:y1, x0:x1]
+    cut = oiio.ImageBuf(oiio.ImageSpec(w, h, 1, oiio.FLOAT))
+    cut.set_pixels(oiio.ROI(0, w, 0, h, 0, 1, 0, 1), out)
+    return cut
+
+
+def manifest_entry_text(name: str, file: str, component: str, style: str,
+                        description: str, family: str | None = None) -> str:
+    """YAML text of a manifest entry for an imported scan (appended by --register)."""
+    lines = [f"  - name: {name}", f"    component: {component}", f"    style: {style}"]
+    if family:
+        lines.append(f"    family: {family}")
+    lines += ["    generator: scan", f"    file: {file}",
+              f"    description: {description or 'imported scan'}"]
+    return "\n".join(lines) + "\n"
+
+
+def register_scan(manifest: Path, entry_text: str) -> None:
+    """Append an entry to the manifest's textures list (text append keeps its comments)."""
+    text = manifest.read_text(encoding="utf-8")
+    if not text.endswith("\n"):
+        text += "\n"
+    tmp = manifest.with_name(f".{manifest.name}.tmp{os.getpid()}")
+    tmp.write_text(text + entry_text, encoding="utf-8")
+    os.replace(tmp, manifest)

@@ -1,0 +1,363 @@
+"""Tests for the standard texture library: measurable properties of every texture kind."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import OpenImageIO as oiio
+import pytest
+
+from iriscompile.commands import import_scan as import_scan_command
+from iriscompile.commands import textures as textures_command
+from iriscompile.textures import (TextureError, find_texture, generate_library,
+                                  generate_texture, load_manifest, read_opacity_png,
+                                  texture_path, write_opacity_png)
+from iriscompile.textures.generators import PUPIL_RHO, SCLERA_LIMBUS_RHO, polar_grid, smoothstep
+from iriscompile.textures.library import IRIS_COMPONENTS, STYLES
+from iriscompile.textures.scan import import_scan
+from iriscompile.textures.sheet import contact_sheet
+
+SIZE = 256
+SPECS = load_manifest()
+
+
+def specs_of(component, style=None):
+    return [s for s in SPECS if s.component == component and (style is None or s.style == style)]
+
+
+@pytest.fixture(scope="module")
+def images():
+    """Every generated texture at 256 px, computed once."""
+    return {s.name: generate_texture(s, SIZE) for s in SPECS if not s.is_scan}
+
+
+def ink_fraction(image, inside):
+    """Share of the total paint that lies where ``inside`` is true."""
+    return float(image[inside].sum() / image.sum())
+
+
+def rho():
+    return polar_grid(SIZE)[0]
+
+
+def polar_resample(image, rho_min, rho_max):
+    """Bilinear resampling onto a (theta, rho) grid with about 1 px spacing both ways."""
+    half = SIZE / 2
+    n_rho = max(int((rho_max - rho_min) * half), 2)
+    n_theta = int(2 * np.pi * rho_max * half)
+    radii = np.linspace(rho_min, rho_max, n_rho)
+    angles = np.linspace(0, 2 * np.pi, n_theta, endpoint=False)
+    x = half + radii[None, :] * np.cos(angles[:, None]) * half - 0.5
+    y = half - radii[None, :] * np.sin(angles[:, None]) * half - 0.5
+    x0, y0 = np.floor(x).astype(int), np.floor(y).astype(int)
+    fx, fy = x - x0, y - y0
+    def at(r, c):
+        return image[np.clip(r, 0, SIZE - 1), np.clip(c, 0, SIZE - 1)]
+    top = at(y0, x0) * (1 - fx) + at(y0, x0 + 1) * fx
+    bottom = at(y0 + 1, x0) * (1 - fx) + at(y0 + 1, x0 + 1) * fx
+    return top * (1 - fy) + bottom * fy, radii, angles
+
+
+def gradient_energy_ratio(image, rho_min, rho_max):
+    """Energy of d/d(arc length) across the radius over energy of d/d(rho) along it."""
+    polar, radii, angles = polar_resample(image, rho_min, rho_max)
+    d_theta = np.diff(polar, axis=0, append=polar[:1]) / (radii[None, :] * (angles[1] - angles[0]))
+    d_rho = np.diff(polar, axis=1) / (radii[1] - radii[0])
+    return float(np.mean(d_theta ** 2) / np.mean(d_rho ** 2))
+
+
+def high_frequency_share(image):
+    """Share of the (non-DC) spectral power above a quarter of the Nyquist frequency.
+
+    Measured inside rho < ~0.95 (smooth window) so the iris' own hard edge at rho = 1, which
+    every limbus texture has, does not swamp the texture's own detail.
+    """
+    image = image * (1.0 - smoothstep(0.85, 0.97, rho()))
+    power = np.abs(np.fft.fft2(image - image.mean())) ** 2
+    freq = np.fft.fftfreq(image.shape[0])
+    radius = np.hypot(freq[:, None], freq[None, :])
+    return float(power[radius > 0.125].sum() / power.sum())
+
+
+# --- manifest ---------------------------------------------------------------------------------
+
+
+def test_manifest_names_unique_and_well_formed():
+    names = [s.name for s in SPECS]
+    assert len(names) == len(set(names))
+    assert all(set(n) <= set("abcdefghijklmnopqrstuvwxyz0123456789-") for n in names)
+    assert all(s.size == 1024 for s in SPECS)
+
+
+def test_every_component_and_style_has_entries():
+    for component in IRIS_COMPONENTS:
+        for style in STYLES:
+            assert specs_of(component, style), f"no {component} texture in style {style}"
+    for style in STYLES:
+        assert len(specs_of("stroma", style)) >= 3
+        assert len(specs_of("collarette", style)) >= 2
+    for family in ("blue", "green", "brown"):
+        assert len([s for s in specs_of("base") if s.family == family]) >= 2
+    assert find_texture("sclera-vessels", SPECS).component == "sclera"
+
+
+def test_bad_manifests_are_rejected_with_a_message(tmp_path):
+    entry = ("  - {name: NAME, component: stroma, style: detail, generator: stroma_dots,"
+             " params: PARAMS, seed: 1}\n")
+    cases = {
+        "Bad_Name": ("Bad_Name", "{}"),
+        "appears twice": ("a-1", "{}") ,
+        "no parameter": ("a-2", "{radiuss: 0.1}"),
+    }
+    for expected, (name, params) in cases.items():
+        body = entry.replace("NAME", name).replace("PARAMS", params)
+        if expected == "appears twice":
+            body = body * 2
+        manifest = tmp_path / "manifest.yaml"
+        manifest.write_text("textures:\n" + body)
+        with pytest.raises(TextureError, match=expected):
+            load_manifest(manifest)
+    with pytest.raises(TextureError, match="cannot read"):
+        load_manifest(tmp_path / "missing.yaml")
+
+
+# --- where each component puts its paint -------------------------------------------------------
+
+
+def test_collarette_ink_lies_inside_half_the_iris_radius(images):
+    r = rho()
+    for spec in specs_of("collarette"):
+        image = images[spec.name]
+        assert image.sum() > 0, spec.name
+        assert image[r >= 0.5].max() == 0.0, spec.name
+        assert ink_fraction(image, (r > PUPIL_RHO - 0.01) & (r < 0.5)) == pytest.approx(1.0)
+        # ...and the wavy ring is there: the band 0.42-0.5 holds a good share of the paint.
+        assert ink_fraction(image, r > 0.42) > 0.2, spec.name
+
+
+def test_sphincter_ink_lies_near_the_pupil(images):
+    r = rho()
+    for spec in specs_of("sphincter"):
+        assert ink_fraction(images[spec.name], (r > 0.31) & (r < 0.45)) > 0.97, spec.name
+
+
+def test_limbus_ink_lies_at_the_outer_edge(images):
+    r = rho()
+    for spec in specs_of("limbus"):
+        image = images[spec.name]
+        assert ink_fraction(image, r > 0.72) > 0.95, spec.name
+        assert image[(r > 0.96) & (r < 0.99)].mean() > 0.8, spec.name
+        assert image[r > 1.0 + 2.0 / SIZE].max() == 0.0, spec.name
+
+
+def test_pupil_is_a_soft_black_dot(images):
+    r = rho()
+    for spec in specs_of("pupil"):
+        image = images[spec.name]
+        assert image[r < 0.28].min() > 0.99, spec.name
+        assert ink_fraction(image, r < 0.4) > 0.97, spec.name
+        # soft edge: some values strictly between no paint and full paint at the margin
+        margin = image[(r > 0.31) & (r < 0.37)]
+        assert ((margin > 0.05) & (margin < 0.95)).mean() > 0.05, spec.name
+
+
+def test_stroma_covers_the_iris_but_not_the_pupil(images):
+    r = rho()
+    for spec in specs_of("stroma"):
+        image = images[spec.name]
+        assert image[r < 0.3].max() == 0.0, spec.name
+        assert ink_fraction(image, (r > 0.36) & (r < 0.66)) > 0.15, spec.name
+        assert ink_fraction(image, (r > 0.66) & (r <= 1.0)) > 0.3, spec.name
+        # paint in each quadrant of the circle, not in one patch
+        quadrants = [image[: SIZE // 2, : SIZE // 2], image[: SIZE // 2, SIZE // 2:],
+                     image[SIZE // 2:, : SIZE // 2], image[SIZE // 2:, SIZE // 2:]]
+        assert min(q.sum() for q in quadrants) > 0.1 * image.sum() / 4, spec.name
+
+
+def test_base_layers_are_dense_and_fill_the_square(images):
+    for spec in specs_of("base"):
+        image = images[spec.name]
+        assert image.mean() > 0.6, spec.name
+        assert image[0, 0] > 0.3 and image[-1, -1] > 0.3, spec.name  # corners filled
+    brown = np.mean([images[s.name].mean() for s in specs_of("base") if s.family == "brown"])
+    blue = np.mean([images[s.name].mean() for s in specs_of("base") if s.family == "blue"])
+    assert brown > blue  # brown bases are denser
+
+
+def test_sclera_vessels_run_outside_the_limbus(images):
+    image = images["sclera-vessels"]
+    r = rho()
+    assert image[r < SCLERA_LIMBUS_RHO].max() == 0.0
+    assert image.max() > 0.5
+    assert 0.002 < image.mean() < 0.1  # thin vessels, not a wash
+
+
+# --- structure ---------------------------------------------------------------------------------
+
+
+def test_radial_smears_have_more_energy_across_the_radius_than_along_it(images):
+    for spec in SPECS:
+        # brown bases are smooth clouds by design (Figure 5), so only blue and green here
+        if spec.generator == "stroma_fibres" or spec.family in ("blue", "green"):
+            ratio = gradient_energy_ratio(images[spec.name], 0.45, 0.9)
+            assert ratio > 4.0, f"{spec.name}: across/along gradient energy {ratio:.2f}"
+    for spec in SPECS:
+        if spec.generator == "collarette_spokes":
+            ratio = gradient_energy_ratio(images[spec.name], 0.37, 0.41)
+            assert ratio > 4.0, f"{spec.name}: across/along gradient energy {ratio:.2f}"
+
+
+def test_isotropic_dots_are_not_radially_streaked(images):
+    # the measure above must be able to fail: round dots give a ratio near 1
+    ratio = gradient_energy_ratio(images["stroma-dots-dit-dot-1"], 0.45, 0.9)
+    assert ratio < 1.5
+
+
+def test_smeared_variants_have_less_high_frequency_energy_than_detail_ones(images):
+    for component in ("stroma", "collarette", "sphincter", "limbus", "pupil"):
+        smeared = [high_frequency_share(images[s.name]) for s in specs_of(component, "smeared")]
+        detail = [high_frequency_share(images[s.name]) for s in specs_of(component, "detail")]
+        assert max(smeared) < min(detail), (component, smeared, detail)
+
+
+# --- determinism and files ---------------------------------------------------------------------
+
+
+def test_same_seed_same_bytes_other_seed_different(tmp_path):
+    spec = find_texture("stroma-radial-detail-1", SPECS)
+    first = write_opacity_png(tmp_path / "a.png", generate_texture(spec, SIZE))
+    second = write_opacity_png(tmp_path / "b.png", generate_texture(spec, SIZE))
+    assert first.read_bytes() == second.read_bytes()
+    other = dataclasses.replace(spec, seed=spec.seed + 1)
+    difference = np.abs(generate_texture(other, SIZE) - generate_texture(spec, SIZE))
+    assert difference.mean() > 0.02
+
+
+def test_png_is_16_bit_single_channel_square(tmp_path):
+    path = write_opacity_png(tmp_path / "t.png", np.linspace(0, 1, 64 * 64).reshape(64, 64))
+    image = oiio.ImageInput.open(str(path))
+    spec = image.spec()
+    image.close()
+    assert (spec.width, spec.height, spec.nchannels) == (64, 64, 1)
+    assert spec.format == oiio.TypeDesc("uint16")
+    values = read_opacity_png(path)
+    assert values[0, 0] == 0.0 and values[-1, -1] == 1.0
+    assert values[0, 1] > values[0, 0]  # row 0 stays row 0, columns in order
+    assert not list(tmp_path.glob(".*tmp*"))  # no temp file left behind
+
+
+def test_generate_library_regenerates_only_what_changed(tmp_path):
+    chosen = [find_texture(n, SPECS) for n in ("pupil-disc-smeared-1", "limbus-ring-smeared-1")]
+    made = []
+    paths = generate_library(tmp_path, chosen, size=64, jobs=1,
+                             on_generated=lambda spec, path: made.append(spec.name))
+    assert made == [s.name for s in chosen]
+    assert paths == [texture_path(s, tmp_path) for s in chosen]
+    assert all(p.is_file() for p in paths)
+    made.clear()
+    generate_library(tmp_path, chosen, size=64, jobs=1, on_generated=lambda s, p: made.append(s.name))
+    assert made == []
+    changed = [dataclasses.replace(chosen[0], params={"soft": 0.05}), chosen[1]]
+    generate_library(tmp_path, changed, size=64, jobs=1, on_generated=lambda s, p: made.append(s.name))
+    assert made == ["pupil-disc-smeared-1"]
+    with pytest.raises(TextureError, match="no texture named"):
+        generate_library(tmp_path, chosen, names=["nope"], size=64)
+
+
+def test_textures_command(tmp_path, capsys):
+    parser = argparse.ArgumentParser()
+    textures_command.configure(parser)
+    args = parser.parse_args(["--out", str(tmp_path), "--size", "32", "pupil-disc-detail-1"])
+    assert textures_command.run(args) == 0
+    assert (tmp_path / "pupil-disc-detail-1.png").is_file()
+    args = parser.parse_args(["--out", str(tmp_path), "--size", "32", "no-such-texture"])
+    assert textures_command.run(args) == 1
+    assert capsys.readouterr().err.startswith("error: no texture named")
+
+
+# --- import-scan ----------------------------------------------------------------------------
+
+
+def write_scan(path, rgb):
+    buf = oiio.ImageBuf(oiio.ImageSpec(rgb.shape[1], rgb.shape[0], 3, oiio.FLOAT))
+    buf.set_pixels(oiio.ROI(0, rgb.shape[1], 0, rgb.shape[0], 0, 1, 0, 3), rgb.astype(np.float32))
+    assert buf.write(str(path))
+
+
+def test_import_scan_inverts_and_applies_black_and_white_points(tmp_path):
+    scan = np.ones((120, 160, 3))           # white paper
+    scan[20:60, 40:80] = 0.0                # black ink
+    scan[20:60, 100:140] = [0.5, 0.5, 0.5]  # grey wash
+    write_scan(tmp_path / "scan.tif", scan)
+    out = import_scan(tmp_path / "scan.tif", tmp_path / "plain.png", crop=(20, 0, 120, 120),
+                      size=120)
+    opacity = read_opacity_png(out)
+    assert opacity.shape == (120, 120)
+    assert opacity[5, 5] == 0.0        # paper -> no paint
+    assert opacity[40, 40] == 1.0      # ink -> full paint (scan x=60)
+    assert opacity[40, 100] == pytest.approx(0.5, abs=1e-3)  # grey (scan x=120)
+    leveled = read_opacity_png(import_scan(tmp_path / "scan.tif", tmp_path / "lv.png",
+                                           crop=(20, 0, 120, 120), size=120, black=0.25,
+                                           white=0.5))
+    assert leveled[40, 100] == 0.0     # grey at the white point -> paper
+    leveled = read_opacity_png(import_scan(tmp_path / "scan.tif", tmp_path / "lv2.png",
+                                           centre=(100, 40, 60), size=60, black=0.5, white=1.0))
+    assert leveled[30, 40] == 1.0      # grey at the black point -> full paint (scan 121, 41)
+    assert leveled[0, 0] == 0.0        # off the scan: paper
+
+
+def test_import_scan_command_errors_are_one_line(tmp_path, capsys):
+    parser = argparse.ArgumentParser()
+    import_scan_command.configure(parser)
+    (tmp_path / "garbage.png").write_text("not an image")
+    for source in ("missing.tif", "garbage.png"):
+        args = parser.parse_args([str(tmp_path / source), "-o", str(tmp_path / "out.png")])
+        assert import_scan_command.run(args) == 1
+        err = capsys.readouterr().err
+        assert err.startswith("error: cannot read scan") and err.count("\n") == 1
+    write_scan(tmp_path / "wide.tif", np.ones((10, 20, 3)))
+    args = parser.parse_args([str(tmp_path / "wide.tif"), "-o", str(tmp_path / "out.png")])
+    assert import_scan_command.run(args) == 1
+    assert "not square" in capsys.readouterr().err
+
+
+def test_import_scan_register_appends_a_usable_entry(tmp_path):
+    manifest = tmp_path / "manifest.yaml"
+    manifest.write_text("# comment kept\nsize: 64\ntextures:\n")
+    write_scan(tmp_path / "scan.tif", np.ones((32, 32, 3)) * 0.25)
+    parser = argparse.ArgumentParser()
+    import_scan_command.configure(parser)
+    args = parser.parse_args([str(tmp_path / "scan.tif"), "-o",
+                              str(tmp_path / "scans" / "my-stroma.png"), "--size", "32",
+                              "--register", "--component", "stroma", "--style", "detail",
+                              "--manifest", str(manifest)])
+    assert import_scan_command.run(args) == 0
+    specs = load_manifest(manifest)
+    assert [s.name for s in specs] == ["my-stroma"] and specs[0].is_scan
+    assert manifest.read_text().startswith("# comment kept")
+    assert texture_path(specs[0], tmp_path / "build") == tmp_path / "scans" / "my-stroma.png"
+    assert generate_library(tmp_path / "build", specs) == [tmp_path / "scans" / "my-stroma.png"]
+    assert read_opacity_png(specs[0].file).mean() == pytest.approx(0.75, abs=1e-3)
+
+
+# --- contact sheet ---------------------------------------------------------------------------
+
+
+def test_contact_sheet_has_the_expected_size_and_shows_ink_on_paper(tmp_path):
+    paths = []
+    for i, value in enumerate((0.0, 1.0, 0.5)):
+        paths.append((write_opacity_png(tmp_path / f"t{i}.png", np.full((40, 40), value)),
+                      f"tex-{i}"))
+    out = contact_sheet(paths, tmp_path / "sheet.png", thumb=32, columns=2)
+    sheet = oiio.ImageBuf(str(out))
+    spec = sheet.spec()
+    # 2 columns x 2 rows of (thumb + gap) plus a gap, label strip under each thumbnail
+    assert (spec.width, spec.height, spec.nchannels) == (2 * 38 + 6, 2 * (32 + 18 + 6) + 6, 3)
+    pixels = sheet.get_pixels(oiio.FLOAT)
+    assert pixels[6 + 16, 6 + 16].min() > 0.99          # no paint -> white paper
+    assert pixels[6 + 16, 6 + 38 + 16].max() < 0.25     # full paint -> dark ink
+    label_strip = pixels[6 + 32:6 + 32 + 18, 6:6 + 32]
+    assert label_strip.min() < 0.5                      # a label was drawn
