@@ -253,6 +253,7 @@ class Scene:
     nir: bool = False
     label_render: bool = False
     search_path: Tuple[str, ...] = field(default_factory=tuple)
+    base_in_composite: bool = False          # optimised: the base is part of the bottom composite
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,141 @@
-"""Placeholder until the depth-group optimiser lands."""
+"""The optimised scene: groups of layers pre-composited in 2D into one cone each.
 
-def optimise(scene):
-    return scene
+Each painted layer in the exact scene is two cones (a visible copy and a shadow copy), and every
+camera, transmitted and shadow ray crosses all of them: 50 layers cost ~30x one layer (paper 3.1:
+wide flat cones are awkward for spatial subdivision). Layers closer together than the parallax the
+current view can show are composited here with the same equations (1) and (2) (composite.py), so the
+ray tracer sees a few depth groups instead of 50 layers.
+
+Within a group, light is assumed to arrive along the axis and at one strength for all its layers;
+what reaches the group's top (through higher groups, the cornea, from each light) is still traced
+by POV-Ray. The error is the parallax between layers of one group, kept under about a pixel.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+from dataclasses import replace
+from pathlib import Path
+from typing import List, Sequence, Tuple
+
+import numpy as np
+
+from . import composite, geometry
+from .model import CompositeLayer, Cone, PaintedLayer, Scene
+
+CACHE_DIR = Path(__file__).resolve().parent.parent / "build" / "cache"
+
+# The steepest a camera ray meets the iris (after refraction by the cornea): about 10 degrees in
+# the front view, far more in the oblique one.
+MAX_INCIDENCE_DEG = {"front": 12.0, "oblique": 50.0}
+PARALLAX_BUDGET_PX = 1.0
+
+
+def cache_dir() -> Path:
+    return Path(os.environ.get("IRISCOMPILE_CACHE", CACHE_DIR))
+
+
+def texture_size(scene: Scene) -> int:
+    """Match the composite's resolution to what the render can show of the iris."""
+    from .scene import FRAME_MM
+
+    iris_px = 2 * scene.iris_radius / FRAME_MM * max(scene.camera.width, scene.camera.height)
+    size = int(math.ceil(iris_px * 1.5 / 64.0)) * 64
+    return max(128, min(1024, size))
+
+
+def group_layers(scene: Scene, spacing: float, view: str) -> List[Tuple[PaintedLayer, ...]]:
+    """Consecutive layers whose depth span stays within the parallax budget of this view."""
+    from .scene import FRAME_MM
+
+    pixel_mm = FRAME_MM / max(scene.camera.width, scene.camera.height)
+    max_depth = PARALLAX_BUDGET_PX * pixel_mm / math.tan(math.radians(MAX_INCIDENCE_DEG[view]))
+    per_group = max(1, int(max_depth / spacing))
+    layers = list(scene.layers)
+    # The base layer (number 0) joins the bottom group; group from the bottom up.
+    groups, current = [], []
+    first = 0
+    for layer in layers:
+        if layer.number - first >= per_group and current:
+            groups.append(tuple(current))
+            current, first = [], layer.number
+        current.append(layer)
+    if current:
+        groups.append(tuple(current))
+    return groups
+
+
+def _group_key(scene: Scene, layers: Sequence[PaintedLayer], with_base: bool, size: int) -> str:
+    """Name of the cached composite: a hash of everything that goes into it."""
+    def stamp(name: str) -> Tuple[str, int, float]:
+        p = composite.find_file(name, scene.search_path)
+        st = p.stat()
+        return name, st.st_size, st.st_mtime
+
+    data = {
+        "v": 1, "size": size, "radius": scene.iris_radius, "pupil": scene.pupil_radius,
+        "layers": [(l.number, [(m.file, m.rotate, stamp(m.file)) for m in l.masks], l.colour, l.opacity)
+                   for l in layers],
+    }
+    if with_base:
+        b = scene.base
+        data["base"] = (b.mask.file, b.mask.rotate, stamp(b.mask.file), b.colour, b.under)
+    return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:20]
+
+
+def _write_png(path: Path, pixels: np.ndarray) -> None:
+    import OpenImageIO as oiio
+
+    h, w, ch = pixels.shape
+    spec = oiio.ImageSpec(w, h, ch, oiio.UINT16)
+    if ch == 4:
+        spec.alpha_channel = 3
+        spec.attribute("oiio:UnassociatedAlpha", 1)   # write the values as given, un-premultiplied
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp.png")
+    out = oiio.ImageOutput.create(str(tmp))
+    if out is None or not out.open(str(tmp), spec):
+        raise OSError(f"cannot write {path}: {oiio.geterror()}")
+    out.write_image(np.ascontiguousarray(pixels, dtype=np.float32))
+    out.close()
+    os.replace(tmp, path)
+
+
+def optimise(scene: Scene) -> Scene:
+    if not scene.layers:
+        return scene
+    spacing = _spacing(scene)
+    view = "front" if abs(scene.camera.location[0]) < 1.0 else "oblique"
+    groups = group_layers(scene, spacing, view)
+    size = texture_size(scene)
+    folder = cache_dir()
+    folder.mkdir(parents=True, exist_ok=True)
+
+    composites = []
+    for index, group in enumerate(groups):
+        with_base = index == 0
+        key = _group_key(scene, group, with_base, size)
+        image = f"group-{key}.png"
+        shadow = f"group-{key}-shadow.png"
+        if not (folder / image).exists() or not (folder / shadow).exists():
+            stack = composite.composite(scene, list(reversed(group)), size, with_base=with_base)
+            alpha = 1.0 - stack.transmit
+            # Premultiplied colour (read with `premultiplied on`): bilinear interpolation of straight
+            # colour would bleed the undefined colour of clear texels into painted ones.
+            _write_png(folder / shadow, np.clip(stack.light, 0, 1))
+            _write_png(folder / image, np.concatenate([np.clip(stack.colour, 0, 1), alpha[..., None]], axis=2))
+        # The group sits at the mean depth of its layers (the base counts as layer 0).
+        numbers = [l.number for l in group] + ([0] if with_base else [])
+        depth = sum(numbers) / len(numbers) * spacing
+        cones = tuple(Cone(round(c.z0 - depth, 6), c.r0, round(c.z1 - depth, 6), c.r1) for c in scene.base.cones)
+        composites.append(CompositeLayer(f"layers {group[0].number}-{group[-1].number}", cones, image, shadow,
+                                         group[0].number, group[-1].number))
+    search = tuple(scene.search_path) + (str(folder),)
+    return replace(scene, layers=(), composites=tuple(composites), search_path=search, base=scene.base,
+                   base_in_composite=True)
+
+
+def _spacing(scene: Scene) -> float:
+    layer = scene.layers[0]
+    return round((scene.base.cones[0].z0 - layer.cones[0].z0) / layer.number, 9)

@@ -82,11 +82,12 @@ def emit(scene: Scene) -> str:
       f"rgb <0.35, 0.03, 0.025>)\n")
     if scene.show_cornea:
         w(f"  IC_Cornea(IC_Cornea_Front, IC_Cornea_Back, IC_Cornea_Rim, {_num(scene.cornea_ior)})\n")
-    w("\n  // Base layer (opaque)\n")
     b = scene.base
-    w("  " + _cones("IC_Base_Cones", b.cones).replace("\n  ", "\n    "))
-    w(f"  IC_BaseLayer(IC_Base_Cones, {_string(b.mask.file)}, {_num(b.mask.rotate)}, {_rgb(b.colour)}, "
-      f"{_rgb(b.under)})\n")
+    if not scene.base_in_composite:
+        w("\n  // Base layer (opaque)\n")
+        w("  " + _cones("IC_Base_Cones", b.cones).replace("\n  ", "\n    "))
+        w(f"  IC_BaseLayer(IC_Base_Cones, {_string(b.mask.file)}, {_num(b.mask.rotate)}, {_rgb(b.colour)}, "
+          f"{_rgb(b.under)})\n")
     for layer in scene.layers:
         name = f"IC_Layer_{layer.number:03d}"
         w(f"\n  // Layer {layer.number}: {_comment(layer.label)}\n")
@@ -98,7 +99,8 @@ def emit(scene: Scene) -> str:
           f"{_rgb(layer.colour)}, {_num(layer.opacity)})\n")
     for comp in scene.composites:
         name = f"IC_Group_{comp.first:03d}_{comp.last:03d}"
-        w(f"\n  // Layers {comp.first}-{comp.last}, pre-composited: {_comment(comp.label)}\n")
+        base = "the base and " if comp is scene.composites[0] and scene.base_in_composite else ""
+        w(f"\n  // {base}layers {comp.first}-{comp.last}, pre-composited in 2D (equations 1 and 2)\n")
         w("  " + _cones(name, comp.cones).replace("\n  ", "\n    "))
         w(f"  IC_CompositeLayer({name}, {_string(comp.image)}, {_string(comp.shadow)})\n")
     lm = scene.limbus

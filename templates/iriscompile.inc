@@ -40,19 +40,22 @@
 
 // A surface of revolution: Cones is an array of {z0, r0, z1, r1} frustums (mm), one per profile segment.
 #macro IC_Revolution(Cones)
-  union {
-    #local I = 0;
-    #while (I < dimension_size(Cones, 1))
-      cone { <0, 0, Cones[I][0]>, Cones[I][1], <0, 0, Cones[I][2]>, Cones[I][3] open }
-      #local I = I + 1;
-    #end
-  }
+  #if (dimension_size(Cones, 1) = 1)
+    cone { <0, 0, Cones[0][0]>, Cones[0][1], <0, 0, Cones[0][2]>, Cones[0][3] open }
+  #else
+    union {
+      #local I = 0;
+      #while (I < dimension_size(Cones, 1))
+        cone { <0, 0, Cones[I][0]>, Cones[I][1], <0, 0, Cones[I][2]>, Cones[I][3] open }
+        #local I = I + 1;
+      #end
+    }
+  #end
 #end
 
 // -- opacity maps --------------------------------------------------------------------------------
 
-// An opacity map laid on the iris disc, projected along the eye axis, turned by Rotation degrees.
-// `once` keeps the map from tiling; image_pattern always reads a grey PNG linearly.
+// An opacity map laid on the iris disc as a function of (x, y, z), for combining two maps.
 #macro IC_MaskFunction(File, Rotation)
   function {
     pattern {
@@ -66,68 +69,86 @@
 
 // -- painted layers ------------------------------------------------------------------------------
 
-// The two copies of one painted surface. Density is a function of (x, y, z) in 0..1 (opacity a),
-// Colour the layer's paint (linear rgb).
-#macro IC_PaintedSurface(Shape, Density, Colour)
+// The colour maps of the two copies of a painted surface, for a pattern whose value m (0..1) is the
+// paint density; Opacity scales it (a = Opacity * m); C is the paint (linear rgb).
+// Visible copy: rgbt <C, 1 - a>, equation (1).
+#macro IC_VisibleMap(C, Opacity)
+  color_map { [0 rgbt <C.red, C.green, C.blue, 1>] [1 rgbt <C.red, C.green, C.blue, 1 - Opacity>] }
+#end
+// Shadow copy: clear varnish (a = 0) passes light untouched; from the faintest paint on
+// (a >= IC_PaintThreshold) the shadow ray keeps (1 - a) C, equation (2); between them a short ramp.
+#macro IC_ShadowMap(C, Opacity)
+  #local Knee = min(1, IC_PaintThreshold / max(Opacity, IC_PaintThreshold));
+  color_map { [0 rgbf <1, 1, 1, 1>]
+              [Knee rgbf <C.red, C.green, C.blue, 1 - Knee * Opacity>]
+              [1 rgbf <C.red, C.green, C.blue, 1 - Opacity>] }
+#end
+
+// A painted surface whose density is a function of (x, y, z): the visible and the shadow copy.
+#macro IC_PaintedSurface(Shape, Density, Colour, Opacity)
   #local C = color Colour;
-  object {
-    Shape
-    texture {
-      pigment { function { Density(x, y, z) }
-        color_map { [0 rgbt <C.red, C.green, C.blue, 1>] [1 rgbt <C.red, C.green, C.blue, 0>] } }
-      finish { IC_PaintFinish }
-    }
-    no_shadow
-  }
-  object {
-    Shape
-    texture {
-      // Clear varnish (a = 0) passes light untouched; from the faintest paint on (a >= IC_PaintThreshold)
-      // the shadow ray keeps (1 - a) C, equation (2).
-      pigment { function { Density(x, y, z) }
-        color_map { [0 rgbf <1, 1, 1, 1>]
-                    [IC_PaintThreshold rgbf <C.red, C.green, C.blue, 1 - IC_PaintThreshold>]
-                    [1 rgbf <C.red, C.green, C.blue, 0>] } }
-      finish { IC_PaintFinish }
-    }
-    no_image
-    no_reflection
-  }
+  object { Shape
+    texture { pigment { function { Density(x, y, z) } IC_VisibleMap(C, Opacity) } finish { IC_PaintFinish } }
+    no_shadow }
+  object { Shape
+    texture { pigment { function { Density(x, y, z) } IC_ShadowMap(C, Opacity) } finish { IC_PaintFinish } }
+    no_image no_reflection }
+#end
+
+// The same for a surface painted through one opacity map (an image_pattern is cheaper than a function).
+#macro IC_PaintedMask(Shape, File, Rotation, Colour, Opacity)
+  #local C = color Colour;
+  object { Shape
+    texture { pigment { IC_MaskPattern(File, Rotation) IC_VisibleMap(C, Opacity) } finish { IC_PaintFinish } }
+    no_shadow }
+  object { Shape
+    texture { pigment { IC_MaskPattern(File, Rotation) IC_ShadowMap(C, Opacity) } finish { IC_PaintFinish } }
+    no_image no_reflection }
+#end
+
+// An opacity map as a pattern on the iris disc (image_pattern reads a grey PNG linearly; `once`
+// keeps it from tiling).
+#macro IC_MaskPattern(File, Rotation)
+  image_pattern { png File interpolate 2 once }
+  translate <-0.5, -0.5, 0>
+  scale 2 * IC_IrisRadius
+  rotate z * Rotation
 #end
 
 // One painted layer with one component (Mask2 = "") or two (combined as 1-(1-a)(1-b): the same paint
-// laid twice), its paint colour and its opacity scale.
+// laid twice), its paint colour and its opacity scale. One component is a plain image_pattern;
+// two need a function, which costs more to evaluate.
 #macro IC_PaintedLayer(Cones, Mask1, Rotation1, Mask2, Rotation2, Colour, Opacity)
-  #local M1 = IC_MaskFunction(Mask1, Rotation1)
   #if (strlen(Mask2) > 0)
+    #local M1 = IC_MaskFunction(Mask1, Rotation1)
     #local M2 = IC_MaskFunction(Mask2, Rotation2)
-    #local D = function { Opacity * (1 - (1 - M1(x, y, z)) * (1 - M2(x, y, z))) }
+    IC_PaintedSurface(IC_Revolution(Cones), function { 1 - (1 - M1(x, y, z)) * (1 - M2(x, y, z)) }, Colour, Opacity)
   #else
-    #local D = function { Opacity * M1(x, y, z) }
+    IC_PaintedMask(IC_Revolution(Cones), Mask1, Rotation1, Colour, Opacity)
   #end
-  IC_PaintedSurface(IC_Revolution(Cones), D, Colour)
 #end
 
 // The base layer: opaque, painted on the black iris button: mix(Under, Colour, map).
 #macro IC_BaseLayer(Cones, Mask, Rotation, Colour, Under)
-  #local M = IC_MaskFunction(Mask, Rotation)
   object {
     IC_Revolution(Cones)
     texture {
-      pigment { function { M(x, y, z) } color_map { [0 color Under] [1 color Colour] } }
+      pigment { IC_MaskPattern(Mask, Rotation) color_map { [0 color Under] [1 color Colour] } }
       finish { IC_PaintFinish }
     }
   }
 #end
 
-// A pre-composited group of layers (the optimised scene): Image is straight-alpha RGBA of the
-// group's equation (1) result, Shadow the RGB product of its equation (2) factors.
+// A pre-composited group of layers (the optimised scene, iriscompile/optimise.py): Image is the
+// group's equation (1) result as premultiplied RGBA (alpha = 1 - what the group lets through),
+// Shadow the RGB product of its equation (2) factors, used as a filter by shadow rays only.
 #macro IC_CompositeLayer(Cones, Image, Shadow)
   #local S = IC_Revolution(Cones)
   object {
     S
     texture {
-      pigment { image_map { png Image gamma 1.0 interpolate 2 once } translate <-0.5, -0.5, 0> scale 2 * IC_IrisRadius }
+      pigment { image_map { png Image gamma 1.0 premultiplied on interpolate 2 once }
+                translate <-0.5, -0.5, 0> scale 2 * IC_IrisRadius }
       finish { IC_PaintFinish }
     }
     no_shadow
@@ -145,21 +166,19 @@
 #end
 
 // A radial ramp of opacity: 0 at radius R0, 1 at radius R1 (or the reverse when R1 < R0).
-#macro IC_RadialRamp(R0, R1)
-  function { min(1, max(0, (sqrt(x * x + y * y) - R0) / (R1 - R0))) }
-#end
+#declare IC_Ramp = function(R0, R1, X, Y) { min(1, max(0, (sqrt(X * X + Y * Y) - R0) / (R1 - R0))) }
 
 // The limbus (paper 3.3): a small cone just above the top-most layer that blends the iris into the
 // sclera, transparent at its inner edge and opaque where it meets the sclera. Softness 1 spreads the
 // ramp over the whole cone, 0 makes it a hard edge at the sclera.
 #macro IC_Limbus(Cone1, RInner, ROuter, Softness, Colour)
   #local RampStart = ROuter - max(0.05, Softness * (ROuter - RInner));
-  IC_PaintedSurface(IC_Revolution(Cone1), IC_RadialRamp(RampStart, ROuter), Colour)
+  IC_PaintedSurface(IC_Revolution(Cone1), function { IC_Ramp(RampStart, ROuter, x, y) }, Colour, 1)
 #end
 
 // The pupillary margin, softened the same way: opaque black at the pupil edge, clear outwards.
 #macro IC_PupilMargin(Cone1, RPupil, Width)
-  IC_PaintedSurface(IC_Revolution(Cone1), IC_RadialRamp(RPupil + Width, RPupil), rgb 0)
+  IC_PaintedSurface(IC_Revolution(Cone1), function { IC_Ramp(RPupil + Width, RPupil, x, y) }, rgb 0, 1)
 #end
 
 // -- the rest of the eye ---------------------------------------------------------------------------
@@ -171,8 +190,8 @@
     IC_Revolution(Cones)
     texture {
       #if (strlen(Vessels) > 0)
-        #local V = IC_VesselFunction(Vessels, SpanRadius)
-        pigment { function { V(x, y, z) } color_map { [0 color Colour] [1 color VesselColour] } }
+        pigment { image_pattern { png Vessels interpolate 2 once } translate <-0.5, -0.5, 0> scale 2 * SpanRadius
+                  color_map { [0 color Colour] [1 color VesselColour] } }
       #else
         pigment { color Colour }
       #end
@@ -182,15 +201,6 @@
   }
 #end
 
-#macro IC_VesselFunction(File, SpanRadius)
-  function {
-    pattern {
-      image_pattern { png File interpolate 2 once }
-      translate <-0.5, -0.5, 0>
-      scale 2 * SpanRadius
-    }
-  }
-#end
 
 // The cornea: one closed shell (front, back and the rim that joins them) with one interior, so
 // refraction is right on both faces (an interior on each cone would leave the back unrefracted).
