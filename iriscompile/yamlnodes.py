@@ -41,9 +41,30 @@ def _pos(path: str, mark) -> Pos:
     return Pos(path, mark.line + 1, mark.column + 1)
 
 
+def _check_depth(text: str, path: str) -> None:
+    """PyYAML's composer recurses once per nesting level, so `[[[[...` a few hundred deep would end
+    in a RecursionError: walk the (iterative) event stream first and refuse deep nesting."""
+    depth = 0
+    for event in yaml.parse(text, Loader=yaml.SafeLoader):
+        if isinstance(event, (yaml.SequenceStartEvent, yaml.MappingStartEvent)):
+            depth += 1
+            if depth > MAX_DEPTH:
+                raise RecipeError([Diagnostic(_pos(path, event.start_mark),
+                                              f"the recipe nests deeper than {MAX_DEPTH} levels")])
+        elif isinstance(event, (yaml.SequenceEndEvent, yaml.MappingEndEvent)):
+            depth -= 1
+
+
 def load_text(text: str, path: str) -> Node:
     try:
+        _check_depth(text, path)
         root = yaml.compose(text, Loader=yaml.SafeLoader)
+    except yaml.reader.ReaderError as e:
+        # a control character: ReaderError carries an offset, not a mark
+        before = text[: e.position]
+        pos = Pos(path, before.count("\n") + 1, e.position - (before.rfind("\n") + 1) + 1)
+        raise RecipeError([Diagnostic(pos, f"the control character U+{e.character:04X} is not allowed in YAML",
+                                      "remove control characters; write them as escapes in a quoted string")]) from None
     except yaml.MarkedYAMLError as e:
         mark = e.problem_mark or e.context_mark
         pos = _pos(path, mark) if mark else Pos(path, 1, 1)
@@ -90,6 +111,11 @@ def _convert(node, path: str, counter: List[int], depth: int) -> Node:
                                       "YAML aliases (*name) are expanded; is an alias repeated recursively?")])
     if depth > MAX_DEPTH:
         raise RecipeError([Diagnostic(pos, f"the recipe nests deeper than {MAX_DEPTH} levels")])
+    if node.tag not in _PLAIN_TAGS and (node.tag.startswith("tag:yaml.org,2002:python/")
+                                        or not isinstance(node, yaml.ScalarNode)):
+        # `!!python/object...` is never constructed anyway; say so rather than read it as data
+        raise RecipeError([Diagnostic(pos, f"YAML tag '{_clip_tag(node.tag)}' is not allowed in a recipe",
+                                      "remove the !tag")])
     if isinstance(node, yaml.ScalarNode):
         return Node(_scalar(node, pos), pos)
     if isinstance(node, yaml.SequenceNode):
@@ -112,6 +138,14 @@ def _convert(node, path: str, counter: List[int], depth: int) -> Node:
             out[key] = _convert(value_node, path, counter, depth + 1)
         return Node(out, pos, key_pos)
     raise RecipeError([Diagnostic(pos, "unsupported YAML node")])  # pragma: no cover
+
+
+_PLAIN_TAGS = frozenset("tag:yaml.org,2002:" + t for t in ("str", "int", "float", "bool", "null", "seq", "map"))
+
+
+def _clip_tag(tag: str) -> str:
+    tag = tag.replace("tag:yaml.org,2002:", "!!")
+    return tag if len(tag) <= 60 else tag[:59] + "…"
 
 
 def _scalar(node: yaml.ScalarNode, pos: Pos) -> Union[str, int, float, bool, None]:
@@ -143,5 +177,5 @@ def _scalar(node: yaml.ScalarNode, pos: Pos) -> Union[str, int, float, bool, Non
     if tag.startswith("tag:yaml.org,2002:"):
         # timestamps, binary, sets...: keep the text; the schema will refuse it as a wrong type
         return text
-    raise RecipeError([Diagnostic(pos, f"YAML tag '{tag}' is not allowed in a recipe",
+    raise RecipeError([Diagnostic(pos, f"YAML tag '{_clip_tag(tag)}' is not allowed in a recipe",
                                   "remove the !tag")])
