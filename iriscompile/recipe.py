@@ -311,7 +311,10 @@ def check_texture_file(c: Checker, pos: Pos, rel: str, recipe_dir: str, allow_pa
     """A user texture must stay inside the recipe's folder (or a folder passed with --allow-path):
     recipes are shared, and a recipe must not read files its author could not send along."""
     if os.path.isabs(rel) or ".." in rel.split("/") or not FILE_NAME.match(rel):
-        if not (os.path.isabs(rel) and any(_inside(rel, a) for a in allow_paths)):
+        # an absolute path is allowed inside a --allow-path folder, but still only in the safe
+        # alphabet: the name is written into the SDL
+        if not (os.path.isabs(rel) and FILE_NAME.match(rel[1:]) and ".." not in rel.split("/")
+                and any(_inside(rel, a) for a in allow_paths)):
             c.error(pos, f"texture file '{_clip(rel)}' must be a relative path inside the recipe's folder",
                     "letters, digits, '.', '_', '-' and '/' only, no '..'; or pass --allow-path DIR")
             return False

@@ -15,7 +15,8 @@ from typing import Iterable, List, Sequence
 from . import __version__
 from .model import RGB, Cone, Scene
 
-SAFE_FILE = re.compile(r"^[A-Za-z0-9._-]+(/[A-Za-z0-9._-]+)*$")
+# a leading '/' only for texture files the user allowed with --allow-path
+SAFE_FILE = re.compile(r"^/?[A-Za-z0-9._-]+(/[A-Za-z0-9._-]+)*$")
 
 
 def _num(v: float) -> str:
