@@ -81,6 +81,9 @@ def summarise_error(stderr: str) -> str:
 def check_povray() -> str:
     exe = shutil.which(POVRAY)
     if exe is None:
+        if "IRISCOMPILE_POVRAY" in os.environ:
+            raise UserError(f"povray was not found: IRISCOMPILE_POVRAY={POVRAY} is not an executable program",
+                            "unset IRISCOMPILE_POVRAY to use `povray` from PATH")
         raise UserError("povray was not found on PATH",
                         "install it with `apt-get install povray` (or run `make`, which does)")
     return exe
@@ -98,7 +101,7 @@ def run(job: RenderJob, *, progress: Optional[Callable[[int, int], None]] = None
     if progress is not None:
         args = [a for a in args if a != "-V"] + ["+V"]
     proc = subprocess.Popen(args, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                            stdin=subprocess.DEVNULL, start_new_session=True)
+                            stdin=subprocess.DEVNULL, start_new_session=True, preexec_fn=_die_with_parent)
     err = bytearray()
     start = time.monotonic()
     try:
@@ -137,6 +140,19 @@ def run(job: RenderJob, *, progress: Optional[Callable[[int, int], None]] = None
                             "this is a povray crash; please report the recipe")
         raise UserError(f"povray failed:\n{summarise_error(text)}")
     return text
+
+
+def _die_with_parent() -> None:
+    """In the child, before exec: if iriscompile itself is killed (SIGKILL cannot be caught, so
+    `_kill` never runs), Linux sends povray SIGKILL too, rather than leaving it rendering for hours
+    in its own session. Elsewhere this does nothing."""
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
 
 
 def _kill(proc: subprocess.Popen) -> None:
