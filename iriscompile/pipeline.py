@@ -70,14 +70,17 @@ def atomic_write_text(path: str, text: str) -> None:
     """Write beside the target, then rename: a reader never sees half a file."""
     folder = os.path.dirname(os.path.abspath(path))
     _check_writable(folder)
-    fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".tmp", dir=folder)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".tmp", dir=folder)
+    except OSError as e:
+        raise UserError(f"cannot write {path}: {e.strerror}", _disk_hint(folder)) from None
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as f:
             f.write(text)
         os.replace(tmp, path)
     except OSError as e:
         _cleanup(tmp)
-        raise UserError(f"cannot write {path}: {e.strerror}", "is the disk full?") from None
+        raise UserError(f"cannot write {path}: {e.strerror}", _disk_hint(folder)) from None
     except BaseException:
         _cleanup(tmp)
         raise
@@ -88,6 +91,18 @@ def _check_writable(folder: str) -> None:
         raise UserError(f"the output folder {folder} does not exist", "create it first")
     if not os.access(folder, os.W_OK):
         raise UserError(f"the output folder {folder} is not writable")
+
+
+def _disk_full(folder: str, margin: int = 1 << 20) -> bool:
+    try:
+        st = os.statvfs(folder)
+    except OSError:
+        return False
+    return st.f_bavail * st.f_frsize < margin or (st.f_files > 0 and st.f_favail == 0)
+
+
+def _disk_hint(folder: str) -> str:
+    return "the disk is full" if _disk_full(folder) else ""
 
 
 def _cleanup(path: str) -> None:
@@ -107,15 +122,26 @@ def render_scene(scene: Scene, sdl_text: str, output: str, *, width: Optional[in
     povray.check_povray()
     folder = os.path.dirname(os.path.abspath(output))
     _check_writable(folder)
-    work = tempfile.mkdtemp(prefix=".iriscompile-", dir=folder)
+    try:
+        work = tempfile.mkdtemp(prefix=".iriscompile-", dir=folder)
+    except OSError as e:
+        raise UserError(f"cannot make a work folder in {folder}: {e.strerror}", _disk_hint(folder)) from None
     try:
         scene_file = os.path.join(work, "scene.pov")
-        with open(scene_file, "w", encoding="utf-8") as f:
-            f.write(sdl_text)
+        try:
+            with open(scene_file, "w", encoding="utf-8") as f:
+                f.write(sdl_text)
+        except OSError as e:
+            raise UserError(f"cannot write the scene in {folder}: {e.strerror}", _disk_hint(folder)) from None
         tmp_png = os.path.join(work, "render.png")
         job = povray.RenderJob(scene_file, tmp_png, width or scene.camera.width, height or scene.camera.height,
                                scene.antialias, scene.search_path, threads=threads)
-        log = povray.run(job, progress=progress, timeout=timeout, cwd=work)
+        try:
+            log = povray.run(job, progress=progress, timeout=timeout, cwd=work)
+        except UserError as e:
+            if _disk_full(folder):  # povray only says "Cannot access data in file" or "Frontend halted"
+                raise UserError(f"{e.message}\nthe disk holding {folder} is full", e.hint) from None
+            raise
         if not os.path.isfile(tmp_png) or os.path.getsize(tmp_png) == 0:
             raise UserError("povray finished but wrote no image", povray.summarise_error(log))
         try:
