@@ -187,7 +187,201 @@ def composite(scene, layers_top_down, size: int, *, with_base: bool, with_top: b
 def flatten(scene, size: int) -> np.ndarray:
     """The iris disc, every layer composited, lit flat (light 1 straight along the axis):
     HxWx4 linear RGB with straight alpha (alpha 0 in the pupil and outside the iris)."""
-    stack = composite(scene, list(reversed(scene.layers)), size, with_base=True, with_top=True)
+    return _straight(composite_fast(scene, list(reversed(scene.layers)), size, with_base=True, with_top=True))
+
+
+# --------------------------------------------------------------------------------------------
+# The same composite, fast: flatten at 1024 px for 50 layers in well under a second.
+#
+# The grid is cut into bands of rows; each band goes through every layer with its whole state
+# (colour, transmittance, light) small enough to stay in the CPU cache, and the bands run on all
+# cores (numpy releases the GIL). Colour and light are kept as planes (3 x H x W). The sampling is
+# `sample_mask`'s bilinear lookup with the rotation folded into one affine map of pixel indices;
+# the compositing is `Stack.paint` / `Stack.opaque` term for term. Results equal `composite(...)`
+# to float32 rounding (tests/test_workflow.py checks it) inside the iris ring; outside the ring
+# everything is multiplied by 0 in both.
+
+BAND_ROWS = 64
+
+
+@lru_cache(maxsize=64)
+def _padded_mask(path: str, mtime: float) -> np.ndarray:
+    """The zero-padded map as quads: q[y, x] = (p[y, x], p[y, x+1], p[y+1, x], p[y+1, x+1]), so one
+    gather fetches the four texels of a bilinear lookup."""
+    p = np.pad(_read_mask(path, mtime), 1)
+    p = np.pad(p, ((0, 1), (0, 1)))
+    q = np.stack([p[:-1, :-1], p[:-1, 1:], p[1:, :-1], p[1:, 1:]], axis=-1)
+    return np.ascontiguousarray(q, dtype=np.float32)
+
+
+def _mask_sampler(scene, mask):
+    p = find_file(mask.file, scene.search_path)
+    padded = _padded_mask(str(p), p.stat().st_mtime)
+    return padded, float(mask.rotate)
+
+
+def _sample_band(quads: np.ndarray, rotate_deg: float, radius_mm: float, size: int, rows: slice,
+                 cols: slice) -> np.ndarray:
+    """sample_mask on rows x cols of the size x size disc grid, as one affine map of (col, row)."""
+    h, w = quads.shape[0] - 2, quads.shape[1] - 2
+    t = math.radians(rotate_deg)
+    ct, st = math.cos(t), math.sin(t)
+    step = 2.0 * radius_mm / size
+    # x = (j + 0.5) step - R ; y = R - (i + 0.5) step
+    # fx = (( ct x + st y) / 2R + 0.5) w - 0.5 ; fy = (0.5 - (-st x + ct y) / 2R) h - 0.5
+    kx, ky = w / (2 * radius_mm), h / (2 * radius_mm)
+    j = (np.arange(cols.start, cols.stop, dtype=np.float64) + 0.5) * step - radius_mm
+    i = radius_mm - (np.arange(rows.start, rows.stop, dtype=np.float64) + 0.5) * step
+    fx = (ct * kx * j + (0.5 * w - 0.5)).astype(np.float32)[None, :] + (st * kx * i).astype(np.float32)[:, None]
+    fy = (st * ky * j + (0.5 * h - 0.5)).astype(np.float32)[None, :] + (-ct * ky * i).astype(np.float32)[:, None]
+    x0 = np.floor(fx)
+    y0 = np.floor(fy)
+    fx -= x0                        # ax
+    fy -= y0                        # ay
+    xi = x0.astype(np.int32)
+    yi = y0.astype(np.int32)
+    xi += 1
+    yi += 1
+    np.clip(xi, 0, w, out=xi)
+    np.clip(yi, 0, h, out=yi)
+    yi *= (w + 2)
+    yi += xi
+    q = quads.reshape(-1, 4).take(yi, axis=0)
+    v00, v01, v10, v11 = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    top = v01 - v00
+    top *= fx
+    top += v00
+    bottom = v11 - v10
+    bottom *= fx
+    bottom += v10
+    bottom -= top
+    bottom *= fy
+    bottom += top
+    return bottom
+
+
+def _ring_columns(size: int, radius_mm: float, rows: slice) -> slice:
+    """The columns of a band of rows that the iris disc (plus a pixel) touches; outside them every
+    layer's alpha is 0 and nothing changes."""
+    step = 2.0 * radius_mm / size
+    ys = [radius_mm - (i + 0.5) * step for i in (rows.start, rows.stop - 1)]
+    ymin = 0.0 if ys[0] >= 0 >= ys[1] else min(abs(v) for v in ys)
+    reach = radius_mm + 2 * step
+    if ymin >= reach:
+        return slice(0, 0)
+    half = math.sqrt(reach * reach - ymin * ymin)
+    c0 = max(0, int(math.floor((radius_mm - half) / step)) - 1)
+    c1 = min(size, int(math.ceil((radius_mm + half) / step)) + 1)
+    return slice(c0, c1)
+
+
+def _band_grid(size: int, radius_mm: float, rows: slice, cols: slice):
+    step = 2.0 * radius_mm / size
+    c = (np.arange(size, dtype=np.float32) + 0.5) * step - radius_mm
+    shape = (rows.stop - rows.start, cols.stop - cols.start)
+    return np.broadcast_to(c[None, cols], shape), np.broadcast_to(-c[rows, None], shape)
+
+
+def _composite_band(scene, layers_top_down, size: int, rows: slice, with_base: bool, with_top: bool,
+                    samplers, base_sampler):
+    r = scene.iris_radius
+    n = rows.stop - rows.start
+    colour_full = np.zeros((3, n, size), np.float32)
+    light_full = np.ones((3, n, size), np.float32)
+    transmit_full = np.ones((n, size), np.float32)
+    cols = _ring_columns(size, r, rows)
+    if cols.stop <= cols.start:
+        return colour_full, transmit_full, light_full
+    x, y = _band_grid(size, r, rows, cols)
+    inside = ring(x, y, scene.pupil_radius, r, 2 * r / size)
+    m = cols.stop - cols.start
+    colour = np.zeros((3, n, m), np.float32)
+    light = np.ones((3, n, m), np.float32)
+    transmit = np.ones((n, m), np.float32)
+    thr = np.float32(1.0 / PAINT_THRESHOLD)
+
+    def paint(alpha, c):
+        c = [float(v) for v in c]
+        ta = transmit * alpha
+        one_minus = 1.0 - alpha
+        ramp = alpha * thr
+        np.minimum(ramp, 1.0, out=ramp)
+        ramp *= one_minus                           # (1 - a) ramp
+        tmp = np.empty_like(alpha)
+        for k in range(3):
+            np.multiply(ta, np.float32(c[k]), out=tmp)
+            tmp *= light[k]
+            colour[k] += tmp
+            # s = (1 - a) (1 - ramp (1 - c)) = (1 - a) - (1 - a) ramp (1 - c)
+            np.multiply(ramp, np.float32(1.0 - c[k]), out=tmp)
+            np.subtract(one_minus, tmp, out=tmp)
+            light[k] *= tmp
+        transmit[...] *= one_minus
+
+    if with_top:
+        start = scene.limbus_outer - max(0.05, scene.limbus_softness * (scene.limbus_outer - scene.limbus_inner))
+        paint(radial_ramp(x, y, start, scene.limbus_outer) * inside, scene.limbus_colour)
+        pm = scene.pupil_margin
+        paint(radial_ramp(x, y, pm.r1, pm.r0) * inside, (0.0, 0.0, 0.0))
+    for layer, masks in zip(layers_top_down, samplers):
+        alpha = None
+        for padded, rot in masks:
+            a = _sample_band(padded, rot, r, size, rows, cols)
+            if alpha is None:
+                alpha = a
+            else:
+                alpha = 1.0 - (1.0 - alpha) * (1.0 - a)
+        alpha *= np.float32(layer.opacity)
+        alpha *= inside
+        paint(alpha, layer.colour)
+    if with_base:
+        padded, rot = base_sampler
+        d = _sample_band(padded, rot, r, size, rows, cols)
+        b = scene.base
+        ti = transmit * inside
+        for k in range(3):
+            under = np.float32(b.under[k])
+            base_k = under + d * np.float32(b.colour[k] - b.under[k])
+            colour[k] += ti * base_k * light[k]
+        transmit *= (1.0 - inside)
+    colour_full[:, :, cols] = colour
+    light_full[:, :, cols] = light
+    transmit_full[:, cols] = transmit
+    return colour_full, transmit_full, light_full
+
+
+def composite_fast(scene, layers_top_down, size: int, *, with_base: bool, with_top: bool = False,
+                   workers: Optional[int] = None) -> Stack:
+    """`composite(...)` computed band by band on all cores; the same Stack (HxWx3 colour and light)."""
+    import os
+    from concurrent.futures import ThreadPoolExecutor
+
+    layers_top_down = list(layers_top_down)
+    samplers = [[_mask_sampler(scene, m) for m in layer.masks] for layer in layers_top_down]
+    base_sampler = _mask_sampler(scene, scene.base.mask) if with_base else None
+    bands = [slice(s, min(size, s + BAND_ROWS)) for s in range(0, size, BAND_ROWS)]
+    workers = workers or os.cpu_count() or 1
+
+    def one(rows):
+        return _composite_band(scene, layers_top_down, size, rows, with_base, with_top, samplers, base_sampler)
+
+    if workers > 1 and len(bands) > 1:
+        with ThreadPoolExecutor(max_workers=min(workers, len(bands))) as pool:
+            parts = list(pool.map(one, bands))
+    else:
+        parts = [one(b) for b in bands]
+    colour = np.concatenate([p[0] for p in parts], axis=1).transpose(1, 2, 0)
+    transmit = np.concatenate([p[1] for p in parts], axis=0)
+    light = np.concatenate([p[2] for p in parts], axis=1).transpose(1, 2, 0)
+    return Stack(np.ascontiguousarray(colour), transmit, np.ascontiguousarray(light))
+
+
+def flatten_reference(scene, size: int) -> np.ndarray:
+    """flatten() through the plain `composite` (slow; the reference the fast path is tested against)."""
+    return _straight(composite(scene, list(reversed(scene.layers)), size, with_base=True, with_top=True))
+
+
+def _straight(stack: Stack) -> np.ndarray:
     alpha = 1.0 - stack.transmit
     rgb = np.where(alpha[..., None] > 1e-6, stack.colour / np.maximum(alpha, 1e-6)[..., None], 0.0)
     return np.concatenate([np.clip(rgb, 0, 1), alpha[..., None]], axis=2).astype(np.float32)
