@@ -1,0 +1,93 @@
+"""`iriscompile flatten RECIPE -o IRIS.png [--size PX | --dpi D]`: the iris disc as a printable
+texture. Every layer composited in 2D with the paint model the ray tracer uses (equation 1, lit flat:
+light 1 straight along the axis, equation 2 for the light going down), as a 16-bit sRGB RGBA PNG with
+straight alpha (0 in the pupil and outside the iris). The image spans exactly the iris diameter; the
+file says so: its DPI (pHYs) and an `iriscompile:iris_diameter_mm` text attribute.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from .common import add_recipe_options, check_selection, options_from
+
+MM_PER_INCH = 25.4
+
+
+def _size(text: str) -> int:
+    from .common import positive_int
+    return positive_int(text)
+
+
+def _dpi(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
+    if not 10 <= v <= 20000:
+        raise argparse.ArgumentTypeError(f"{v:g} dpi is out of range (10 to 20000)")
+    return v
+
+
+def configure(p) -> None:
+    p.add_argument("recipe", metavar="RECIPE")
+    p.add_argument("-o", "--output", metavar="IRIS.png", required=True)
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--size", type=_size, metavar="PX", help="image width and height in pixels (default 1024)")
+    g.add_argument("--dpi", type=_dpi, metavar="D",
+                   help="print resolution: the size becomes iris diameter (mm) / 25.4 x D")
+    p.add_argument("--nir", action="store_true", help="near-infrared-like grey (paint NIR reflectance)")
+    add_recipe_options(p, size=False)
+
+
+def size_for(diameter_mm: float, size=None, dpi=None):
+    """(pixels, dpi) for a --size or --dpi choice; the DPI written is the one the pixels really have."""
+    if dpi is not None:
+        px = max(16, int(round(diameter_mm / MM_PER_INCH * dpi)))
+    else:
+        px = size or 1024
+    return px, px / (diameter_mm / MM_PER_INCH)
+
+
+def flatten_to_png(scene, output: str, size: int, dpi: float) -> None:
+    from .. import composite, images
+
+    rgba = composite.flatten(scene, size)
+    encoded = rgba.copy()
+    encoded[..., :3] = images.linear_to_srgb(rgba[..., :3])
+    diameter = scene.iris_radius * 2
+    images.write_png(output, encoded, bits=16, dpi=dpi, metadata={
+        "iriscompile:iris_diameter_mm": f"{diameter:.4f}",
+        "iriscompile:pupil_diameter_mm": f"{scene.pupil_radius * 2:.4f}",
+        "iriscompile:recipe": scene.name,
+        "iriscompile:recipe_hash": scene.source_hash,
+        "iriscompile:layers": ",".join(str(layer.number) for layer in scene.layers) or "none",
+        "ImageDescription": f"iris disc of recipe {scene.name}: {diameter:g} mm across, "
+                            f"{len(scene.layers)} layers over the base, straight alpha, sRGB",
+        "Software": "iriscompile flatten",
+    })
+
+
+def run(args) -> int:
+    from ..diagnostics import UserError
+    from ..pipeline import load, resolve
+
+    if not args.output.lower().endswith(".png"):
+        raise UserError(f"{args.output}: the output must be a .png file")
+    recipe = load(args.recipe, args.allow_path)
+    options = options_from(args, exact=True, cornea=False, lighting="flat")
+    check_selection(recipe, options)
+    scene = resolve(recipe, options)
+    size, dpi = size_for(scene.iris_radius * 2, args.size, args.dpi)
+    if size > 8192:
+        raise UserError(f"{size} px is too large (8192 at most)", "ask for a lower --dpi")
+    start = time.monotonic()
+    try:
+        flatten_to_png(scene, args.output, size, dpi)
+    except OSError as e:
+        raise UserError(f"cannot write {args.output}: {e}") from None
+    if sys.stderr.isatty():
+        print(f"wrote {args.output} ({size}x{size} px, {scene.iris_radius * 2:g} mm at {dpi:.1f} dpi, "
+              f"{len(scene.layers)} layers, {time.monotonic() - start:.2f} s)", file=sys.stderr)
+    return 0

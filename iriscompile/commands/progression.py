@@ -1,0 +1,142 @@
+"""`iriscompile progression RECIPE -o SHEET.png [--every N]`: the ocularist's way of working, one
+layer at a time (paper section 4, Figure 9): the base alone, then the iris after every N layers, then
+all of them, ray-traced and laid out as one labelled contact sheet.
+
+Frames render in parallel, one povray per core with one thread each (each render already works in a
+private temporary folder); the sheet appears only when it is complete.
+"""
+from __future__ import annotations
+
+import os
+import shutil
+import sys
+import tempfile
+import threading
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import replace
+from typing import List, Optional, Tuple
+
+from .common import add_recipe_options, check_selection, options_from
+
+
+def _every(text: str) -> int:
+    import argparse
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a whole number") from None
+    if not 1 <= v <= 200:
+        raise argparse.ArgumentTypeError(f"{v} is out of range (1 to 200)")
+    return v
+
+
+def configure(p) -> None:
+    p.add_argument("recipe", metavar="RECIPE")
+    p.add_argument("-o", "--output", metavar="SHEET.png", required=True)
+    p.add_argument("--every", type=_every, default=10, metavar="N",
+                   help="a frame after every N layers (default 10, as in the paper's Figure 9)")
+    p.add_argument("--columns", type=int, metavar="C", help="frames per row (default: one row up to 6)")
+    p.add_argument("--jobs", type=int, metavar="J", help="frames rendered at once (default: one per core)")
+    p.add_argument("--timeout", type=float, default=3600, help="stop a frame's povray after this many seconds")
+    add_recipe_options(p)
+
+
+def frame_plan(layer_numbers: List[int], every: int) -> List[Tuple[int, str]]:
+    """(upto, label) for each frame: the base, after every `every` layers, and all of them.
+    `layer_numbers` are the recipe's layer numbers (1..N)."""
+    n = max(layer_numbers) if layer_numbers else 0
+    cuts = [0] + list(range(every, n, every)) + ([n] if n > 0 else [])
+    out = []
+    for k in cuts:
+        if k == 0:
+            out.append((0, "base"))
+        elif k == n:
+            out.append((k, f"all {n} layers" if n > 1 else "base + layer 1"))
+        else:
+            out.append((k, f"layers 1-{k}"))
+    return out
+
+
+def render_frames(recipe, options, plan, folder: str, *, jobs: Optional[int] = None, timeout: float = 3600,
+                  progress=None) -> List[str]:
+    """Render one PNG per (upto, label) into `folder`; returns their paths in plan order."""
+    from ..pipeline import emit, render_scene, resolve
+
+    jobs = max(1, jobs or os.cpu_count() or 1)
+    # Resolve (and generate any missing textures) once, in this thread, before rendering in parallel.
+    scenes = []
+    for upto, _label in plan:
+        sel = replace(options.selection, upto=upto)
+        scene = resolve(recipe, replace(options, selection=sel))
+        scenes.append((scene, emit(scene)))
+    paths = [os.path.join(folder, f"frame-{i:02d}.png") for i in range(len(plan))]
+    done = [0]
+    lock = threading.Lock()
+
+    def one(i: int) -> str:
+        scene, text = scenes[i]
+        render_scene(scene, text, paths[i], threads=1 if jobs > 1 else 0, timeout=timeout)
+        with lock:
+            done[0] += 1
+            if progress:
+                progress(done[0], len(plan))
+        return paths[i]
+
+    with ThreadPoolExecutor(max_workers=min(jobs, len(plan))) as pool:
+        futures = [pool.submit(one, i) for i in range(len(plan))]
+        try:
+            for f in futures:
+                f.result()
+        except BaseException:
+            for f in futures:
+                f.cancel()
+            raise
+    return paths
+
+
+def layers_in_frame(scene) -> int:
+    return len(scene.layers)
+
+
+def run(args) -> int:
+    from .. import images
+    from ..diagnostics import UserError
+    from ..pipeline import load
+
+    if not args.output.lower().endswith(".png"):
+        raise UserError(f"{args.output}: the output must be a .png file")
+    recipe = load(args.recipe, args.allow_path)
+    options = options_from(args)
+    check_selection(recipe, options)
+    plan = frame_plan([layer.number for layer in recipe.layers], args.every)
+    out_dir = os.path.dirname(os.path.abspath(args.output))
+    if not os.path.isdir(out_dir):
+        raise UserError(f"the output folder {out_dir} does not exist", "create it first")
+    tty = sys.stderr.isatty()
+
+    def show(done: int, total: int) -> None:
+        if tty:
+            sys.stderr.write(f"\rprogression {os.path.basename(args.output)}: {done}/{total} frames rendered")
+            if done >= total:
+                sys.stderr.write("\n")
+            sys.stderr.flush()
+
+    start = time.monotonic()
+    work = tempfile.mkdtemp(prefix=".iriscompile-progression-", dir=out_dir)
+    try:
+        show(0, len(plan))
+        paths = render_frames(recipe, options, plan, work, jobs=args.jobs, timeout=args.timeout, progress=show)
+        frames = [images.read_image(p)[0] for p in paths]
+        title = f"{recipe.name}: the base, then every {args.every} layers"
+        sheet = images.contact_sheet(frames, [label for _k, label in plan], columns=args.columns, title=title)
+        images.write_png(args.output, sheet, bits=8, metadata={
+            "ImageDescription": f"progression of recipe {recipe.name}: " + "; ".join(l for _k, l in plan),
+            "iriscompile:frames": str(len(plan)),
+            "iriscompile:every": str(args.every),
+            "Software": "iriscompile progression"})
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    if tty:
+        print(f"wrote {args.output} ({len(plan)} frames, {time.monotonic() - start:.1f} s)", file=sys.stderr)
+    return 0
