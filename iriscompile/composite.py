@@ -164,13 +164,16 @@ def base_colours(scene, x, y) -> np.ndarray:
     return under + d * (colour - under)
 
 
-def composite(scene, layers_top_down, size: int, *, with_base: bool, with_top: bool = False) -> Stack:
+def composite(scene, layers_top_down, size: int, *, with_base: bool, with_top: bool = False,
+              clip_to_ring: bool = True) -> Stack:
     """Composite the given painted layers (top first) of a scene on a size x size grid spanning the
     iris disc. with_top adds the limbus and pupil-margin cones above them (flatten); with_base puts
-    the opaque base below them."""
+    the opaque base below them. clip_to_ring cuts the result to the iris ring (for a 2D image);
+    a texture for a cone leaves it whole, since the cone's own edges cut it and a soft cut in the
+    texture would darken them."""
     r = scene.iris_radius
     x, y = disc_coordinates(size, r)
-    inside = ring(x, y, scene.pupil_radius, r, 2 * r / size)
+    inside = ring(x, y, scene.pupil_radius, r, 2 * r / size) if clip_to_ring else np.ones_like(x)
     stack = Stack.empty(size)
     if with_top:
         start = scene.limbus_outer - max(0.05, scene.limbus_softness * (scene.limbus_outer - scene.limbus_inner))

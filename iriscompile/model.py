@@ -287,4 +287,5 @@ class Options:
     exact: bool = False               # every layer its own cone (the reference), no 2D pre-compositing
     nir: bool = False                 # near-infrared-like grey render
     label: bool = False               # flat label colours for ground truth
+    antialias: Optional[float] = None # override the quality preset's antialiasing threshold (0 = off)
     selection: Selection = Selection()

@@ -42,7 +42,7 @@ def texture_size(scene: Scene) -> int:
     from .scene import FRAME_MM
 
     iris_px = 2 * scene.iris_radius / FRAME_MM * max(scene.camera.width, scene.camera.height)
-    size = int(math.ceil(iris_px * 1.5 / 64.0)) * 64
+    size = int(math.ceil(iris_px * 2.0 / 64.0)) * 64
     return max(128, min(1024, size))
 
 
@@ -75,7 +75,7 @@ def _group_key(scene: Scene, layers: Sequence[PaintedLayer], with_base: bool, si
         return name, st.st_size, st.st_mtime
 
     data = {
-        "v": 1, "size": size, "radius": scene.iris_radius, "pupil": scene.pupil_radius,
+        "v": 2, "size": size, "radius": scene.iris_radius, "pupil": scene.pupil_radius,
         "layers": [(l.number, [(m.file, m.rotate, stamp(m.file)) for m in l.masks], l.colour, l.opacity)
                    for l in layers],
     }
@@ -119,7 +119,7 @@ def optimise(scene: Scene) -> Scene:
         image = f"group-{key}.png"
         shadow = f"group-{key}-shadow.png"
         if not (folder / image).exists() or not (folder / shadow).exists():
-            stack = composite.composite(scene, list(reversed(group)), size, with_base=with_base)
+            stack = composite.composite(scene, list(reversed(group)), size, with_base=with_base, clip_to_ring=False)
             alpha = 1.0 - stack.transmit
             # Premultiplied colour (read with `premultiplied on`): bilinear interpolation of straight
             # colour would bleed the undefined colour of clear texels into painted ones.

@@ -153,3 +153,20 @@ def render_scene(scene: Scene, sdl_text: str, output: str, *, width: Optional[in
         return log
     finally:
         shutil.rmtree(work, ignore_errors=True)
+
+
+def atomic_write_bytes_via(path: str, write: Callable[[str], bool]) -> None:
+    """Let a writer (e.g. OpenImageIO's ImageBuf.write) write a temporary file, then rename it."""
+    folder = os.path.dirname(os.path.abspath(path))
+    _check_writable(folder)
+    base, ext = os.path.splitext(os.path.basename(path))
+    fd, tmp = tempfile.mkstemp(prefix=f".{base}.", suffix=ext, dir=folder)
+    os.close(fd)
+    try:
+        ok = write(tmp)
+        if ok is False:
+            raise UserError(f"cannot write {path}")
+        os.replace(tmp, path)
+    except BaseException:
+        _cleanup(tmp)
+        raise

@@ -160,6 +160,8 @@ def resolve(recipe: Recipe, options: Options = Options(), texture_specs=None) ->
     camera = _camera(view, width, height, iris_centre_z)
     lights = _lights(quality, lighting, camera)
     antialias = {"draft": 0.0, "preview": 0.0, "final": 0.3}[quality]
+    if options.antialias is not None:
+        antialias = options.antialias
     cones_crossed = sum(len(x.cones) for x in layers) + len(base.cones) + 2
     search = [str(TEMPLATES_DIR), str(texture_dir())]
     if recipe.path and recipe.path != "<text>":
