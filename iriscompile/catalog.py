@@ -1,0 +1,705 @@
+"""Catalogs: many distinct irises from a few base recipes, reproducibly, with ground truth.
+
+    catalog = load_catalog("recipes/catalogs/example.yaml")   # validated, every node positioned
+    items   = expand_items(catalog)                            # Item per picture: base + axis values
+    write_expansion(catalog, items, "out/")                    # out/items/*.yaml, catalog.json, build.mk
+    jobs    = plan(catalog, items, "out/")                     # a list of independent Jobs
+    run_jobs(jobs, "out/", workers=2)                          # or: make -C out -f build.mk -j2
+
+The build is a plain list of independent `Job`s: each names its recipe, its outputs and the command
+lines (`Step.argv`, paths relative to the catalog folder, `iriscompile` meaning this package's CLI)
+that make them, in order. Nothing in a job refers to another job or to this process, so a cluster
+engine (Slurm array, Kubernetes Job, a queue of workers on a shared filesystem) can take the list
+as it is: run job k's steps in the catalog folder, then gather. `build.mk` is the same list written
+as make rules, so `make -jN` and `catalog build --jobs N` run exactly the same commands.
+
+Expansion does not resolve scenes (no textures, no geometry): it reads each base recipe once and
+writes YAML, so a thousand items take a second or two.
+"""
+from __future__ import annotations
+
+import copy
+import hashlib
+import itertools
+import json
+import math
+import os
+import random
+import re
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
+
+import yaml
+
+from .diagnostics import Diagnostic, RecipeError, UserError, did_you_mean
+from .model import LIGHTINGS, QUALITIES, STYLES, VIEWS, Pos
+from .yamlnodes import Node, load_file
+
+CATALOG_VERSION = 1
+MAX_ITEMS = 100_000
+MAX_RECIPES = 64
+NAME = re.compile(r"^[a-z0-9][a-z0-9._-]{0,59}$")
+HEX = re.compile(r"^#[0-9a-fA-F]{6}$")
+
+TOP_KEYS = ("catalog", "name", "description", "recipes", "count", "order", "seed", "axes", "render", "nir")
+AXIS_KEYS = ("seed", "paints", "style", "pupil_diameter", "layers", "view", "lighting")
+RANGE_KEYS = ("from", "to", "step")
+RENDER_KEYS = ("width", "height", "quality")
+ORDERS = ("grid", "random")
+
+
+# ---------------------------------------------------------------------------------------------
+# The catalog language
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One axis of variation: explicit `values`, or an inclusive range lo..hi by step (never
+    listed out, so `seed: {from: 1, to: 2000000000}` costs nothing)."""
+    name: str
+    values: Tuple[Any, ...] = ()
+    lo: float = 0
+    step: float = 1
+    count: int = 0                 # for ranges
+    integer: bool = True
+    pos: Optional[Pos] = None
+
+    def __len__(self) -> int:
+        return len(self.values) if self.values else self.count
+
+    def __getitem__(self, k: int):
+        if self.values:
+            return self.values[k]
+        v = self.lo + k * self.step
+        return int(round(v)) if self.integer else round(v, 6)
+
+
+@dataclass(frozen=True)
+class Catalog:
+    path: str
+    name: str
+    description: str
+    recipes: Tuple[str, ...]       # as written, relative to the catalog file
+    axes: Tuple[Axis, ...]         # recipes first, then in the order written
+    count: int
+    order: str
+    seed: int
+    render: Tuple[Tuple[str, Any], ...]
+    nir: bool
+
+    @property
+    def folder(self) -> str:
+        return os.path.dirname(os.path.abspath(self.path))
+
+    def recipe_path(self, rel: str) -> str:
+        return os.path.normpath(os.path.join(self.folder, rel))
+
+
+@dataclass(frozen=True)
+class Item:
+    index: int                     # 1-based
+    name: str
+    recipe: str                    # the base recipe, as the catalog names it
+    axes: Tuple[Tuple[str, Any], ...]
+
+    def axes_text(self) -> str:
+        return ", ".join(f"{k}={_axis_label(v)}" for k, v in self.axes)
+
+
+def _axis_label(v) -> str:
+    if isinstance(v, dict):
+        return "+".join(f"{a}>{b}" for a, b in sorted(v.items())) or "none"
+    return str(v)
+
+
+def load_catalog(path: str) -> Catalog:
+    """Read and validate CATALOG.yaml; raises RecipeError with every problem, positioned."""
+    from .recipe import Checker
+
+    root = load_file(path)
+    c = Checker(path)
+    top = c.mapping(root, "the catalog", TOP_KEYS, required=("recipes",))
+    if "catalog" in top:
+        c.number(top["catalog"], "catalog (the catalog language version)", 1, 1, CATALOG_VERSION, integer=True)
+    name = c.text(top.get("name"), "name", Path(path).stem.lower(), NAME,
+                  "lower-case letters, digits, '-', '_' and '.', at most 60")
+    if not NAME.match(name):
+        c.error(root.pos, f"the catalog's file name gives the name '{name}', which is not valid",
+                "add `name:` with lower-case letters, digits, '-', '_'")
+        name = "catalog"
+    description = c.text(top.get("description"), "description")
+    order = c.choice(top.get("order"), "order", "grid", ORDERS)
+    seed = int(c.number(top.get("seed"), "seed", 1, 0, 2**31 - 1, integer=True))
+    nir = c.boolean(top.get("nir"), "nir", False)
+
+    folder = os.path.dirname(os.path.abspath(path))
+    recipes: List[str] = []
+    rnode = top.get("recipes")
+    if rnode is not None:
+        items = rnode.value if rnode.kind == "list" else [rnode]
+        if not items or len(items) > MAX_RECIPES:
+            c.error(rnode.pos, f"recipes lists 1 to {MAX_RECIPES} base recipes", "e.g. `recipes: [../brown-12.yaml]`")
+        for n in items:
+            rel = c.text(n, "a base recipe path")
+            if not rel:
+                continue
+            full = os.path.join(folder, rel)
+            if not os.path.isfile(full):
+                c.error(n.pos, f"base recipe '{rel}' does not exist", f"paths are relative to {folder}")
+                continue
+            if rel in recipes:
+                c.error(n.pos, f"base recipe '{rel}' is listed twice")
+                continue
+            recipes.append(rel)
+
+    axes: List[Axis] = [Axis("recipe", tuple(recipes) or ("",), pos=rnode.pos if rnode else root.pos)]
+    anode = top.get("axes")
+    if anode is not None:
+        a = c.mapping(anode, "axes", AXIS_KEYS)
+        for key, node in a.items():
+            axis = _axis(c, key, node)
+            if axis is not None:
+                axes.append(axis)
+
+    render: List[Tuple[str, Any]] = []
+    if "render" in top:
+        r = c.mapping(top["render"], "render", RENDER_KEYS)
+        for key in RENDER_KEYS:
+            if key in r:
+                if key == "quality":
+                    render.append((key, c.choice(r[key], "render quality", "preview", QUALITIES)))
+                else:
+                    render.append((key, int(c.number(r[key], f"render {key} (px)", 256, 16, 8192, integer=True))))
+
+    size = math.prod(len(x) for x in axes)
+    cnode = top.get("count")
+    count = int(c.number(cnode, "count", min(size, MAX_ITEMS), 1, MAX_ITEMS, integer=True))
+    if order == "grid" and cnode is not None and count > size:
+        c.error(cnode.pos, f"count {count} is more than the {size} combinations of the axes",
+                "add values to an axis, or use `order: random` with a seed range")
+    if order == "random" and cnode is None:
+        c.error(root.pos, "a random catalog needs `count`")
+    if order == "random" and count > size:
+        c.error(cnode.pos if cnode else root.pos,
+                f"count {count} is more than the {size} distinct combinations of the axes")
+    if c.diagnostics:
+        raise RecipeError(c.diagnostics)
+    return Catalog(path=path, name=name, description=description, recipes=tuple(recipes), axes=tuple(axes),
+                   count=count, order=order, seed=seed, render=tuple(render), nir=nir)
+
+
+def _axis(c, key: str, node: Node) -> Optional[Axis]:
+    what = f"axis '{key}'"
+    if node.kind == "mapping" and key in ("seed", "pupil_diameter"):
+        m = c.mapping(node, what, RANGE_KEYS, required=("from", "to"))
+        integer = key == "seed"
+        lo_, hi_ = (0, 2**31 - 1) if integer else (1.0, 9.0)
+        lo = c.number(m.get("from"), f"{what} from", lo_, lo_, hi_, integer=integer)
+        hi = c.number(m.get("to"), f"{what} to", lo, lo_, hi_, integer=integer)
+        step = c.number(m.get("step"), f"{what} step", 1 if integer else 0.5, 1 if integer else 0.01, 1e9,
+                        integer=integer)
+        if hi < lo:
+            c.error(node.pos, f"{what}: 'to' ({hi}) is below 'from' ({lo})")
+            return None
+        n = int(math.floor((hi - lo) / step + 1e-9)) + 1
+        return Axis(key, (), lo, step, n, integer, node.pos)
+    if node.kind != "list" or not node.value:
+        hint = "a list, or {from: A, to: B, step: S}" if key in ("seed", "pupil_diameter") else "a list of values"
+        c.error(node.pos, f"{what} must be {hint}")
+        return None
+    values: List[Any] = []
+    for n in node.value:
+        v = _axis_value(c, key, n, what)
+        if v is None:
+            continue
+        if v in values:
+            c.error(n.pos, f"{what}: {_axis_label(v)} is listed twice")
+            continue
+        values.append(v)
+    return Axis(key, tuple(values), pos=node.pos) if values else None
+
+
+def _axis_value(c, key: str, n: Node, what: str):
+    from .paint import DEFAULT_PALETTE
+
+    if key == "seed":
+        return int(c.number(n, f"{what} value", None, 0, 2**31 - 1, integer=True)) if _ok_number(n) else \
+            c.error(n.pos, f"{what}: a seed is a whole number")
+    if key == "pupil_diameter":
+        v = c.number(n, f"{what} value (mm)", None, 1.0, 9.0)
+        return None if v is None else float(v)
+    if key == "layers":
+        if n.value == "all":
+            return "all"
+        v = c.number(n, f"{what} value", None, 0, 200, integer=True) if _ok_number(n) else \
+            c.error(n.pos, f"{what}: a layer count is a whole number or 'all'")
+        return None if v is None else int(v)
+    if key in ("style", "view", "lighting"):
+        choices = {"style": STYLES, "view": VIEWS, "lighting": LIGHTINGS}[key]
+        return c.choice(n, f"{what} value", None, choices)
+    if key == "paints":
+        if n.kind != "mapping":
+            c.error(n.pos, f"{what}: each value maps paints to substitutes",
+                    "e.g. `{cobalt_blue: viridian}` or `{cobalt_blue: '#3a6ea5'}`; `{}` for none")
+            return None
+        out = {}
+        for k, v in n.value.items():
+            if not isinstance(v.value, str) or not (HEX.match(v.value) or re.match(r"^[a-z][a-z0-9_]{0,39}$", v.value)):
+                c.error(v.pos, f"{what}: '{k}' must become another paint's name or a '#rrggbb' colour")
+                continue
+            out[k] = v.value
+        return out
+    return None  # pragma: no cover
+
+
+def _ok_number(n: Node) -> bool:
+    return isinstance(n.value, (int, float)) and not isinstance(n.value, bool)
+
+
+# ---------------------------------------------------------------------------------------------
+# Expansion: items and their standalone recipes
+
+
+def expand_items(cat: Catalog) -> List[Item]:
+    """The catalog's items, deterministically. grid: the cartesian product of the axes (recipes
+    outermost), `count` of them spread evenly over it; random: each axis drawn per item from a
+    generator seeded by the catalog seed and the item number, no combination twice."""
+    sizes = [len(a) for a in cat.axes]
+    total = math.prod(sizes)
+    combos: List[Tuple[int, ...]] = []
+    if cat.order == "grid":
+        for k in range(cat.count):
+            flat = k * total // cat.count
+            combos.append(_unflatten(flat, sizes))
+    else:
+        seen = set()
+        for k in range(cat.count):
+            rng = random.Random(f"{cat.seed}:{k}")
+            for _ in range(1000):
+                combo = tuple(rng.randrange(s) for s in sizes)
+                if combo not in seen:
+                    break
+            else:  # pragma: no cover - only when count is close to the product size
+                combo = next(_unflatten(f, sizes) for f in range(total) if _unflatten(f, sizes) not in seen)
+            seen.add(combo)
+            combos.append(combo)
+    width = max(4, len(str(cat.count)))
+    items = []
+    for k, combo in enumerate(combos, start=1):
+        values = [a[i] for a, i in zip(cat.axes, combo)]
+        axes = tuple((a.name, v) for a, v in zip(cat.axes[1:], values[1:]))
+        items.append(Item(k, f"{cat.name}-{k:0{width}d}", values[0], axes))
+    return items
+
+
+def _unflatten(flat: int, sizes: Sequence[int]) -> Tuple[int, ...]:
+    out = []
+    for s in reversed(sizes):
+        out.append(flat % s)
+        flat //= s
+    return tuple(reversed(out))
+
+
+class BaseRecipes:
+    """Each base recipe read once: validated with the recipe checker, its YAML kept as plain data."""
+
+    def __init__(self, cat: Catalog):
+        from .pipeline import load
+
+        self.data: Dict[str, dict] = {}
+        self.palette: Dict[str, dict] = {}
+        self.recipe = {}
+        for rel in cat.recipes:
+            full = cat.recipe_path(rel)
+            recipe = load(full)
+            with open(full, encoding="utf-8") as f:
+                data = yaml.safe_load(f)     # already validated: plain mappings, lists and scalars
+            self.recipe[rel] = recipe
+            self.data[rel] = data
+            self.palette[rel] = {p.name: _paint_yaml(p) for p in recipe.palette}
+
+
+def _paint_yaml(p) -> dict:
+    d = {"srgb": "#" + "".join(f"{round(c * 255):02x}" for c in p.srgb), "nir": round(float(p.nir), 4)}
+    if p.description:
+        d["description"] = p.description
+    return d
+
+
+def item_recipe(cat: Catalog, item: Item, bases: BaseRecipes) -> dict:
+    """The standalone recipe of one item, as plain data: the base recipe with the item's axis
+    values applied and its palette written out in full (so it renders alone, anywhere)."""
+    data = copy.deepcopy(bases.data[item.recipe])
+    palette = copy.deepcopy(bases.palette[item.recipe])
+    base_recipe = bases.recipe[item.recipe]
+    axes = dict(item.axes)
+    data["iriscompile"] = 1
+    data["name"] = item.name
+    desc = base_recipe.description or base_recipe.name
+    data["description"] = (f"{cat.name} item {item.index}, from {Path(item.recipe).name} "
+                           f"({item.axes_text() or 'as written'}). {desc}")[:480]
+    if "seed" in axes:
+        data["seed"] = int(axes["seed"])
+    else:
+        data["seed"] = base_recipe.seed
+    if "style" in axes:
+        data["style"] = axes["style"]
+    if "paints" in axes:
+        renames = {}
+        for old, new in axes["paints"].items():
+            if HEX.match(new):
+                if old in palette:
+                    palette[old]["srgb"] = new.lower()
+                else:
+                    palette[old] = {"srgb": new.lower(), "nir": 0.5}
+            else:
+                renames[old] = new
+        if renames:
+            _rename_paints(data, renames)
+    data["palette"] = palette
+    if "pupil_diameter" in axes:
+        geo = dict(data.get("geometry") or {})
+        geo["pupil_diameter"] = float(axes["pupil_diameter"])
+        data["geometry"] = geo
+    if "layers" in axes and axes["layers"] != "all":
+        data["layers"] = _truncate(data.get("layers") or [], int(axes["layers"]))
+    render = dict(data.get("render") or {})
+    for key in ("view", "lighting"):
+        if key in axes:
+            render[key] = axes[key]
+    render.update(dict(cat.render))
+    data["render"] = render
+    return data
+
+
+def _rename_paints(data: dict, renames: Dict[str, str]) -> None:
+    def colour(c):
+        if isinstance(c, str):
+            return renames.get(c, c)
+        if isinstance(c, dict) and isinstance(c.get("mix"), list):
+            c = dict(c)
+            c["mix"] = [renames.get(p, p) for p in c["mix"]]
+        return c
+
+    base = data.get("base") or {}
+    for key in ("colour", "under"):
+        if key in base:
+            base[key] = colour(base[key])
+    if isinstance(data.get("sclera"), dict) and "colour" in data["sclera"]:
+        data["sclera"]["colour"] = colour(data["sclera"]["colour"])
+    for layer in data.get("layers") or []:
+        if isinstance(layer, dict) and "colour" in layer:
+            layer["colour"] = colour(layer["colour"])
+
+
+def _truncate(layers: list, n: int) -> list:
+    """The first n painted layers (counting `repeat` copies). A cut repeat keeps its first copies,
+    so every kept layer keeps the seed it had: a truncated item is a step of the full painting."""
+    out, total = [], 0
+    for layer in layers:
+        if total >= n:
+            break
+        r = int(layer.get("repeat", 1)) if isinstance(layer, dict) else 1
+        if total + r > n:
+            layer = dict(layer)
+            k = n - total
+            if k == 1:
+                layer.pop("repeat", None)
+            else:
+                layer["repeat"] = k
+            r = k
+        out.append(layer)
+        total += r
+    return out
+
+
+try:   # libyaml when present: ten times faster, same output for plain data
+    _Dumper = yaml.CSafeDumper
+except AttributeError:  # pragma: no cover
+    _Dumper = yaml.SafeDumper
+
+
+def dump_recipe(data: dict, header: str = "") -> str:
+    text = yaml.dump(data, Dumper=_Dumper, sort_keys=True, default_flow_style=False, allow_unicode=False,
+                     width=100)
+    return header + text
+
+
+# ---------------------------------------------------------------------------------------------
+# Jobs
+
+
+@dataclass(frozen=True)
+class Step:
+    """One command of a job. argv[0] is 'iriscompile'; paths are relative to the catalog folder."""
+    argv: Tuple[str, ...]
+    inputs: Tuple[str, ...]
+    outputs: Tuple[str, ...]
+    deps: str                       # the make dependency file the command writes
+
+
+@dataclass(frozen=True)
+class Job:
+    """One item, independent of every other: run `steps` in order in the catalog folder."""
+    name: str
+    recipe: str                     # items/NAME.yaml
+    image: str                      # images/NAME.png (RGB)
+    nir: Optional[str]              # nir/NAME.png
+    sidecar: str                    # truth/NAME.json, written last
+    mask: str                       # truth/NAME-mask.png
+    label: str                      # truth/NAME-label.png (the label render itself)
+    steps: Tuple[Step, ...]
+
+    @property
+    def outputs(self) -> Tuple[str, ...]:
+        return tuple(o for s in self.steps for o in s.outputs)
+
+
+def make_job(name: str, nir: bool, threads: int = 1, prefix: str = "") -> Job:
+    p = prefix
+    recipe, image = f"{p}items/{name}.yaml", f"{p}images/{name}.png"
+    nir_image = f"{p}nir/{name}.png" if nir else None
+    sidecar, mask, label = f"{p}truth/{name}.json", f"{p}truth/{name}-mask.png", f"{p}truth/{name}-label.png"
+    t = ("--threads", str(threads))
+    steps = [Step(("iriscompile", "render", recipe, "-o", image, "--deps", f"{p}deps/{name}.d") + t,
+                  (recipe,), (image,), f"{p}deps/{name}.d")]
+    if nir_image:
+        steps.append(Step(("iriscompile", "render", recipe, "--nir", "-o", nir_image,
+                           "--deps", f"{p}deps/{name}.nir.d") + t, (recipe,), (nir_image,), f"{p}deps/{name}.nir.d"))
+    steps.append(Step(("iriscompile", "catalog", "truth", recipe, "-o", sidecar, "--mask", mask, "--label", label,
+                       "--deps", f"{p}deps/{name}.truth.d") + t, (recipe,), (mask, label, sidecar),
+                      f"{p}deps/{name}.truth.d"))
+    return Job(name, recipe, image, nir_image, sidecar, mask, label, tuple(steps))
+
+
+def plan(items: Sequence[Item], nir: bool, threads: int = 1) -> List[Job]:
+    return [make_job(it.name, nir, threads) for it in items]
+
+
+# ---------------------------------------------------------------------------------------------
+# Writing the expansion
+
+
+@dataclass
+class Expansion:
+    catalog: Catalog
+    items: List[Item]
+    jobs: List[Job]
+    folder: str
+    written: int = 0                # files whose bytes changed
+
+
+def expand(catalog_path: str, out_dir: str, *, width: Optional[int] = None, height: Optional[int] = None,
+           quality: Optional[str] = None, nir: Optional[bool] = None, threads: int = 1) -> Expansion:
+    """Write one standalone recipe per item, catalog.json and build.mk into out_dir. Files whose
+    bytes would not change are left alone (their times too), so make rebuilds only what changed."""
+    cat = load_catalog(catalog_path)
+    overrides = dict(cat.render)
+    for key, v in (("width", width), ("height", height), ("quality", quality)):
+        if v is not None:
+            overrides[key] = v
+    from dataclasses import replace
+    cat = replace(cat, render=tuple(sorted(overrides.items())), nir=cat.nir if nir is None else nir)
+    items = expand_items(cat)
+    bases = BaseRecipes(cat)
+    os.makedirs(os.path.join(out_dir, "items"), exist_ok=True)
+    for sub in ("images", "truth", "deps") + (("nir",) if cat.nir else ()):
+        os.makedirs(os.path.join(out_dir, sub), exist_ok=True)
+    ex = Expansion(cat, items, plan(items, cat.nir, threads), out_dir)
+    catalog_name = os.path.basename(cat.path)
+    for it in items:
+        header = (f"# {it.name}: item {it.index} of catalog '{cat.name}' ({catalog_name}), from {it.recipe}.\n"
+                  f"# Axes: {it.axes_text() or 'none'}. Written by `iriscompile catalog expand`; standalone.\n")
+        text = dump_recipe(item_recipe(cat, it, bases), header)
+        ex.written += _write_if_changed(os.path.join(out_dir, "items", it.name + ".yaml"), text)
+    ex.written += _write_if_changed(os.path.join(out_dir, "catalog.json"), manifest_json(cat, items, ex.jobs))
+    ex.written += _write_if_changed(os.path.join(out_dir, "build.mk"), build_mk(cat, items, threads))
+    return ex
+
+
+def _write_if_changed(path: str, text: str) -> int:
+    from .pipeline import atomic_write_text
+
+    try:
+        with open(path, encoding="utf-8") as f:
+            if f.read() == text:
+                return 0
+    except OSError:
+        pass
+    atomic_write_text(path, text)
+    make_readable(path)
+    return 1
+
+
+def make_readable(path: str) -> None:
+    """Temporary files are created 0600; a catalog is meant to be shared and served (index.html)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(path, 0o666 & ~umask)
+
+
+def manifest_json(cat: Catalog, items: Sequence[Item], jobs: Sequence[Job]) -> str:
+    doc = {
+        "catalog": cat.name,
+        "description": cat.description,
+        "source": os.path.basename(cat.path),
+        "order": cat.order,
+        "count": len(items),
+        "axes": [a.name for a in cat.axes],
+        "render": dict(cat.render),
+        "nir": cat.nir,
+        "items": [{"name": it.name, "index": it.index, "recipe": j.recipe, "base": it.recipe,
+                   "axes": {k: v for k, v in it.axes}, "image": j.image, "nir": j.nir, "sidecar": j.sidecar,
+                   "mask": j.mask} for it, j in zip(items, jobs)],
+    }
+    return json.dumps(doc, indent=1, sort_keys=True) + "\n"
+
+
+def build_mk(cat: Catalog, items: Sequence[Item], threads: int = 1) -> str:
+    """The job list as make rules: `make -C DIR -f build.mk -jN` or `make -f DIR/build.mk -jN`."""
+    out = [f"# build.mk for catalog '{cat.name}' ({len(items)} items), written by `iriscompile catalog expand`.\n",
+           "# make -C DIR -f build.mk -j2     (or make -f DIR/build.mk -j2 from anywhere)\n",
+           "# Each render writes a dependency file (deps/*.d: recipe, textures, templates, package version),\n",
+           "# so a changed texture or template re-renders exactly the items that use it.\n",
+           ".DELETE_ON_ERROR:\n.SUFFIXES:\n",
+           "HERE := $(patsubst ./%,%,$(dir $(lastword $(MAKEFILE_LIST))))\n",
+           f"IRIS ?= {sys.executable} -m iriscompile\n\n",
+           ".PHONY: all images nir truth\n"]
+    jobs = [make_job(it.name, cat.nir, threads, prefix="$(HERE)") for it in items]
+    out.append("all: images truth" + (" nir" if cat.nir else "") + "\n")
+    out.append("images:" + "".join(f" \\\n  {j.image}" for j in jobs) + "\n")
+    out.append("truth:" + "".join(f" \\\n  {j.sidecar}" for j in jobs) + "\n")
+    if cat.nir:
+        out.append("nir:" + "".join(f" \\\n  {j.nir}" for j in jobs) + "\n")
+    out.append("\n")
+    for j in jobs:
+        for s in j.steps:
+            target = s.outputs[-1] if len(s.outputs) > 1 else s.outputs[0]
+            extra = " ".join(o for o in s.outputs if o != target)
+            cmd = " ".join(("$(IRIS)",) + s.argv[1:])
+            out.append(f"{target}: {' '.join(s.inputs)}\n\t@mkdir -p $(dir $@)\n\t{cmd}\n")
+            if extra:
+                out.append(f"{extra}: {target}\n")
+    out.append("\n-include $(wildcard $(HERE)deps/*.d)\n")
+    return "".join(out)
+
+
+# ---------------------------------------------------------------------------------------------
+# Running the jobs here (what `catalog build` does; a cluster would run the same steps)
+
+
+def read_deps(path: str) -> List[str]:
+    """The prerequisites of the first rule of a make dependency file written by deps.write_deps."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except OSError:
+        return []
+    rule = text.split("\n\n", 1)[0].replace("\\\n", " ")
+    if ":" not in rule:
+        return []
+    body = rule.split(":", 1)[1]
+    return [t.replace("\\ ", " ") for t in re.split(r"(?<!\\)\s+", body.strip()) if t]
+
+
+def up_to_date(job: Job, folder: str) -> bool:
+    """A job is done when every output exists, the sidecar (written last) records the hash of the
+    recipe as it is now, and no file its renders depended on is newer than its outputs."""
+    from .pipeline import load
+    from .scene import recipe_hash
+
+    full = lambda p: os.path.join(folder, p)  # noqa: E731
+    if not all(os.path.isfile(full(o)) for o in job.outputs):
+        return False
+    try:
+        with open(full(job.sidecar), encoding="utf-8") as f:
+            recorded = json.load(f).get("recipe_hash")
+        current = recipe_hash(load(full(job.recipe)))
+    except (OSError, ValueError, RecipeError):
+        return False
+    if recorded != current:
+        return False
+    for s in job.steps:
+        oldest = min(os.path.getmtime(full(o)) for o in s.outputs)
+        for d in read_deps(full(s.deps)) or [full(job.recipe)]:
+            try:
+                if os.path.getmtime(d) > oldest:
+                    return False
+            except OSError:
+                return False
+    return True
+
+
+def command(argv: Sequence[str]) -> List[str]:
+    return [sys.executable, "-m", "iriscompile"] + list(argv[1:]) if argv and argv[0] == "iriscompile" else list(argv)
+
+
+def run_job(job: Job, folder: str, timeout: float = 3600) -> None:
+    for s in job.steps:
+        proc = subprocess.run(command(s.argv), cwd=folder, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                              stdin=subprocess.DEVNULL, timeout=timeout, text=True)
+        if proc.returncode != 0:
+            raise UserError(f"{job.name}: `{' '.join(s.argv)}` failed:\n{proc.stderr.strip()[-1500:]}")
+
+
+@dataclass
+class BuildResult:
+    done: int = 0
+    skipped: int = 0
+    failed: List[str] = field(default_factory=list)
+    seconds: float = 0.0
+
+
+def run_jobs(jobs: Sequence[Job], folder: str, workers: int = 2,
+             progress: Optional[Callable[[int, int, float, float], None]] = None,
+             runner: Callable[[Job, str], None] = run_job) -> BuildResult:
+    """Run the jobs that are not up to date, `workers` at a time (each povray on one thread).
+    progress(done, total, elapsed, eta) is called after each item."""
+    from concurrent.futures import ThreadPoolExecutor, as_completed
+
+    start = time.monotonic()
+    res = BuildResult()
+    todo = []
+    for j in jobs:
+        if up_to_date(j, folder):
+            res.skipped += 1
+        else:
+            todo.append(j)
+    total = len(jobs)
+    lock = threading.Lock()
+    if progress:
+        progress(res.skipped, total, 0.0, float("nan"))
+    with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
+        futures = {pool.submit(runner, j, folder): j for j in todo}
+        try:
+            for fut in as_completed(futures):
+                j = futures[fut]
+                try:
+                    fut.result()
+                    with lock:
+                        res.done += 1
+                except Exception as e:  # one bad item does not stop the catalog
+                    res.failed.append(f"{j.name}: {e}")
+                if progress:
+                    elapsed = time.monotonic() - start
+                    finished = res.done + len(res.failed)
+                    eta = elapsed / finished * (len(todo) - finished) if finished else float("nan")
+                    progress(res.skipped + finished, total, elapsed, eta)
+        except BaseException:
+            for f in futures:
+                f.cancel()
+            raise
+    res.seconds = time.monotonic() - start
+    return res
+
+
+def ensure_library() -> None:
+    """Generate the texture library once, before the workers start (never two at once)."""
+    from .scene import texture_dir
+    from .textures import generate_library
+
+    generate_library(texture_dir())

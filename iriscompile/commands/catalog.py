@@ -1,0 +1,115 @@
+"""`iriscompile catalog expand|build|truth|index`: many distinct irises from a CATALOG.yaml.
+
+    catalog expand CATALOG.yaml -o DIR     one standalone recipe per item + DIR/build.mk (make -C DIR -f build.mk -j2)
+    catalog build  CATALOG.yaml -o DIR     the same, rendered here: parallel, resumable, with progress
+    catalog truth  RECIPE -o SIDECAR.json --mask MASK.png   one item's ground truth (a build step)
+    catalog index  DIR                     contact sheet + index.html of a built catalog
+"""
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+
+from .common import positive_int
+
+
+def configure(p) -> None:
+    sub = p.add_subparsers(dest="catalog_command", metavar="SUBCOMMAND")
+    e = sub.add_parser("expand", help="write one standalone recipe per item and DIR/build.mk")
+    b = sub.add_parser("build", help="expand, then render every item here (parallel, resumable)")
+    for q in (e, b):
+        q.add_argument("catalog", metavar="CATALOG.yaml")
+        q.add_argument("-o", "--output", metavar="DIR", required=True)
+        q.add_argument("--width", type=positive_int, help="image width in pixels (written into every item)")
+        q.add_argument("--height", type=positive_int, help="image height in pixels")
+        q.add_argument("--quality", choices=("draft", "preview", "final"), help="render quality of every item")
+        q.add_argument("--nir", action="store_true", default=None, help="also a near-infrared-like grey render")
+    b.add_argument("--jobs", "-j", type=int, default=os.cpu_count() or 2,
+                   help="items rendered at once, each povray on one thread (default: the cores)")
+    b.add_argument("--no-index", action="store_true", help="skip the contact sheet and index.html")
+    t = sub.add_parser("truth", help="label render -> sidecar JSON + mask PNG for one recipe")
+    t.add_argument("recipe", metavar="RECIPE")
+    t.add_argument("-o", "--output", metavar="SIDECAR.json", required=True)
+    t.add_argument("--mask", metavar="MASK.png", required=True)
+    t.add_argument("--label", metavar="LABEL.png", help="also keep the label render")
+    t.add_argument("--deps", metavar="FILE.d")
+    t.add_argument("--threads", type=int, default=1)
+    i = sub.add_parser("index", help="contact sheet (sheet.png) and index.html of a built catalog folder")
+    i.add_argument("folder", metavar="DIR")
+
+
+def run(args) -> int:
+    from ..diagnostics import UserError
+
+    cmd = getattr(args, "catalog_command", None)
+    if cmd == "expand":
+        return _expand(args)
+    if cmd == "build":
+        return _build(args)
+    if cmd == "truth":
+        from ..groundtruth import ground_truth
+        ground_truth(args.recipe, args.output, args.mask, args.label, threads=args.threads, deps=args.deps)
+        return 0
+    if cmd == "index":
+        from ..gallery import write_index
+        sheet, html = write_index(args.folder)
+        print(f"wrote {sheet} and {html}")
+        return 0
+    raise UserError("catalog needs a subcommand: expand, build, truth or index",
+                    "e.g. `iriscompile catalog expand recipes/catalogs/example.yaml -o build/catalog`")
+
+
+def _prepare(args):
+    from ..catalog import expand
+    os.makedirs(args.output, exist_ok=True)
+    return expand(args.catalog, args.output, width=args.width, height=args.height, quality=args.quality,
+                  nir=args.nir)
+
+
+def _expand(args) -> int:
+    start = time.monotonic()
+    ex = _prepare(args)
+    print(f"{len(ex.items)} items in {args.output}/items ({ex.written} files changed, "
+          f"{time.monotonic() - start:.2f} s); render with: make -C {args.output} -f build.mk -j{os.cpu_count() or 2}")
+    return 0
+
+
+def _build(args) -> int:
+    from ..catalog import ensure_library, run_jobs
+
+    ex = _prepare(args)
+    ensure_library()
+    res = run_jobs(ex.jobs, args.output, workers=args.jobs, progress=_progress_bar())
+    print(f"{res.done} rendered, {res.skipped} already up to date, {len(res.failed)} failed "
+          f"({res.seconds:.1f} s)", file=sys.stderr)
+    for f in res.failed:
+        print(f"iriscompile: error: {f}", file=sys.stderr)
+    if not args.no_index and not res.failed:
+        from ..gallery import write_index
+        sheet, html = write_index(args.output)
+        print(f"wrote {sheet} and {html}", file=sys.stderr)
+    return 1 if res.failed else 0
+
+
+def _progress_bar():
+    if not sys.stderr.isatty():
+        return None
+
+    def show(done: int, total: int, elapsed: float, eta: float) -> None:
+        width = 30
+        fill = int(width * done / max(total, 1))
+        left = "?" if math.isnan(eta) else _clock(eta)
+        sys.stderr.write(f"\r[{'#' * fill}{'.' * (width - fill)}] {done}/{total} items, "
+                         f"{_clock(elapsed)} elapsed, {left} left   ")
+        if done >= total:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+    return show
+
+
+def _clock(s: float) -> str:
+    s = int(round(s))
+    return f"{s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}" if s >= 3600 else f"{s // 60}:{s % 60:02d}"

@@ -1,0 +1,45 @@
+// iriscompile-label.inc - the label render for ground truth (`Options(label=True)`).
+//
+// Flat emissive colours, no lights, no reflection, antialiasing off: each pixel says which part of
+// the eye it shows *through the cornea*. The cornea keeps its geometry and index of refraction
+// (the same cone arrays as the normal scene), so the boundaries land where the camera sees them.
+//   iris (the base layer, the painted layers left out)  IC_LabelIrisColour   (green)
+//   sclera                                               IC_LabelScleraColour (blue)
+//   pupil (the eye's black interior seen through the hole in the iris), anything else: black
+// Needs iriscompile.inc (IC_Unit, IC_Revolution).
+
+#ifndef (IC_Label)
+  #declare IC_Label = true;
+#end
+#declare IC_LabelIrisColour = rgb <0, 1, 0>;
+#declare IC_LabelScleraColour = rgb <0, 0, 1>;
+#declare IC_LabelFinish = finish { ambient 0 diffuse 0 specular 0 phong 0 emission 1 }
+
+#macro IC_LabelFlat(Cones, Colour)
+  object {
+    IC_Revolution(Cones)
+    texture { pigment { color Colour } finish { IC_LabelFinish } }
+    interior_texture { pigment { rgb 0 } finish { ambient 0 diffuse 0 emission 0 } }
+    no_shadow
+  }
+#end
+
+#macro IC_LabelSclera(Cones)
+  IC_LabelFlat(Cones, IC_LabelScleraColour)
+#end
+
+#macro IC_LabelBase(Cones)
+  IC_LabelFlat(Cones, IC_LabelIrisColour)
+#end
+
+// The cornea of IC_Cornea without its tear-film reflection: one closed shell, one interior.
+#macro IC_LabelCornea(Front, Back, Rim, Ior)
+  union {
+    object { IC_Revolution(Front) }
+    object { IC_Revolution(Back) }
+    object { IC_Revolution(Rim) }
+    texture { pigment { rgbf <1, 1, 1, 1> } finish { ambient 0 diffuse 0 specular 0 reflection 0 } }
+    interior { ior Ior }
+    no_shadow
+  }
+#end

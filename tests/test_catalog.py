@@ -1,0 +1,422 @@
+"""Catalogs (issue 5): expansion, determinism, make dependencies, ground truth, resume, gallery.
+
+Renders are tiny (64-96 px, quality draft) and few: one 3-item catalog is built once with
+`make -j2` for the whole module, in a private copy of the texture library (so touching a texture
+here never disturbs anyone else's build).
+"""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from iriscompile import catalog as cat
+from iriscompile import groundtruth as gt
+from iriscompile.diagnostics import RecipeError, format_diagnostic
+from iriscompile.model import Options
+
+ROOT = Path(__file__).resolve().parent.parent
+CATALOGS = ROOT / "recipes" / "catalogs"
+PY = sys.executable
+needs_povray = pytest.mark.skipif(shutil.which("povray") is None, reason="povray is not installed")
+needs_make = pytest.mark.skipif(shutil.which("make") is None, reason="make is not installed")
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+def _read(path) -> np.ndarray:
+    import OpenImageIO as oiio
+    buf = oiio.ImageBuf(str(path))
+    return np.asarray(buf.get_pixels(oiio.FLOAT), np.float32)
+
+
+def _write_catalog(folder: Path, text: str, name: str = "cat.yaml") -> Path:
+    p = folder / name
+    p.write_text(textwrap.dedent(text))
+    return p
+
+
+def _tiny_catalog(folder: Path, width: int = 96) -> Path:
+    return _write_catalog(folder, f"""\
+        catalog: 1
+        name: t
+        recipes: [{ROOT}/recipes/minimal.yaml, {ROOT}/recipes/brown-12.yaml]
+        count: 3
+        axes:
+          seed: [5, 6]
+          layers: [2]
+        render: {{width: {width}, height: {width}, quality: draft}}
+        """)
+
+
+@pytest.fixture(scope="module")
+def textures(tmp_path_factory):
+    """A private copy of the texture library, used through IRISCOMPILE_TEXTURES."""
+    from iriscompile.catalog import ensure_library
+    from iriscompile.scene import texture_dir
+
+    ensure_library()
+    copy = tmp_path_factory.mktemp("textures") / "lib"
+    shutil.copytree(texture_dir(), copy)          # copy2: keeps the times, so nothing regenerates
+    old = os.environ.get("IRISCOMPILE_TEXTURES")
+    os.environ["IRISCOMPILE_TEXTURES"] = str(copy)
+    yield copy
+    if old is None:
+        os.environ.pop("IRISCOMPILE_TEXTURES", None)
+    else:
+        os.environ["IRISCOMPILE_TEXTURES"] = old
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory, textures):
+    """The tiny catalog expanded and built with make -j2 (64-96 px draft, 3 items)."""
+    if shutil.which("povray") is None or shutil.which("make") is None:
+        pytest.skip("povray and make are needed")
+    work = tmp_path_factory.mktemp("catalog")
+    c = _tiny_catalog(work)
+    out = work / "out"
+    ex = cat.expand(str(c), str(out), nir=True)
+    r = subprocess.run(["make", "-f", str(out / "build.mk"), "-j2"], cwd=work, capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
+    return ex, out
+
+
+# ---------------------------------------------------------------------------------------------
+# Expansion
+
+
+def test_example_catalogs_validate_and_example_has_24_items():
+    for p in sorted(CATALOGS.glob("*.yaml")):
+        c = cat.load_catalog(str(p))
+        assert c.count >= 1
+    ex = cat.load_catalog(str(CATALOGS / "example.yaml"))
+    items = cat.expand_items(ex)
+    assert len(items) >= 24
+    assert {i.recipe for i in items} == {"../brown-12.yaml", "../green-30.yaml", "../blue-50.yaml"}
+    assert len({i.axes for i in items if i.recipe == "../brown-12.yaml"}) == len(items) // 3
+
+
+def test_expand_1000_items_in_seconds_and_each_is_a_valid_standalone_recipe(tmp_path):
+    from iriscompile.pipeline import load
+
+    start = time.monotonic()
+    ex = cat.expand(str(CATALOGS / "dataset-1000.yaml"), str(tmp_path / "ds"))
+    took = time.monotonic() - start
+    assert took < 15, f"expanding 1000 items took {took:.1f} s"
+    files = sorted((tmp_path / "ds" / "items").glob("*.yaml"))
+    assert len(files) == 1000 == len(ex.items) == len(ex.jobs)
+    combos = {(i.recipe, json.dumps(i.axes, sort_keys=True)) for i in ex.items}
+    assert len(combos) == 1000, "no two items alike"
+    seen_axes = {k for i in ex.items for k, _ in i.axes}
+    assert seen_axes == {"seed", "paints", "style", "pupil_diameter", "layers", "view", "lighting"}
+    for item, f in list(zip(ex.items, files))[::37]:          # a sample: `check` on each
+        r = load(str(f))
+        axes = dict(item.axes)
+        assert r.name == item.name and r.seed == axes["seed"] and r.style == axes["style"]
+        assert r.geometry.pupil_diameter == pytest.approx(axes["pupil_diameter"])
+        assert r.render.view == axes["view"] and r.render.lighting == axes["lighting"]
+        assert (r.render.width, r.render.height, r.render.quality) == (256, 256, "preview")
+        assert len(r.palette) >= 12, "the palette is written out in full"
+        if axes["layers"] != "all":
+            assert len(r.layers) <= axes["layers"]
+    # the standalone recipe still renders from anywhere: copy one out of the tree and check it
+    lone = tmp_path / "lone.yaml"
+    shutil.copy(files[0], lone)
+    r = subprocess.run([PY, "-m", "iriscompile", "check", str(lone)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+
+
+def test_axes_substitute_paints_and_truncate_layers(tmp_path):
+    from iriscompile.pipeline import load
+
+    c = _write_catalog(tmp_path, f"""\
+        name: sub
+        recipes: [{ROOT}/recipes/blue-50.yaml]
+        axes:
+          paints: [{{}}, {{cobalt_blue: viridian}}, {{cobalt_blue: '#ff0000'}}]
+          layers: [7, all]
+        """)
+    ex = cat.expand(str(c), str(tmp_path / "o"))
+    assert len(ex.items) == 6
+    by = {(dict(i.axes)["paints"].get("cobalt_blue", ""), dict(i.axes)["layers"]): i for i in ex.items}
+    rec = {k: load(str(tmp_path / "o" / "items" / (i.name + ".yaml"))) for k, i in by.items()}
+    assert len(rec[("", 7)].layers) == 7 and len(rec[("", "all")].layers) == 50
+    full = rec[("", "all")]
+    # truncation keeps the kept layers' seeds: a truncated item is a step of the whole painting
+    assert [l.seed for l in rec[("", 7)].layers] == [l.seed for l in full.layers[:7]]
+    used = lambda r: {p for l in r.layers for p in l.colour.paints}  # noqa: E731
+    assert "cobalt_blue" in used(full)
+    assert "cobalt_blue" not in used(rec[("viridian", "all")]) and "viridian" in used(rec[("viridian", "all")])
+    assert rec[("#ff0000", "all")].paint("cobalt_blue").srgb == (1.0, 0.0, 0.0)
+
+
+def test_expansion_is_deterministic_byte_for_byte(tmp_path):
+    for name in ("example.yaml", "dataset-1000.yaml"):
+        a, b = tmp_path / f"a-{name}", tmp_path / f"b-{name}"
+        cat.expand(str(CATALOGS / name), str(a))
+        cat.expand(str(CATALOGS / name), str(b))
+        fa = sorted(p.relative_to(a) for p in a.rglob("*") if p.is_file())
+        fb = sorted(p.relative_to(b) for p in b.rglob("*") if p.is_file())
+        assert fa == fb and fa
+        for rel in fa:
+            assert (a / rel).read_bytes() == (b / rel).read_bytes(), rel
+    # expanding again changes no file (so make rebuilds nothing)
+    again = cat.expand(str(CATALOGS / "example.yaml"), str(tmp_path / "a-example.yaml"))
+    assert again.written == 0
+
+
+def test_catalog_errors_are_positioned_like_recipe_errors(tmp_path):
+    c = _write_catalog(tmp_path, """\
+        catalog: 1
+        recipes: [../nowhere.yaml]
+        axes:
+          sed: [1, 2]
+          style: [smeared, blotchy]
+          pupil_diameter: {from: 6, to: 3}
+        count: many
+        """, name="bad.yaml")
+    with pytest.raises(RecipeError) as e:
+        cat.load_catalog(str(c))
+    lines = [format_diagnostic(d) for d in e.value.diagnostics]
+    text = "\n".join(lines)
+    assert f"{c}:2:11: error: base recipe '../nowhere.yaml' does not exist" in text
+    assert f"{c}:4:3: error: unknown key 'sed' in axes (did you mean 'seed'?)" in text
+    assert "5:20: error: axis 'style' value must be one of smeared, dit-dot, detail, not 'blotchy'" in text
+    assert "is below 'from'" in text and "count must be a whole number" in text
+    r = subprocess.run([PY, "-m", "iriscompile", "catalog", "expand", str(c), "-o", str(tmp_path / "x")],
+                       capture_output=True, text=True)
+    assert r.returncode == 1 and r.stderr.startswith(f"{c}:")
+
+
+# ---------------------------------------------------------------------------------------------
+# Distinct irises
+
+
+def test_two_seeds_differ_in_pattern_not_only_colour(tmp_path, textures):
+    """Resolved scenes: textures and rotations come from the seeds. Images: see test below."""
+    from iriscompile.pipeline import load, resolve
+
+    c = _write_catalog(tmp_path, f"""\
+        name: s
+        recipes: [{ROOT}/recipes/green-30.yaml]
+        axes: {{seed: [101, 202]}}
+        """)
+    ex = cat.expand(str(c), str(tmp_path / "o"))
+    scenes = [resolve(load(str(tmp_path / "o" / "items" / f"{i.name}.yaml")), Options(exact=True))
+              for i in ex.items]
+    a, b = scenes
+    assert a.base.mask != b.base.mask
+    masks = lambda s: [m for l in s.layers for m in l.masks]  # noqa: E731
+    pairs = list(zip(masks(a), masks(b)))
+    assert sum(x != y for x, y in pairs) == len(pairs), "every painted component turns or changes"
+    assert sum(x.file != y.file for x, y in pairs) >= len(pairs) // 4, "texture variants differ too"
+    assert [l.colour for l in a.layers] == [l.colour for l in b.layers], "same paints"
+
+
+def _structure(path, mask_path) -> np.ndarray:
+    """High-passed grey of the iris ring (pupil and sclera out), zero mean, unit norm."""
+    img = _read(path)[..., :3].mean(axis=2)
+    m = _read(mask_path)[..., 0]
+    ring = np.abs(m - 128 / 255) < 0.01
+    k = np.ones(5) / 5
+    blur = np.apply_along_axis(lambda r: np.convolve(r, k, "same"), 1, img)
+    blur = np.apply_along_axis(lambda r: np.convolve(r, k, "same"), 0, blur)
+    v = (img - blur)[ring]
+    v = v - v.mean()
+    return v / (np.linalg.norm(v) + 1e-9)
+
+
+def test_seed_changes_the_image_structure_paints_do_not(built, textures, tmp_path):
+    ex, out = built
+    one, two = ex.items[0], ex.items[1]            # minimal.yaml, seeds 5 and 6
+    assert dict(one.axes)["seed"] != dict(two.axes)["seed"] and one.recipe == two.recipe
+    s1 = _structure(out / "images" / f"{one.name}.png", out / "truth" / f"{one.name}-mask.png")
+    s2 = _structure(out / "images" / f"{two.name}.png", out / "truth" / f"{two.name}-mask.png")
+    across_seeds = float(s1 @ s2)
+    # the same seed with other paints: the same structure in other colours
+    recolour = tmp_path / "recolour.yaml"
+    text = (out / "items" / f"{one.name}.yaml").read_text()
+    text = text.replace("- cobalt_blue\n", "- burnt_sienna\n").replace("colour: prussian_blue", "colour: burnt_umber")
+    assert text != (out / "items" / f"{one.name}.yaml").read_text()
+    recolour.write_text(text)
+    r = subprocess.run([PY, "-m", "iriscompile", "render", str(recolour), "-o", str(tmp_path / "r.png"),
+                        "--threads", "1"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    same_seed = float(s1 @ _structure(tmp_path / "r.png", out / "truth" / f"{one.name}-mask.png"))
+    assert across_seeds < 0.5 < same_seed, (across_seeds, same_seed)
+
+
+# ---------------------------------------------------------------------------------------------
+# Ground truth
+
+
+def test_sidecar_circles_agree_with_the_rendered_mask(built):
+    ex, out = built
+    for item in ex.items:
+        sc = json.loads((out / "truth" / f"{item.name}.json").read_text())
+        m = np.round(_read(out / "truth" / f"{item.name}-mask.png")[..., 0] * 255).astype(np.uint8)
+        assert m.shape == (96, 96)
+        pupil = m == gt.MASK_VALUES["pupil"]
+        iris = pupil | (m == gt.MASK_VALUES["iris"])
+        assert gt.iou(gt.disc(m.shape, sc["pupil"]), pupil) > 0.97
+        assert gt.iou(gt.disc(m.shape, sc["iris"]), iris) > 0.97
+        assert sc["seed"] == dict(item.axes)["seed"] and len(sc["recipe_hash"]) == 16
+        # the front view through the cornea: centred, and the iris fills most of the 16 mm frame
+        for k in ("pupil", "iris"):
+            assert sc[k]["center"] == pytest.approx([48, 48], abs=1.0)
+        assert 0.6 < sc["iris"]["radius"] / 48 < 0.9 and sc["pupil"]["radius"] < sc["iris"]["radius"] / 2
+        # and the RGB render agrees: the pupil disc is dark, the sclera beyond the iris bright
+        rgb = _read(out / "images" / f"{item.name}.png")[..., :3].mean(axis=2)
+        inner = dict(sc["pupil"], radius=sc["pupil"]["radius"] * 0.8)
+        assert rgb[gt.disc(m.shape, inner)].mean() < 0.15
+        assert rgb[m == gt.MASK_VALUES["sclera"]].mean() > 0.5
+
+
+def test_label_render_emits_flat_classes_and_keeps_the_cornea(textures):
+    from iriscompile.pipeline import emit, load
+
+    recipe = load(str(ROOT / "recipes" / "minimal.yaml"))
+    scene = gt.label_scene(recipe)
+    text = emit(scene)
+    assert scene.label_render and scene.antialias == 0
+    assert "IC_LabelCornea(" in text and "IC_LabelBase(" in text and "IC_LabelSclera(" in text
+    assert "IC_Light" not in text and "IC_PaintedLayer" not in text and "IC_Limbus(" not in text
+    # the normal scene is untouched by label mode
+    from iriscompile.pipeline import resolve
+    normal = emit(resolve(recipe, Options(exact=True)))
+    assert "IC_Label" not in normal and "IC_PaintedLayer" in normal
+
+
+def test_nir_render_makes_a_brown_iris_light(built):
+    ex, out = built
+    brown = next(i for i in ex.items if "brown" in i.recipe)
+    m = np.round(_read(out / "truth" / f"{brown.name}-mask.png")[..., 0] * 255)
+    ring = m == gt.MASK_VALUES["iris"]
+    rgb = _read(out / "images" / f"{brown.name}.png")[..., :3]
+    nir = _read(out / "nir" / f"{brown.name}.png")[..., :3]
+    assert np.abs(nir[..., 0] - nir[..., 1]).max() < 0.02, "the NIR render is grey"
+    assert nir[ring].mean() > rgb[ring].mean() * 1.5, "melanin-like browns reflect far more in NIR"
+
+
+# ---------------------------------------------------------------------------------------------
+# make: exact rebuilds
+
+
+@needs_make
+def test_make_is_up_to_date_then_touching_a_texture_rebuilds_only_its_users(built, textures):
+    ex, out = built
+    mk = out / "build.mk"
+    dry = lambda: subprocess.run(["make", "-n", "-f", str(mk)], capture_output=True, text=True).stdout  # noqa: E731
+    assert "iriscompile" not in dry(), "a complete build has nothing to do"
+    users = {}
+    for item in ex.items:
+        for d in cat.read_deps(str(out / "deps" / f"{item.name}.d")):
+            if d.startswith(str(textures)):
+                users.setdefault(d, set()).add(item.name)
+    lone = sorted(t for t, u in users.items() if len(u) == 1)
+    assert lone, "some texture is used by one item only"
+    texture = Path(lone[0])
+    (user,) = users[str(texture)]
+    later = time.time() + 5
+    os.utime(texture, (later, later))
+    try:
+        plan = dry()
+        rebuilt = {line.split(" -o ")[1].split()[0] for line in plan.splitlines() if " -o " in line}
+        assert rebuilt and all(user in r for r in rebuilt), plan
+        assert any(r.endswith(f"images/{user}.png") for r in rebuilt)
+        # the catalog build agrees: only that item is out of date
+        stale = [j.name for j in ex.jobs if not cat.up_to_date(j, str(out))]
+        assert stale == [user]
+    finally:
+        st = (out / "images" / f"{user}.png").stat()
+        os.utime(texture, (st.st_mtime - 10, st.st_mtime - 10))
+
+
+# ---------------------------------------------------------------------------------------------
+# catalog build: resume after interruption
+
+
+@needs_povray
+def test_build_resumes_after_being_killed_and_leaves_no_partial_files(tmp_path, textures):
+    c = _tiny_catalog(tmp_path, width=64)
+    out = tmp_path / "out"
+    proc = subprocess.Popen([PY, "-m", "iriscompile", "catalog", "build", str(c), "-o", str(out), "--jobs", "1",
+                             "--no-index"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if (out / "truth").is_dir() and list((out / "truth").glob("*.json")):
+            break
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)       # the worst case: no chance to clean up
+    proc.wait()
+    done = sorted(p.name for p in (out / "truth").glob("*.json"))
+    assert 1 <= len(done) < 3, done
+    # killed mid-render: temporary files may remain (hidden), but no output is ever half written
+    for sub in ("images", "truth", "items"):
+        for p in (out / sub).iterdir():
+            if not p.name.startswith("."):
+                assert p.stat().st_size > 0
+                if p.suffix == ".png":
+                    assert _read(p).size > 0
+    r = subprocess.run([PY, "-m", "iriscompile", "catalog", "build", str(c), "-o", str(out), "--jobs", "2",
+                        "--no-index"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert f"{3 - len(done)} rendered, {len(done)} already up to date, 0 failed" in r.stderr
+    r = subprocess.run([PY, "-m", "iriscompile", "catalog", "build", str(c), "-o", str(out), "--no-index"],
+                       capture_output=True, text=True)
+    assert "0 rendered, 3 already up to date" in r.stderr
+    # a changed item (another seed) is rebuilt, the others are not
+    text = c.read_text().replace("seed: [5, 6]", "seed: [5, 7]")
+    c.write_text(text)
+    ran = []
+    ex = cat.expand(str(c), str(out))
+    res = cat.run_jobs(ex.jobs, str(out), workers=2, runner=lambda j, f: ran.append(j.name))
+    assert ran == ["t-0002"] and res.skipped == 2
+
+
+def test_jobs_are_independent_command_lists():
+    jobs = cat.plan([cat.Item(1, "x-0001", "a.yaml", ())], nir=True)
+    (j,) = jobs
+    assert [s.argv[:2] for s in j.steps] == [("iriscompile", "render")] * 2 + [("iriscompile", "catalog")]
+    assert j.outputs[-1] == j.sidecar == "truth/x-0001.json", "the sidecar is written last"
+    assert all(not os.path.isabs(a) for s in j.steps for a in s.argv if "/" in a)
+
+
+# ---------------------------------------------------------------------------------------------
+# The gallery
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed (make test installs it)")
+def test_gallery_loads_in_headless_chromium_and_shows_every_item(built, tmp_path):
+    from iriscompile.gallery import write_index
+
+    ex, out = built
+    sheet, page = write_index(str(out))
+    s = _read(sheet)
+    assert s.shape[0] > 160 and s.shape[1] > 3 * 160
+    flags = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+             "--disable-component-update", "--disable-sync", "--no-first-run",
+             f"--user-data-dir={tmp_path / 'profile'}"]
+    r = subprocess.run([CHROMIUM, *flags, "--dump-dom", Path(page).as_uri()], capture_output=True, text=True,
+                       timeout=120)
+    dom = r.stdout
+    assert f'data-items="{len(ex.items)}"' in dom and f'data-loaded="{len(ex.items)}"' in dom, dom[:500]
+    for item in ex.items:
+        assert f'id="{item.name}"' in dom
+        for link in (f"items/{item.name}.yaml", f"images/{item.name}.png", f"truth/{item.name}.json"):
+            assert f'href="{link}"' in dom
+            assert (out / link).is_file()
+    shot = tmp_path / "shot.png"
+    subprocess.run([CHROMIUM, *flags, "--window-size=1000,800", f"--screenshot={shot}", Path(page).as_uri()],
+                   capture_output=True, timeout=120)
+    img = _read(shot)
+    assert img.shape[:2] == (800, 1000) and img.std() > 0.05, "the page drew something"
