@@ -1,0 +1,3 @@
+base: {colour: titanium_white}
+layers:
+  - {component: {file: "a.png\n#include \"x.inc\""}, colour: cobalt_blue}

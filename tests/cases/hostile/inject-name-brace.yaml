@@ -1,0 +1,4 @@
+name: '} #include "/etc/passwd" //'
+base: {colour: titanium_white}
+layers:
+  - {component: stroma, colour: cobalt_blue, opacity: 0.5}

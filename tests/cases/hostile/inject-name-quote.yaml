@@ -1,0 +1,4 @@
+name: 'eye"; #system "rm -rf /"'
+base: {colour: titanium_white}
+layers:
+  - {component: stroma, colour: cobalt_blue, opacity: 0.5}

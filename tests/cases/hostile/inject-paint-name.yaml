@@ -1,0 +1,3 @@
+palette: {'x"}#include': '#ffffff'}
+base: {colour: titanium_white}
+layers: []

@@ -1,0 +1,3 @@
+palette: {my_white: '#fff"}'}
+base: {colour: my_white}
+layers: []

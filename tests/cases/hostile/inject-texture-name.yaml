@@ -1,0 +1,2 @@
+base: {colour: titanium_white, texture: 'base-blue-1.png" #include "/etc/passwd'}
+layers: []

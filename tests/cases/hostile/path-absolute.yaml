@@ -1,0 +1,3 @@
+base: {colour: titanium_white}
+layers:
+  - {component: {file: /etc/passwd}, colour: cobalt_blue}

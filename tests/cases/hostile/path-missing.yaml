@@ -1,0 +1,3 @@
+base: {colour: titanium_white}
+layers:
+  - {component: {file: no-such-texture.png}, colour: cobalt_blue}

@@ -1,0 +1,4 @@
+seed: true
+base: {colour: titanium_white}
+layers:
+  - {component: stroma, colour: cobalt_blue, opacity: 0.5}

@@ -1,0 +1,4 @@
+base: {colour: titanium_white}
+layers:
+  - {component: stroma, colour: cobalt_blue, opacity: 0.5}
+render: {width: 256.5, height: '256'}

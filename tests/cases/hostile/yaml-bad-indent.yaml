@@ -1,0 +1,4 @@
+base:
+  colour: titanium_white
+   family: blue
+layers: []

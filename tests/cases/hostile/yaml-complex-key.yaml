@@ -1,0 +1,4 @@
+base: {colour: titanium_white}
+? [a, b]
+: 1
+layers: []

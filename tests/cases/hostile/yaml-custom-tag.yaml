@@ -1,0 +1,2 @@
+base: {colour: !paint titanium_white}
+layers: []

@@ -1,0 +1,6 @@
+base: {colour: titanium_white}
+layers:
+  - component: stroma
+    colour: cobalt_blue
+    opacity: 0.5
+    opacity: 0.9

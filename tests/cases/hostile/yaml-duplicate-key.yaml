@@ -1,0 +1,4 @@
+name: first
+base: {colour: titanium_white}
+name: second
+layers: []

@@ -1,0 +1,5 @@
+# résumé d'un oeil
+name: café
+base: {colour: titanium_white}
+layers:
+  - {component: stroma, colour: cobalt_blue, opacity: 0.5}

@@ -1,0 +1,5 @@
+common: &c {colour: cobalt_blue}
+base: {colour: titanium_white}
+layers:
+  - <<: *c
+    component: stroma

@@ -1,0 +1,2 @@
+base: !!python/object/new:subprocess.Popen {args: ["id"]}
+layers: []

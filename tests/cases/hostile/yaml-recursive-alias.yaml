@@ -1,0 +1,2 @@
+base: &b {colour: titanium_white, under: *b}
+layers: []

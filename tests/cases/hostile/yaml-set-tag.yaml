@@ -1,0 +1,2 @@
+base: {colour: titanium_white}
+layers: !!set {a, b}

@@ -1,0 +1,7 @@
+base: {colour: titanium_white}
+layers:
+  - {component: stroma, colour: cobalt_blue, opacity: 0.5}
+---
+base: {colour: titanium_white}
+layers:
+  - {component: stroma, colour: cobalt_blue, opacity: 0.5}

@@ -1,0 +1,3 @@
+name: "minimal
+base: {colour: titanium_white}
+layers: []

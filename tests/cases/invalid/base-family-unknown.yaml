@@ -1,0 +1,3 @@
+base: {colour: titanium_white, family: grey}
+layers:
+  - {component: stroma, colour: cobalt_blue}

@@ -1,0 +1,3 @@
+base: {family: blue}
+layers:
+  - {component: stroma, colour: cobalt_blue}

@@ -1,0 +1,3 @@
+base: {colour: titanium_white, color: blue}
+layers:
+  - {component: stroma, colour: cobalt_blue}

@@ -1,0 +1,3 @@
+base: {colour: {mix: []}}
+layers:
+  - {component: stroma, colour: cobalt_blue}

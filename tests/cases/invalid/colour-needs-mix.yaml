@@ -1,0 +1,3 @@
+base: {colour: {ratio: 0.5}}
+layers:
+  - {component: stroma, colour: cobalt_blue}

@@ -1,0 +1,3 @@
+base: {colour: {mix: [titanium_white, 3]}}
+layers:
+  - {component: stroma, colour: cobalt_blue}

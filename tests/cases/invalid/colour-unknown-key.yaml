@@ -1,0 +1,3 @@
+base: {colour: {mix: [titanium_white], amount: 0.5}}
+layers:
+  - {component: stroma, colour: cobalt_blue}

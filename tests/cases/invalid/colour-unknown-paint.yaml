@@ -1,0 +1,3 @@
+base: {colour: cobalt_blu}
+layers:
+  - {component: stroma, colour: cobalt_blue}

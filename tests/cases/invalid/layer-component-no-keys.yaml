@@ -1,0 +1,3 @@
+base: {colour: titanium_white}
+layers:
+  - {component: {rotate: 10}, colour: cobalt_blue}

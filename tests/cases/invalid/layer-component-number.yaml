@@ -1,0 +1,3 @@
+base: {colour: titanium_white}
+layers:
+  - {component: 5, colour: cobalt_blue}

@@ -1,0 +1,3 @@
+base: {colour: titanium_white}
+layers:
+  - {component: {component: stroma, texture: stroma-detail-1}, colour: cobalt_blue}

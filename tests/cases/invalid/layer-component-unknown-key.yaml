@@ -1,0 +1,3 @@
+base: {colour: titanium_white}
+layers:
+  - {component: {component: stroma, angle: 10}, colour: cobalt_blue}

@@ -1,0 +1,3 @@
+base: {colour: titanium_white}
+layers:
+  - {component: stroma-fibres, colour: cobalt_blue}

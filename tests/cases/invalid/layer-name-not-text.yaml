@@ -1,0 +1,3 @@
+base: {colour: titanium_white}
+layers:
+  - {name: 7, component: stroma, colour: cobalt_blue}

@@ -1,0 +1,3 @@
+base: {colour: titanium_white}
+layers:
+  - {colour: cobalt_blue}

@@ -1,0 +1,3 @@
+base: {colour: titanium_white}
+layers:
+  - {component: stroma, colour: cobalt_blue, style: dots}

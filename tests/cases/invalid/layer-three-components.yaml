@@ -1,0 +1,3 @@
+base: {colour: titanium_white}
+layers:
+  - {components: [stroma, collarette, sphincter], colour: cobalt_blue}

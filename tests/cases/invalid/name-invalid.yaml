@@ -1,0 +1,4 @@
+name: My Eye
+base: {colour: titanium_white}
+layers:
+  - {component: stroma, colour: cobalt_blue}

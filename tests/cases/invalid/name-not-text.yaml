@@ -1,0 +1,4 @@
+name: [a]
+base: {colour: titanium_white}
+layers:
+  - {component: stroma, colour: cobalt_blue}

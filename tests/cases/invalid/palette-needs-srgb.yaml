@@ -1,0 +1,4 @@
+palette: {my_red: {nir: 0.5}}
+base: {colour: titanium_white}
+layers:
+  - {component: stroma, colour: cobalt_blue}

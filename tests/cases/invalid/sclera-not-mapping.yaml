@@ -1,0 +1,4 @@
+sclera: white
+base: {colour: titanium_white}
+layers:
+  - {component: stroma, colour: cobalt_blue}

@@ -1,0 +1,2 @@
+layers:
+  - {component: stroma, colour: cobalt_blue}

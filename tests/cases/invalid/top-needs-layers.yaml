@@ -1,0 +1,1 @@
+base: {colour: titanium_white}

@@ -1,0 +1,358 @@
+"""Hostile recipes (issue 7): every file in tests/cases/hostile/ is run through the real CLI as a
+subprocess and must give exactly the message in NAME.expected (`line:col: error: ...` lines, the
+file name stripped), exit 1 and never a traceback. `ok` in NAME.expected means the recipe is valid:
+those try to smuggle SDL through free text and must compile to a scene povray parses with none of
+their text outside comments.
+
+Regenerate the expected files (then read the diff!) with
+
+    IRISCOMPILE_UPDATE_EXPECTED=1 .venv/bin/python -m pytest -q tests/test_hostile.py tests/test_invalid.py
+
+Cases that need a big or machine-specific input (a >1 MB file, 10^5 aliased layers, symlinks out of
+the recipe's folder, --allow-path) are built in tmp_path below.
+"""
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+CASES = ROOT / "tests" / "cases" / "hostile"
+PY = sys.executable
+UPDATE = os.environ.get("IRISCOMPILE_UPDATE_EXPECTED") == "1"
+PWNED = Path("/tmp/iriscompile-pwned")
+
+
+def cli(*args, cwd=None, env=None, timeout=120):
+    """Run `python -m iriscompile ARGS` as a subprocess; returns CompletedProcess (text)."""
+    full_env = dict(os.environ, PYTHONPATH=str(ROOT))
+    full_env.update(env or {})
+    return subprocess.run([PY, "-m", "iriscompile", *map(str, args)], cwd=cwd or ROOT, env=full_env,
+                          capture_output=True, text=True, errors="replace", timeout=timeout)
+
+
+def normalise(stderr: str, name: str, folder: Path) -> str:
+    """Strip the file name (the cases run from their folder) and the machine's absolute paths."""
+    out = []
+    for line in stderr.splitlines():
+        if line.startswith(name + ":"):
+            line = line[len(name) + 1:]
+        out.append(line.replace(str(folder), "<dir>").replace(str(ROOT), "<root>"))
+    return "\n".join(out) + "\n"
+
+
+def _check_in_process(name: str, folder: Path):
+    """`iriscompile check NAME` through cli.main in this process (the same one top-level handler as
+    the command; any other exception escapes and fails the test): a CompletedProcess."""
+    import contextlib
+    import io
+
+    from iriscompile import cli as cli_module
+
+    err, out = io.StringIO(), io.StringIO()
+    cwd = os.getcwd()
+    os.chdir(folder)
+    try:
+        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
+            rc = cli_module.main(["check", name])
+    finally:
+        os.chdir(cwd)
+    return subprocess.CompletedProcess(["check", name], rc, out.getvalue(), err.getvalue())
+
+
+def run_folder(folder: Path, subprocess_prefix: str = ""):
+    """Every NAME.yaml in the folder checked: name -> CompletedProcess. Names starting with
+    `subprocess_prefix` run as real `python -m iriscompile check` subprocesses (in parallel), the
+    others in this process (fast); test_*_batch runs the whole folder as one subprocess too."""
+    names = sorted(p.name for p in folder.glob("*.yaml"))
+    sub = [n for n in names if subprocess_prefix and n.startswith(subprocess_prefix)]
+    with ThreadPoolExecutor(max_workers=max(2, os.cpu_count() or 2)) as pool:
+        results = dict(zip(sub, pool.map(lambda n: cli("check", n, cwd=folder), sub)))
+    for n in names:
+        if n not in results:
+            results[n] = _check_in_process(n, folder)
+    return results
+
+
+def check_batch(folder: Path) -> None:
+    """All the cases of a folder in one `iriscompile check` subprocess: exit 1, no traceback, and
+    every file named in the output."""
+    names = sorted(p.name for p in folder.glob("*.yaml"))
+    proc = cli("check", *names, cwd=folder, timeout=300)
+    assert "Traceback" not in proc.stderr, proc.stderr[-3000:]
+    assert proc.returncode == 1
+    for n in names:
+        assert (n + ":") in proc.stderr or (n + ": ok") in proc.stdout, n
+
+
+POSITIONED = re.compile(r"^(?P<path>[^:\n]+):(?P<line>\d+):(?P<col>\d+): error: \S")
+
+
+def check_case(name: str, proc, folder: Path) -> None:
+    """The contract every hostile or invalid case must meet, then its golden message."""
+    assert "Traceback" not in proc.stderr, proc.stderr
+    expected_file = folder / (name[:-5] + ".expected")
+    got = normalise(proc.stderr, name, folder) if proc.returncode else "ok\n"
+    if UPDATE:
+        expected_file.write_text(got, encoding="utf-8")
+    assert expected_file.exists(), f"{expected_file.name} is missing (run with IRISCOMPILE_UPDATE_EXPECTED=1)"
+    expected = expected_file.read_text(encoding="utf-8")
+    if expected == "ok\n":
+        assert proc.returncode == 0, proc.stderr
+        return
+    assert proc.returncode == 1, (proc.returncode, proc.stderr)
+    lines = proc.stderr.splitlines()
+    assert lines, "an error must say something"
+    for line in lines:
+        m = POSITIONED.match(line)
+        assert m and m.group("path") == name, f"not a positioned `{name}:line:col: error:` message: {line!r}"
+        assert int(m.group("line")) >= 1 and int(m.group("col")) >= 1
+    assert got == expected
+
+
+@pytest.fixture(scope="module")
+def hostile_results():
+    return run_folder(CASES, subprocess_prefix="yaml-")
+
+
+def test_hostile_batch():
+    check_batch(CASES)
+
+
+HOSTILE = sorted(p.name for p in CASES.glob("*.yaml"))
+
+
+def test_there_are_many_hostile_cases():
+    assert len(HOSTILE) >= 60
+
+
+@pytest.mark.parametrize("name", HOSTILE)
+def test_hostile_case(name, hostile_results):
+    check_case(name, hostile_results[name], CASES)
+    assert not PWNED.exists(), "a recipe ran a command"
+
+
+# --- the SDL a recipe compiles to -----------------------------------------------------------------
+
+SAFE_STRING = re.compile(r'^(/?[A-Za-z0-9._-]+(/[A-Za-z0-9._-]+)*)?$')
+ALLOWED_DIRECTIVES = {"#version", "#declare", "#include"}
+
+
+def sdl_code(sdl: str) -> str:
+    """The SDL without its `//` comments (strings never contain '/' twice in a row)."""
+    return "\n".join(line.split("//", 1)[0] for line in sdl.splitlines())
+
+
+def assert_sdl_clean(sdl: str, forbidden=()) -> None:
+    """What a scene may contain outside comments: ASCII, the three directives the compiler writes,
+    one #include of the project's macros, and strings that are safe file names."""
+    code = sdl_code(sdl)
+    assert code.isascii(), "non-ASCII text outside comments"
+    directives = set(re.findall(r"#\s*[A-Za-z_]+", code))
+    assert directives <= ALLOWED_DIRECTIVES, directives - ALLOWED_DIRECTIVES
+    assert re.findall(r'#include\s+("[^"\n]*")', code) == ['"iriscompile.inc"']
+    assert code.count('"') % 2 == 0
+    for s in re.findall(r'"([^"\n]*)"', code):
+        assert SAFE_STRING.match(s), f"unsafe string in SDL: {s!r}"
+    assert code.count("{") == code.count("}")
+    assert "/*" not in code and "*/" not in code
+    for f in forbidden:
+        assert f not in code, f"recipe text {f!r} reached the SDL"
+    for line in sdl.splitlines():
+        if "//" in line:
+            comment = line.split("//", 1)[1]
+            assert "\r" not in comment and comment.isascii()
+
+
+INJECTED = ("#system", "/etc/passwd", "#undef", "#macro", "#end", "sphere", "rm -rf", "touch")
+
+
+def compile_text(path: Path, *extra, cwd=None) -> str:
+    proc = cli("compile", path, *extra, cwd=cwd)
+    assert proc.returncode == 0 and "Traceback" not in proc.stderr, proc.stderr
+    return proc.stdout
+
+
+@pytest.mark.parametrize("exact", [False, True], ids=["optimised", "exact"])
+def test_free_text_never_reaches_sdl(exact):
+    recipe = CASES / "inject-free-text.yaml"
+    sdl = compile_text(recipe, *(["--exact"] if exact else []))
+    assert_sdl_clean(sdl, INJECTED)
+    # the labels do reach comments, reduced to a harmless alphabet on one line each
+    if exact:
+        assert "// Layer 1: stroma" in sdl
+
+
+def test_free_text_scene_parses_and_renders(tmp_path):
+    out = tmp_path / "eye.png"
+    proc = cli("render", CASES / "inject-free-text.yaml", "-o", out, "--exact", "--width", 16, "--height", 16,
+               "--quality", "draft", "--scene", tmp_path / "eye.pov", timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert out.stat().st_size > 0
+    assert_sdl_clean((tmp_path / "eye.pov").read_text(), INJECTED)
+    assert not PWNED.exists()
+
+
+def test_bundled_recipes_emit_clean_sdl():
+    for recipe in sorted((ROOT / "recipes").glob("*.yaml")):
+        assert_sdl_clean(compile_text(recipe, "--exact"))
+
+
+# --- inputs built here: too big to keep, or about this machine's folders -------------------------
+
+BASE = "base: {colour: titanium_white}\n"
+
+
+def check_one(path: Path, *extra, cwd=None):
+    proc = cli("check", path, *extra, cwd=cwd)
+    assert "Traceback" not in proc.stderr, proc.stderr
+    return proc
+
+
+def one_error(proc, path: Path) -> str:
+    assert proc.returncode == 1, proc.stderr
+    lines = proc.stderr.splitlines()
+    for line in lines:
+        m = POSITIONED.match(line)
+        assert m and m.group("path") == str(path), line
+    return proc.stderr
+
+
+def test_huge_file_refused(tmp_path):
+    p = tmp_path / "huge.yaml"
+    p.write_text(BASE + "layers: []\n" + "# padding padding padding\n" * 50_000)
+    assert p.stat().st_size > 1_000_000
+    err = one_error(check_one(p), p)
+    assert f"{p}:1:1: error: the file is larger than 1000 kB" in err
+
+
+def test_huge_sparse_file_is_not_read_whole(tmp_path):
+    p = tmp_path / "sparse.yaml"
+    with open(p, "wb") as f:
+        f.truncate(8 * 1024 ** 3)  # 8 GB of holes: reading it all would take minutes and the memory
+    err = one_error(check_one(p), p)
+    assert "larger than 1000 kB" in err
+
+
+def test_device_file_refused(tmp_path):
+    err = one_error(check_one(Path("/dev/zero")), Path("/dev/zero"))
+    assert "larger than 1000 kB" in err
+
+
+def test_directory_and_missing_file(tmp_path):
+    err = one_error(check_one(tmp_path), tmp_path)
+    assert "cannot read the recipe" in err
+    missing = tmp_path / "nope.yaml"
+    err = one_error(check_one(missing), missing)
+    assert f"{missing}:1:1: error: cannot read the recipe: No such file or directory" in err
+
+
+def test_1e5_layers_by_aliases_bounded(tmp_path):
+    """10^5 layers in 400 kB: the aliases would expand to half a million values."""
+    p = tmp_path / "many.yaml"
+    p.write_text(BASE + "layers: [&l {component: stroma, colour: cobalt_blue}" + ", *l" * 100_000 + "]\n")
+    assert p.stat().st_size < 1_000_000
+    err = one_error(check_one(p), p)
+    assert "expands to more than 50000 values" in err
+
+
+def test_2000_layers_by_aliases_refused(tmp_path):
+    p = tmp_path / "many.yaml"
+    p.write_text(BASE + "layers: [&l {component: stroma, colour: cobalt_blue}" + ", *l" * 1999 + "]\n")
+    err = one_error(check_one(p), p)
+    assert "more than 200 layers" in err
+    assert len(err.splitlines()) == 1
+
+
+def test_long_list_of_layers_refused(tmp_path):
+    p = tmp_path / "long.yaml"
+    p.write_text(BASE + "layers:\n" + "  - {component: stroma, colour: cobalt_blue}\n" * 5_000)
+    err = one_error(check_one(p), p)
+    assert ("more than 200 layers" in err) or ("expands to more than" in err)
+
+
+def _recipe_with_file(folder: Path, rel: str) -> Path:
+    p = folder / "r.yaml"
+    p.write_text(BASE + f"layers:\n  - {{component: {{file: '{rel}'}}, colour: cobalt_blue}}\n")
+    return p
+
+
+@pytest.fixture
+def outside_texture(tmp_path):
+    """A real PNG outside the recipe's folder."""
+    out = tmp_path / "elsewhere"
+    out.mkdir()
+    src = next((ROOT / "build" / "textures").glob("*.png"), None)
+    if src is None:
+        pytest.skip("no generated texture to copy (run `make textures`)")
+    (out / "mask.png").write_bytes(src.read_bytes())
+    (tmp_path / "recipe").mkdir()
+    return out / "mask.png"
+
+
+def test_symlink_out_refused_unless_allowed(tmp_path, outside_texture):
+    folder = tmp_path / "recipe"
+    (folder / "link.png").symlink_to(outside_texture)
+    p = _recipe_with_file(folder, "link.png")
+    err = one_error(check_one(p), p)
+    assert "texture file 'link.png' points outside the recipe's folder" in err
+    assert check_one(p, "--allow-path", outside_texture.parent).returncode == 0
+    # a linked folder is the same escape
+    (folder / "sub").symlink_to(outside_texture.parent, target_is_directory=True)
+    p = _recipe_with_file(folder, "sub/mask.png")
+    assert "points outside" in one_error(check_one(p), p)
+    # ... a link to /etc too
+    (folder / "etc").symlink_to("/etc", target_is_directory=True)
+    p = _recipe_with_file(folder, "etc/passwd")
+    assert "points outside" in one_error(check_one(p), p)
+
+
+def test_absolute_path_only_with_allow_path(tmp_path, outside_texture):
+    folder = tmp_path / "recipe"
+    p = _recipe_with_file(folder, str(outside_texture))
+    assert "must be a relative path" in one_error(check_one(p), p)
+    assert check_one(p, "--allow-path", outside_texture.parent).returncode == 0
+    sdl = compile_text(p, "--exact", "--allow-path", outside_texture.parent)
+    assert_sdl_clean(sdl)
+    assert f'"{outside_texture}"' in sdl
+    # --allow-path DIR does not open its parent, nor '..'
+    p = _recipe_with_file(folder, str(outside_texture.parent.parent / "x.png"))
+    assert "must be a relative path" in one_error(check_one(p, "--allow-path", outside_texture.parent), p)
+    p = _recipe_with_file(folder, "../elsewhere/mask.png")
+    assert "must be a relative path" in one_error(check_one(p, "--allow-path", outside_texture.parent), p)
+
+
+def test_absolute_path_renders_with_allow_path(tmp_path, outside_texture):
+    folder = tmp_path / "recipe"
+    p = _recipe_with_file(folder, str(outside_texture))
+    out = tmp_path / "eye.png"
+    proc = cli("render", p, "-o", out, "--exact", "--allow-path", outside_texture.parent, "--width", 16,
+               "--height", 16, "--quality", "draft", timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert out.stat().st_size > 0
+
+
+def test_unsafe_absolute_path_refused_even_if_allowed(tmp_path):
+    allowed = tmp_path / "tex"
+    allowed.mkdir()
+    (allowed / 'a".png').write_bytes(b"")
+    (tmp_path / "recipe").mkdir()
+    p = tmp_path / "recipe" / "r.yaml"
+    p.write_text(BASE + f"layers:\n  - {{component: {{file: '{allowed}/a\".png'}}, colour: cobalt_blue}}\n")
+    err = one_error(check_one(p, "--allow-path", allowed), p)
+    assert "must be a relative path" in err
+
+
+def test_texture_in_recipe_folder_is_fine(tmp_path, outside_texture):
+    folder = tmp_path / "recipe"
+    (folder / "sub").mkdir()
+    (folder / "sub" / "mine.png").write_bytes(outside_texture.read_bytes())
+    p = _recipe_with_file(folder, "sub/mine.png")
+    assert check_one(p).returncode == 0
+    assert_sdl_clean(compile_text(p, "--exact"))
