@@ -567,7 +567,8 @@ def build_mk(cat: Catalog, items: Sequence[Item], threads: int = 1) -> str:
            "# Each render writes a dependency file (deps/*.d: recipe, textures, templates, package version),\n",
            "# so a changed texture or template re-renders exactly the items that use it.\n",
            ".DELETE_ON_ERROR:\n.SUFFIXES:\n",
-           "HERE := $(patsubst ./%,%,$(dir $(lastword $(MAKEFILE_LIST))))\n",
+           "# absolute, so the targets (and the .d files) are spelled the same however make is started\n",
+           "HERE := $(abspath $(dir $(lastword $(MAKEFILE_LIST))))/\n",
            f"IRIS ?= {sys.executable} -m iriscompile\n\n",
            ".PHONY: all images nir truth\n"]
     jobs = [make_job(it.name, cat.nir, threads, prefix="$(HERE)") for it in items]
