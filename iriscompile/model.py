@@ -108,7 +108,7 @@ class GeometrySpec:
     cornea_ior: float = 1.376
     limbus_width: float = 0.8
     limbus_softness: float = 0.5
-    segment_length: float = 0.25      # length of each traced segment of the default profile
+    segment_length: float = 0.1       # length of each traced segment of the default profile
     sclera_radius: float = 11.5
     cornea_radius: float = 7.8
     sphere_distance: float = 4.7

@@ -82,11 +82,12 @@ def emit(scene: Scene) -> str:
     w("\n")
     w("union {\n")
     vessels = _string(scene.sclera_vessels) if scene.sclera_vessels else '""'
+    b = scene.base
+    root_z = max(c.z1 for c in b.cones)
     w(f"  IC_Sclera(IC_Sclera_Cones, {_rgb(scene.sclera_colour)}, {vessels}, 11.5, "
-      f"rgb <0.35, 0.03, 0.025>)\n")
+      f"rgb <0.35, 0.03, 0.025>, {_num(root_z)})\n")
     if scene.show_cornea:
         w(f"  IC_Cornea(IC_Cornea_Front, IC_Cornea_Back, IC_Cornea_Rim, {_num(scene.cornea_ior)})\n")
-    b = scene.base
     if not scene.base_in_composite:
         w("\n  // Base layer (opaque)\n")
         w("  " + _cones("IC_Base_Cones", b.cones).replace("\n  ", "\n    "))

@@ -184,8 +184,9 @@
 // -- the rest of the eye ---------------------------------------------------------------------------
 
 // The sclera: opaque, wet (a small highlight), with blood vessels from a density map that spans its
-// front disc (radius SpanRadius) projected along the axis. Inside it is black, so the pupil is dark.
-#macro IC_Sclera(Cones, Colour, Vessels, SpanRadius, VesselColour)
+// front disc (radius SpanRadius) projected along the axis. Inside it darkens to black from z =
+// InsideDark on, so the pupil is dark.
+#macro IC_Sclera(Cones, Colour, Vessels, SpanRadius, VesselColour, InsideDark)
   object {
     IC_Revolution(Cones)
     texture {
@@ -197,7 +198,13 @@
       #end
       finish { ambient IC_Ambient diffuse 0.9 specular 0.25 roughness 0.02 }
     }
-    interior_texture { pigment { rgb 0 } finish { ambient 0 diffuse 0 } }
+    // Seen from inside, the front of the sclera (up to the iris root, where a ray slips past the
+    // cornea's edge) is as white as outside; further back the inside of the eye is dark, which is
+    // what the pupil shows.
+    interior_texture {
+      pigment { gradient z color_map { [0 color Colour] [1 rgb 0] } scale 1.5 translate z * InsideDark }
+      finish { ambient 0 diffuse 0.9 }
+    }
   }
 #end
 

@@ -1,0 +1,40 @@
+"""Shared test fixtures. `pytest --update-goldens` (make goldens) rewrites tests/golden/*.png."""
+from __future__ import annotations
+
+import os
+import shutil
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+RECIPES = ROOT / "recipes"
+
+
+def pytest_addoption(parser):
+    parser.addoption("--update-goldens", action="store_true",
+                     help="rewrite the golden images from fresh renders (then look at them)")
+
+
+@pytest.fixture(scope="session")
+def update_goldens(request) -> bool:
+    return bool(request.config.getoption("--update-goldens"))
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _need_povray():
+    # In CI, a missing povray is an error, never a skip: `make test` installs it.
+    if shutil.which(os.environ.get("IRISCOMPILE_POVRAY", "povray")) is None:
+        pytest.exit("povray is not installed: run `make test`, which installs it", returncode=3)
+
+
+def run_cli(*args, cwd=None, env=None, timeout=600):
+    """Run `python -m iriscompile ARGS` as a user would; returns the CompletedProcess."""
+    import subprocess
+
+    e = dict(os.environ)
+    if env:
+        e.update(env)
+    return subprocess.run([sys.executable, "-m", "iriscompile", *map(str, args)], cwd=cwd or ROOT, env=e,
+                          capture_output=True, text=True, timeout=timeout)

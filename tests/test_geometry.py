@@ -1,0 +1,78 @@
+"""Profile -> cones (paper 3.1) and the iris stack."""
+import math
+
+import pytest
+
+from iriscompile import geometry
+from iriscompile.model import GeometrySpec
+
+
+def test_default_profile_follows_figure_6():
+    eye = geometry.default_profile(GeometrySpec())
+    zj, rj = eye.junction
+    # cornea sphere r 7.8 centred at z 7.8; sclera r 11.5 centred 4.7 mm further back
+    assert abs((zj - 7.8) ** 2 + rj ** 2 - 7.8 ** 2) < 1e-4
+    assert abs((zj - 12.5) ** 2 + rj ** 2 - 11.5 ** 2) < 1e-4
+    assert abs(rj - 5.771) < 1e-3 and abs(zj - 2.553) < 1e-3
+    for z, r in eye.profile.cornea_front:
+        assert abs(math.hypot(z - 7.8, r) - 7.8) < 1e-5
+    for z, r in eye.profile.sclera:
+        assert abs(math.hypot(z - 12.5, r) - 11.5) < 1e-5
+    # the iris: 12 mm across, conical, the pupillary margin in front of (less z than) the root
+    (zp, rp), (zr, rr) = eye.profile.iris
+    assert rr == 6.0 and rp == 2.0 and zp < zr
+
+
+def test_cones_chain_the_profile_points():
+    pts = [(0.0, 0.0), (0.5, 2.0), (1.5, 3.0)]
+    cones = geometry.cones_from_profile(pts)
+    assert len(cones) == 2
+    assert (cones[0].z1, cones[0].r1) == (cones[1].z0, cones[1].r0)
+    assert cones[0].r0 == geometry.AXIS_EPSILON      # never exactly 0 (NaN normal at the apex)
+
+
+def test_zero_height_cone_is_refused():
+    with pytest.raises(ValueError, match="degenerate"):
+        geometry.cones_from_profile([(0.0, 1.0), (0.0, 2.0)])
+
+
+def sagitta(points, centre_z, radius):
+    """Largest distance from the sphere to the middle of a chord."""
+    worst = 0.0
+    for (z0, r0), (z1, r1) in zip(points, points[1:]):
+        zm, rm = (z0 + z1) / 2, (r0 + r1) / 2
+        worst = max(worst, radius - math.hypot(zm - centre_z, rm))
+    return worst
+
+
+def test_smaller_segments_give_a_smoother_surface():
+    coarse = geometry.default_profile(GeometrySpec(segment_length=0.5))
+    fine = geometry.default_profile(GeometrySpec(segment_length=0.1))
+    assert len(fine.profile.cornea_front) > 4 * (len(coarse.profile.cornea_front) - 1)
+    s_coarse = sagitta(coarse.profile.cornea_front, 7.8, 7.8)
+    s_fine = sagitta(fine.profile.cornea_front, 7.8, 7.8)
+    assert s_fine < s_coarse / 20          # the sagitta falls with the square of the segment length
+
+
+def test_layers_stack_forward_by_the_spacing():
+    eye = geometry.default_profile(GeometrySpec())
+    base = geometry.iris_layer_points(eye, 0, 0.005)
+    tenth = geometry.iris_layer_points(eye, 10, 0.005)
+    for (zb, rb), (zt, rt) in zip(base, tenth):
+        assert rb == rt and abs((zb - zt) - 0.05) < 1e-9
+
+
+def test_stack_stays_behind_the_cornea():
+    eye = geometry.default_profile(GeometrySpec())
+    assert geometry.stack_clearance(eye, 70, 0.005) > 0.05
+    assert geometry.stack_clearance(eye, 200, 0.05) < 0
+
+
+def test_limbus_cone_reaches_the_sclera_in_front_of_the_top_layer():
+    g = GeometrySpec()
+    eye = geometry.default_profile(g)
+    top = geometry.iris_layer_points(eye, 51, g.layer_spacing)
+    cone = geometry.limbus_cone(eye, top, g.limbus_width, g.layer_spacing)
+    assert cone.r0 < eye.junction[1] < cone.r1
+    assert cone.z0 < geometry.iris_z_at(top, cone.r0)           # in front of the top layer
+    assert abs(cone.r1 - geometry.sclera_radius_at(eye, cone.z1)) < 0.05
