@@ -1,0 +1,280 @@
+"""Faults (issue 7): interrupted and killed renders, make re-runs, concurrent renders, unwritable and
+full output folders, and a povray that is missing, crashes, aborts, is killed or takes too long.
+All through the real CLI as subprocesses."""
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+PY = sys.executable
+SLOW_RECIPE = ROOT / "recipes" / "blue-50.yaml"   # --exact at 64 px: ~10 s of povray, enough to interrupt
+FAST_RECIPE = ROOT / "recipes" / "minimal.yaml"
+SMALL = ["--width", "16", "--height", "16", "--quality", "draft"]
+
+
+def env(**extra):
+    e = dict(os.environ, PYTHONPATH=str(ROOT))
+    e.update(extra)
+    return e
+
+
+def iris(*args, **kw):
+    return subprocess.run([PY, "-m", "iriscompile", *map(str, args)], cwd=ROOT, capture_output=True, text=True,
+                          timeout=kw.pop("timeout", 300), env=kw.pop("env", env()), **kw)
+
+
+def png_size(path: Path):
+    import OpenImageIO as oiio
+
+    inp = oiio.ImageInput.open(str(path))
+    assert inp is not None, f"{path} is not a readable image"
+    spec = inp.spec()
+    pixels = inp.read_image()
+    inp.close()
+    assert pixels is not None, f"{path} is truncated"
+    return spec.width, spec.height
+
+
+def povrays_in(folder: Path):
+    """pids of povray processes working in `folder` (their +I/+O point into its work folders)."""
+    out = []
+    for d in Path("/proc").iterdir():
+        if not d.name.isdigit():
+            continue
+        try:
+            cmd = (d / "cmdline").read_bytes().split(b"\0")
+            state = (d / "stat").read_text().split()[2]
+        except OSError:
+            continue
+        if cmd and cmd[0].endswith(b"povray") and any(str(folder).encode() in c for c in cmd) and state != "Z":
+            out.append(int(d.name))
+    return out
+
+
+def wait_for(pred, timeout=60.0, step=0.05):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if pred():
+            return True
+        time.sleep(step)
+    return False
+
+
+def start_slow_render(out: Path, *popen_args, **popen_kw):
+    return subprocess.Popen([PY, "-m", "iriscompile", "render", str(SLOW_RECIPE), "-o", str(out), "--exact",
+                             "--width", "64", "--height", "64", "--quality", "draft", *popen_args],
+                            cwd=ROOT, env=env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            **popen_kw)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL], ids=["SIGINT", "SIGKILL"])
+def test_killed_mid_render_leaves_no_png_and_rerun_works(tmp_path, sig):
+    out = tmp_path / "eye.png"
+    proc = start_slow_render(out)
+    assert wait_for(lambda: povrays_in(tmp_path)), "povray never started"
+    time.sleep(1.0)  # povray is parsing or tracing now
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    assert not out.exists(), "a half-rendered PNG was left under the output name"
+    assert "Traceback" not in err
+    if sig == signal.SIGINT:
+        assert proc.returncode == 130
+        assert "interrupted" in err
+        assert not list(tmp_path.glob(".iriscompile-*")), "the work folder was left behind"
+    else:
+        assert proc.returncode == -signal.SIGKILL
+    # povray must not go on rendering for nobody (SIGKILL: it dies with its parent)
+    assert wait_for(lambda: not povrays_in(tmp_path), timeout=10), "povray outlived iriscompile"
+    assert [p.name for p in tmp_path.iterdir() if not p.name.startswith(".")] == []
+    # a re-run gives the right output
+    r = iris("render", FAST_RECIPE, "-o", out, *SMALL)
+    assert r.returncode == 0, r.stderr
+    assert png_size(out) == (16, 16)
+
+
+MAKEFILE = """\
+.DELETE_ON_ERROR:
+IRIS := {py} -m iriscompile
+all: eye.png small.png
+eye.png: {slow}
+\t$(IRIS) render $< -o $@ --scene eye.pov --exact --width 64 --height 64 --quality draft
+small.png: {fast}
+\t$(IRIS) render $< -o $@ --width 16 --height 16 --quality draft
+"""
+
+
+def test_make_interrupted_then_make_again(tmp_path):
+    (tmp_path / "Makefile").write_text(MAKEFILE.format(py=PY, slow=SLOW_RECIPE, fast=FAST_RECIPE))
+    make = subprocess.Popen(["make", "-j2", "-C", str(tmp_path)], env=env(), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    assert wait_for(lambda: povrays_in(tmp_path) and (tmp_path / "small.png").exists(), timeout=120)
+    time.sleep(2)  # let the small job exit: make deletes a target whose job is still running (correctly)
+    assert povrays_in(tmp_path), "the slow render finished too early to be interrupted"
+    os.killpg(make.pid, signal.SIGINT)  # what Ctrl-C in a terminal does: the whole group
+    _, err = make.communicate(timeout=60)
+    assert make.returncode != 0
+    assert "Traceback" not in err
+    assert not (tmp_path / "eye.png").exists() and not (tmp_path / "eye.pov").exists()
+    assert wait_for(lambda: not povrays_in(tmp_path), timeout=10)
+    # make again: only the missing image is built, and then everything is up to date
+    r = subprocess.run(["make", "-C", str(tmp_path)], env=env(), capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert "-o small.png" not in r.stdout, "make rebuilt an image that was complete"
+    assert png_size(tmp_path / "eye.png") == (64, 64)
+    assert png_size(tmp_path / "small.png") == (16, 16)
+    q = subprocess.run(["make", "-q", "-C", str(tmp_path)], env=env(), capture_output=True, timeout=60)
+    assert q.returncode == 0, "make thinks something is still out of date"
+
+
+def test_two_renders_in_one_folder_do_not_clash(tmp_path):
+    cmds = [["render", FAST_RECIPE, "-o", tmp_path / "a.png", "--width", "16", "--height", "16",
+             "--quality", "draft", "--scene", tmp_path / "same.pov"],
+            ["render", FAST_RECIPE, "-o", tmp_path / "b.png", "--width", "32", "--height", "24",
+             "--quality", "draft", "--scene", tmp_path / "same.pov"],
+            ["render", FAST_RECIPE, "-o", tmp_path / "a.png", "--width", "16", "--height", "16",
+             "--quality", "draft"]]
+    procs = [subprocess.Popen([PY, "-m", "iriscompile", *map(str, c)], cwd=ROOT, env=env(),
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for c in cmds]
+    results = [p.communicate(timeout=300) + (p.returncode,) for p in procs]
+    for _, err, rc in results:
+        assert rc == 0, err
+    assert png_size(tmp_path / "a.png") == (16, 16)
+    assert png_size(tmp_path / "b.png") == (32, 24)
+    assert (tmp_path / "same.pov").read_text().startswith("// Generated by iriscompile")
+    assert not list(tmp_path.glob(".iriscompile-*")) and not list(tmp_path.glob(".*.tmp"))
+
+
+# --- output folders -----------------------------------------------------------------------------------
+
+@pytest.fixture
+def tiny_mount(tmp_path):
+    """mount(size, ro) -> a tmpfs folder (root only); skipped where mount is not allowed."""
+    mounted = []
+
+    def mount(size="16k", ro=False):
+        d = tmp_path / f"mnt{len(mounted)}"
+        d.mkdir()
+        opts = f"size={size}" + (",ro" if ro else "")
+        r = subprocess.run(["mount", "-t", "tmpfs", "-o", opts, "tmpfs", str(d)], capture_output=True)
+        if r.returncode != 0:
+            pytest.skip(f"cannot mount a tmpfs here ({r.stderr.decode().strip()})")
+        mounted.append(d)
+        return d
+
+    yield mount
+    for d in mounted:
+        subprocess.run(["umount", "-l", str(d)], capture_output=True)
+
+
+def test_unwritable_output_folder(tmp_path, tiny_mount):
+    if os.geteuid() == 0:
+        folder = tiny_mount(ro=True)       # root writes through chmod: use a read-only mount
+    else:
+        folder = tmp_path / "ro"
+        folder.mkdir()
+        folder.chmod(0o555)
+    for cmd in (["render", FAST_RECIPE, "-o", folder / "eye.png", *SMALL],
+                ["compile", FAST_RECIPE, "-o", folder / "eye.pov"]):
+        r = iris(*cmd)
+        assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr
+        assert r.stderr.startswith(f"iriscompile: error: the output folder {folder} is not writable")
+    r = iris("render", FAST_RECIPE, "-o", tmp_path / "no" / "such" / "eye.png", *SMALL)
+    assert r.returncode == 1 and "does not exist" in r.stderr
+
+
+@pytest.mark.parametrize("size", ["4k", "12k", "40k"])
+def test_full_disk_is_a_clear_error(tiny_mount, size):
+    """A disk that fills while writing the scene (4k), while povray writes (12k, 40k), or the kept scene."""
+    folder = tiny_mount(size=size)
+    r = iris("render", FAST_RECIPE, "-o", folder / "eye.png", "--width", "128", "--height", "128",
+             "--quality", "draft", "--scene", folder / "eye.pov")
+    assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr
+    assert r.stderr.startswith("iriscompile: error: ")
+    assert "full" in r.stderr or "No space left" in r.stderr
+    assert not (folder / "eye.png").exists() and not (folder / "eye.pov").exists()
+    assert os.listdir(folder) == [], "temporary files were left on the full disk"
+
+
+def test_full_disk_compile(tiny_mount):
+    folder = tiny_mount(size="4k")
+    r = iris("compile", SLOW_RECIPE, "--exact", "-o", folder / "eye.pov")
+    assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr
+    assert "No space left on device" in r.stderr
+    assert os.listdir(folder) == []
+
+
+# --- povray missing, crashing, killed, slow -------------------------------------------------------
+
+FAKES = {
+    "segv": "#!/bin/sh\nkill -SEGV $$\n",
+    "abort": "#!/bin/sh\necho 'povray: ./base/pov_mem.cpp:100: assertion failed' >&2\nexit 134\n",
+    "killed": "#!/bin/sh\nkill -KILL $$\n",
+    "fails": "#!/bin/sh\necho \"File 'scene.pov' line 3: Parse Error: Expected 'object', '}' found instead\" >&2\n"
+             "echo 'Render failed' >&2\nexit 1\n",
+    "no-image": "#!/bin/sh\nexit 0\n",
+    "slow": "#!/bin/sh\nsleep 60\n",
+}
+EXPECT = {
+    "segv": "povray stopped abnormally (SIGSEGV)",
+    "abort": "povray stopped abnormally (SIGABRT)",
+    "killed": "povray stopped abnormally (SIGKILL)",
+    "fails": "povray failed:\nFile 'scene.pov' line 3: Parse Error",
+    "no-image": "povray finished but wrote no image",
+}
+
+
+@pytest.fixture
+def fake_povray(tmp_path):
+    def make(kind):
+        p = tmp_path / "bin" / kind
+        p.parent.mkdir(exist_ok=True)
+        p.write_text(FAKES[kind])
+        p.chmod(0o755)
+        return p
+    return make
+
+
+@pytest.mark.parametrize("kind", sorted(EXPECT))
+def test_povray_crashes_are_clear(tmp_path, fake_povray, kind):
+    out = tmp_path / "eye.png"
+    r = iris("render", FAST_RECIPE, "-o", out, *SMALL, env=env(IRISCOMPILE_POVRAY=str(fake_povray(kind))))
+    assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr
+    assert r.stderr.startswith("iriscompile: error: " + EXPECT[kind]), r.stderr
+    assert not out.exists() and not list(tmp_path.glob(".iriscompile-*"))
+
+
+def test_povray_missing(tmp_path):
+    r = iris("render", FAST_RECIPE, "-o", tmp_path / "eye.png", *SMALL,
+             env=env(IRISCOMPILE_POVRAY=str(tmp_path / "no-such-povray")))
+    assert r.returncode == 1 and "Traceback" not in r.stderr
+    assert r.stderr.startswith(f"iriscompile: error: povray was not found: IRISCOMPILE_POVRAY={tmp_path}/no-such-povray")
+    r = iris("render", FAST_RECIPE, "-o", tmp_path / "eye.png", *SMALL, env=env(PATH="/nonexistent"))
+    assert r.returncode == 1 and "povray was not found on PATH" in r.stderr
+
+
+def test_timeout_stops_a_hung_povray(tmp_path, fake_povray):
+    out = tmp_path / "eye.png"
+    start = time.monotonic()
+    r = iris("render", FAST_RECIPE, "-o", out, *SMALL, "--timeout", "1",
+             env=env(IRISCOMPILE_POVRAY=str(fake_povray("slow"))))
+    assert time.monotonic() - start < 20
+    assert r.returncode == 1 and "Traceback" not in r.stderr
+    assert "povray took longer than 1 s and was stopped" in r.stderr
+    assert not out.exists()
+
+
+def test_timeout_stops_real_povray(tmp_path):
+    out = tmp_path / "eye.png"
+    r = iris("render", SLOW_RECIPE, "-o", out, "--exact", "--width", "64", "--height", "64", "--quality", "draft",
+             "--timeout", "2")
+    assert r.returncode == 1 and "povray took longer than 2 s" in r.stderr, r.stderr
+    assert not out.exists() and not list(tmp_path.glob(".iriscompile-*"))
+    assert wait_for(lambda: not povrays_in(tmp_path), timeout=5)
