@@ -58,11 +58,13 @@ def default_profile(g: GeometrySpec) -> EyeProfile:
     rj = math.sqrt(g.cornea_radius ** 2 - (zj - cornea_centre) ** 2)
     seg = g.segment_length
 
+    # The front of the cornea shows its facets in every reflection; its back face (no reflection)
+    # and the sclera (diffuse) hide them at coarser steps, and each cone costs render time.
     cornea_front = sphere_arc(cornea_centre, g.cornea_radius, 0.0, zj, seg)
     back_radius = g.cornea_radius - g.cornea_thickness
     rim_back_z = zj + 0.1
-    cornea_back = sphere_arc(cornea_centre, back_radius, g.cornea_thickness, rim_back_z, seg)
-    sclera = sphere_arc(sclera_centre, g.sclera_radius, zj, sclera_centre + g.sclera_radius, seg * 2)
+    cornea_back = sphere_arc(cornea_centre, back_radius, g.cornea_thickness, rim_back_z, seg * 2.5)
+    sclera = sphere_arc(sclera_centre, g.sclera_radius, zj, sclera_centre + g.sclera_radius, seg * 3)
 
     iris_root_z = zj + 0.75
     r_iris = g.iris_diameter / 2
@@ -117,7 +119,7 @@ def limbus_cone(eye: EyeProfile, top_points: Sequence[Point], width: float, spac
     return Cone(round(z_in, 6), round(r_in, 6), round(z_out, 6), round(r_out, 6))
 
 
-def pupil_margin_cone(eye: EyeProfile, top_points: Sequence[Point], spacing: float, width: float = 0.35) -> Cone:
+def pupil_margin_cone(eye: EyeProfile, top_points: Sequence[Point], spacing: float, width: float = 0.15) -> Cone:
     """A narrow cone over the pupillary margin that softens its hard edge (paper 3.3)."""
     r0 = eye.pupil_radius
     r1 = r0 + width

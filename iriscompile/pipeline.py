@@ -21,10 +21,9 @@ from .model import Options, Recipe, Scene
 
 def load(path: str, allow_paths: Sequence[str] = ()) -> Recipe:
     from .recipe import load_recipe
-    from .textures import load_manifest
+    from .textures import texture_names
 
-    names = [s.name for s in load_manifest()]
-    return load_recipe(path, texture_names=names, allow_paths=allow_paths)
+    return load_recipe(path, texture_names=texture_names(), allow_paths=allow_paths)
 
 
 def resolve(recipe: Recipe, options: Options = Options()) -> Scene:

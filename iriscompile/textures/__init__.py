@@ -5,32 +5,35 @@ geometry convention (the square spans the iris disc; rho = r / R_iris), scan.py 
 flat-bed scans of painted layers and sheet.py for the contact sheet.
 """
 
-from .library import (
-    DEFAULT_MANIFEST,
-    DEFAULT_OUT_DIR,
-    TextureError,
-    TextureSpec,
-    find_texture,
-    generate_library,
-    generate_texture,
-    is_up_to_date,
-    load_manifest,
-    read_opacity_png,
-    texture_path,
-    write_opacity_png,
+from pathlib import Path
+
+# The manifest's place is known without importing numpy and OpenImageIO (library.py does): that keeps
+# `iriscompile check` fast. Everything else is imported on first use.
+MANIFEST_PATH = Path(__file__).resolve().parents[2] / "textures" / "manifest.yaml"
+
+_LIBRARY_NAMES = (
+    "DEFAULT_MANIFEST", "DEFAULT_OUT_DIR", "TextureError", "TextureSpec", "find_texture", "generate_library",
+    "generate_texture", "is_up_to_date", "load_manifest", "read_opacity_png", "texture_path",
+    "write_opacity_png",
 )
 
-__all__ = [
-    "DEFAULT_MANIFEST",
-    "DEFAULT_OUT_DIR",
-    "TextureError",
-    "TextureSpec",
-    "find_texture",
-    "generate_library",
-    "generate_texture",
-    "is_up_to_date",
-    "load_manifest",
-    "read_opacity_png",
-    "texture_path",
-    "write_opacity_png",
-]
+
+def __getattr__(name):
+    if name in _LIBRARY_NAMES:
+        from . import library
+
+        return getattr(library, name)
+    raise AttributeError(f"module 'iriscompile.textures' has no attribute {name!r}")
+
+
+def texture_names(manifest=None) -> list:
+    """The names in the manifest, read with YAML alone (no validation: load_manifest does that)."""
+    import yaml
+
+    text = Path(manifest or MANIFEST_PATH).read_text(encoding="utf-8")
+    doc = yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader)) or {}
+    entries = doc.get("textures") or [] if isinstance(doc, dict) else []
+    return [e["name"] for e in entries if isinstance(e, dict) and isinstance(e.get("name"), str)]
+
+
+__all__ = list(_LIBRARY_NAMES) + ["MANIFEST_PATH", "texture_names"]

@@ -35,6 +35,7 @@ no timestamps, so the same seed gives the same bytes. Renderers should read it a
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import inspect
 import json
@@ -96,10 +97,21 @@ _ENTRY_KEYS = {"name", "component", "style", "family", "generator", "params", "s
 
 
 def load_manifest(path: str | os.PathLike | None = None) -> list[TextureSpec]:
-    """Read and validate the manifest; raises TextureError with a one-line message."""
+    """Read and validate the manifest; raises TextureError with a one-line message.
+    Cached per file and modification time: a compile asks for it several times."""
     path = Path(path) if path is not None else DEFAULT_MANIFEST
     try:
-        document = yaml.safe_load(path.read_text(encoding="utf-8"))
+        mtime = path.stat().st_mtime_ns
+    except OSError as exc:
+        raise TextureError(f"cannot read texture manifest {path}: {exc.strerror}") from None
+    return list(_load_manifest_cached(str(path), mtime))
+
+
+@functools.lru_cache(maxsize=8)
+def _load_manifest_cached(path_text: str, mtime: int) -> tuple:
+    path = Path(path_text)
+    try:
+        document = yaml.load(path.read_text(encoding="utf-8"), Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
     except OSError as exc:
         raise TextureError(f"cannot read texture manifest {path}: {exc.strerror}") from None
     except yaml.YAMLError as exc:
@@ -119,7 +131,7 @@ def load_manifest(path: str | os.PathLike | None = None) -> list[TextureSpec]:
             raise TextureError(f"{path}: texture name {spec.name!r} appears twice")
         seen.add(spec.name)
         specs.append(spec)
-    return specs
+    return tuple(specs)
 
 
 def _parse_entry(entry, index: int, size: int, manifest_path: Path) -> TextureSpec:
