@@ -153,7 +153,7 @@ def resolve(recipe: Recipe, options: Options = Options(), texture_specs=None) ->
     limbus = geometry.limbus_cone(eye, top_pts, g.limbus_width, g.layer_spacing)
     pupil_margin = geometry.pupil_margin_cone(eye, top_pts, g.layer_spacing)
 
-    sclera_srgb = mix(recipe, recipe.sclera_colour) if recipe.sclera_colour else (0.93, 0.91, 0.87)
+    sclera_srgb = mix(recipe, recipe.sclera_colour) if recipe.sclera_colour else (0.90, 0.88, 0.85)
     sclera_colour = paint.to_linear(sclera_srgb) if not options.nir else (0.85, 0.85, 0.85)
 
     iris_centre_z = geometry.iris_z_at(eye.profile.iris, eye.pupil_radius)
