@@ -10,19 +10,21 @@ from .model import Recipe, Scene
 
 
 def dependencies(recipe: Recipe, scene: Scene) -> List[str]:
-    from .scene import TEMPLATES_DIR, texture_dir
+    from .scene import SCLERA_VESSELS, TEMPLATES_DIR, texture_dir
 
     files = {os.path.abspath(recipe.path)}
     files |= {str(p) for p in sorted(TEMPLATES_DIR.glob("*.inc"))}
-    files.add(str(Path(__file__).resolve().parent / "__init__.py"))   # the package version
+    # The compiler itself: a changed stage must re-render, not only a bumped version.
+    files |= {str(p) for p in sorted(Path(__file__).resolve().parent.rglob("*.py"))}
     recipe_dir = os.path.dirname(os.path.abspath(recipe.path))
     masks = [scene.base.mask] + [m for layer in scene.layers for m in layer.masks]
     for m in masks:
-        lib = texture_dir() / m.file
-        user = os.path.join(recipe_dir, m.file)
+        name = m.source or m.file          # the texture itself, not its filtered copy in the cache
+        lib = texture_dir() / name
+        user = os.path.join(recipe_dir, name)
         files.add(user if os.path.exists(user) and not lib.exists() else str(lib))
     if scene.sclera_vessels:
-        files.add(str(texture_dir() / scene.sclera_vessels))
+        files.add(str(texture_dir() / SCLERA_VESSELS))
     return sorted(files)
 
 

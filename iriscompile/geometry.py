@@ -16,6 +16,7 @@ from .model import Cone, GeometrySpec, Profile
 
 Point = Tuple[float, float]
 AXIS_EPSILON = 1e-3     # mm: a radius of exactly 0 puts a NaN normal at a cone's apex
+SCLERA_OVERLAP_MM = 0.12
 
 
 def cones_from_profile(points: Sequence[Point]) -> Tuple[Cone, ...]:
@@ -64,7 +65,12 @@ def default_profile(g: GeometrySpec) -> EyeProfile:
     back_radius = g.cornea_radius - g.cornea_thickness
     rim_back_z = zj + 0.1
     cornea_back = sphere_arc(cornea_centre, back_radius, g.cornea_thickness, rim_back_z, seg * 2.5)
-    sclera = sphere_arc(sclera_centre, g.sclera_radius, zj, sclera_centre + g.sclera_radius, seg * 3)
+    # The sclera reaches a little past the junction, inside the cornea's edge (as the real limbus
+    # overlaps it): rays that enter the cornea right at its edge would otherwise slip between the
+    # rim and the limbus cone and draw a thin dark-and-light line around the iris.
+    r_overlap = rj - SCLERA_OVERLAP_MM
+    z_overlap = sclera_centre - math.sqrt(g.sclera_radius ** 2 - r_overlap ** 2)
+    sclera = sphere_arc(sclera_centre, g.sclera_radius, z_overlap, sclera_centre + g.sclera_radius, seg * 3)
 
     iris_root_z = zj + 0.75
     r_iris = g.iris_diameter / 2

@@ -22,6 +22,7 @@ BASE_FAMILIES = ("blue", "green", "brown")
 QUALITIES = ("draft", "preview", "final")
 VIEWS = ("front", "oblique")
 LIGHTINGS = ("studio", "flat")
+SCLERA_SPAN_MM = 11.5     # the sclera vessel map spans the sclera's front disc of this radius
 
 
 @dataclass(frozen=True)
@@ -167,6 +168,7 @@ class Mask:
     rotation about the axis in degrees."""
     file: str
     rotate: float
+    source: str = ""              # the library/user file it was filtered from (resolution.py)
 
 
 @dataclass(frozen=True)
@@ -288,4 +290,5 @@ class Options:
     nir: bool = False                 # near-infrared-like grey render
     label: bool = False               # flat label colours for ground truth
     antialias: Optional[float] = None # override the quality preset's antialiasing threshold (0 = off)
+    match_textures: bool = True       # filter opacity maps down to what the output shows (resolution.py)
     selection: Selection = Selection()

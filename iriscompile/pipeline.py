@@ -33,6 +33,9 @@ def resolve(recipe: Recipe, options: Options = Options()) -> Scene:
     specs = load_manifest()
     scene = scenelib.resolve(recipe, options, specs)
     ensure_textures(scene, specs)
+    if options.match_textures:
+        from .resolution import match_resolution
+        scene = match_resolution(scene)
     if not options.exact and scene.layers:
         from . import optimise
         scene = optimise.optimise(scene)

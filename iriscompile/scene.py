@@ -25,8 +25,7 @@ DEFAULT_TEXTURE_DIR = ROOT / "build" / "textures"
 FRAME_MM = 16.0            # what the front view shows across: the iris and a rim of sclera
 CAMERA_DISTANCE_MM = 70.0
 OBLIQUE_DEGREES = 40.0
-VESSEL_COLOUR_SRGB = (0.62, 0.16, 0.14)
-VESSEL_SPAN_MM = 11.5
+SCLERA_VESSELS = "sclera-vessels.png"     # the library texture of the sclera's blood vessels
 
 
 def texture_dir() -> Path:
@@ -177,7 +176,7 @@ def resolve(recipe: Recipe, options: Options = Options(), texture_specs=None) ->
         lights=lights,
         sclera=cf(eye.profile.sclera),
         sclera_colour=sclera_colour,
-        sclera_vessels=None if options.nir else "sclera-vessels.png",
+        sclera_vessels=None if options.nir else SCLERA_VESSELS,
         cornea_front=cf(eye.profile.cornea_front),
         cornea_back=cf(eye.profile.cornea_back),
         cornea_rim=cf(rim),

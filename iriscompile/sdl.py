@@ -13,7 +13,9 @@ import re
 from typing import Iterable, List, Sequence
 
 from . import __version__
-from .model import RGB, Cone, Scene
+from .model import RGB, SCLERA_SPAN_MM, Cone, Scene
+
+VESSEL_COLOUR = (0.35, 0.03, 0.025)    # linear rgb of the sclera's blood vessels
 
 # a leading '/' only for texture files the user allowed with --allow-path
 SAFE_FILE = re.compile(r"^/?[A-Za-z0-9._-]+(/[A-Za-z0-9._-]+)*$")
@@ -84,8 +86,8 @@ def emit(scene: Scene) -> str:
     vessels = _string(scene.sclera_vessels) if scene.sclera_vessels else '""'
     b = scene.base
     root_z = max(c.z1 for c in b.cones)
-    w(f"  IC_Sclera(IC_Sclera_Cones, {_rgb(scene.sclera_colour)}, {vessels}, 11.5, "
-      f"rgb <0.35, 0.03, 0.025>, {_num(root_z)})\n")
+    w(f"  IC_Sclera(IC_Sclera_Cones, {_rgb(scene.sclera_colour)}, {vessels}, {_num(SCLERA_SPAN_MM)}, "
+      f"{_rgb(VESSEL_COLOUR)}, {_num(root_z)})\n")
     if scene.show_cornea:
         w(f"  IC_Cornea(IC_Cornea_Front, IC_Cornea_Back, IC_Cornea_Rim, {_num(scene.cornea_ior)})\n")
     if not scene.base_in_composite:

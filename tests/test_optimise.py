@@ -33,11 +33,10 @@ def test_front_view_matches_the_exact_scene_within_the_golden_tolerance(tmp_path
 
 
 def test_oblique_view_matches_within_a_looser_tolerance(tmp_path):
-    """Parallax between layers shows obliquely, so the optimiser keeps more depth groups there;
-    the limit is looser: rms 0.02 and 2% of pixels past 0.1."""
+    """Parallax between layers shows obliquely (at 512 px the optimiser keeps more depth groups
+    there, see below); the limit is looser: rms 0.02 and 2% of pixels past 0.1."""
     _, _, exact = render(tmp_path, "exact", exact=True, view="oblique")
-    opt_scene, _, opt = render(tmp_path, "optimised", view="oblique")
-    assert len(opt_scene.composites) > 1
+    _, _, opt = render(tmp_path, "optimised", view="oblique")
     result = compare(opt, exact, str(tmp_path / "diff.png"), rms_limit=0.02, fail_fraction=0.02)
     assert result.passed, result.summary()
 

@@ -76,7 +76,7 @@ def run(args) -> int:
     if not args.output.lower().endswith(".png"):
         raise UserError(f"{args.output}: the output must be a .png file")
     recipe = load(args.recipe, args.allow_path)
-    options = options_from(args, exact=True, cornea=False, lighting="flat")
+    options = options_from(args, exact=True, cornea=False, lighting="flat", match_textures=False)
     check_selection(recipe, options)
     scene = resolve(recipe, options)
     size, dpi = size_for(scene.iris_radius * 2, args.size, args.dpi)
