@@ -345,6 +345,9 @@ def item_recipe(cat: Catalog, item: Item, bases: BaseRecipes) -> dict:
                            f"({item.axes_text() or 'as written'}). {desc}")[:480]
     if "seed" in axes:
         data["seed"] = int(axes["seed"])
+        # A new seed paints every layer afresh (same generators and parameters, other seed), not
+        # only turned: two items differ in the pattern itself, whatever textures the recipe names.
+        data["patterns"] = "seeded"
     else:
         data["seed"] = base_recipe.seed
     if "style" in axes:

@@ -9,7 +9,7 @@ For light arriving straight along the axis with strength 1, from the top layer d
 and under the last layer the opaque base adds T * base * S.
 
 s(a, C) mirrors the shadow copy's colour_map in templates/iriscompile.inc exactly: (1 - a) C where
-there is paint, 1 for clear varnish (a = 0), and a linear ramp between them below PAINT_THRESHOLD.
+there is paint (a >= PAINT_THRESHOLD), 1 for clear varnish (a = 0), and a linear ramp between them.
 """
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-PAINT_THRESHOLD = 1.0 / 256.0
+PAINT_THRESHOLD = 0.1          # IC_PaintThreshold in templates/iriscompile.inc
 
 
 def shadow_factor(alpha: np.ndarray, colour: Sequence[float]) -> np.ndarray:

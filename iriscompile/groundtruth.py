@@ -200,8 +200,8 @@ def write_mask(path: str, classes: np.ndarray) -> None:
             raise OSError(oiio.geterror())
         out.write_image(np.ascontiguousarray(classes))
         out.close()
-        make_readable(tmp)
-        os.replace(tmp, path)
+        from .pipeline import publish
+        publish(tmp, path)
     except BaseException:
         try:
             os.unlink(tmp)

@@ -117,7 +117,8 @@ def write_png(path: Union[str, os.PathLike], pixels: np.ndarray, *, bits: int = 
         out.close()
         if not ok:
             raise OSError(f"cannot write {path}: {err}")
-        os.replace(tmp, path)
+        from .pipeline import publish
+        publish(tmp, path)
     except BaseException:
         try:
             os.unlink(tmp)

@@ -141,6 +141,7 @@ class Recipe:
     geometry: GeometrySpec
     render: RenderSpec
     sclera_colour: Optional[ColourSpec] = None
+    patterns: str = "library"     # "seeded": every library texture generated afresh from its layer's seed
 
     def paint(self, name: str) -> Paint:
         for p in self.palette:
@@ -169,6 +170,7 @@ class Mask:
     file: str
     rotate: float
     source: str = ""              # the library/user file it was filtered from (resolution.py)
+    pattern_seed: Optional[int] = None   # generate this library texture with another seed (patterns: seeded)
 
 
 @dataclass(frozen=True)

@@ -32,7 +32,7 @@ def resolve(recipe: Recipe, options: Options = Options()) -> Scene:
 
     specs = load_manifest()
     scene = scenelib.resolve(recipe, options, specs)
-    ensure_textures(scene, specs)
+    scene = ensure_textures(scene, specs, options)
     if options.match_textures:
         from .resolution import match_resolution
         scene = match_resolution(scene)
@@ -54,18 +54,63 @@ def compile_recipe(path: str, options: Options = Options(), allow_paths: Sequenc
     return recipe, scene, emit(scene)
 
 
-def ensure_textures(scene: Scene, specs) -> None:
-    """Generate the library textures a scene uses if they are missing or stale."""
+def ensure_textures(scene: Scene, specs, options: Options = Options()) -> Scene:
+    """Generate the library textures a scene uses if they are missing or stale, and the freshly
+    seeded ones of `patterns: seeded` (in the cache, at the size the output needs)."""
     from .scene import texture_dir
     from .textures import generate_library
 
-    wanted = {scene.base.mask.file} | {m.file for layer in scene.layers for m in layer.masks}
+    masks = [scene.base.mask] + [m for layer in scene.layers for m in layer.masks]
+    wanted = {m.file for m in masks if m.pattern_seed is None}
     if scene.sclera_vessels:
         wanted.add(scene.sclera_vessels)
     names = {s.name for s in specs}
     library = sorted(f[:-4] for f in wanted if f.endswith(".png") and f[:-4] in names)
     if library:
         generate_library(texture_dir(), names=library)
+    if not any(m.pattern_seed is not None for m in masks):
+        return scene
+    from dataclasses import replace
+
+    by_name = {s.name: s for s in specs}
+    folder = _seeded_dir()
+    made = {}
+
+    def seeded(m):
+        if m.pattern_seed is None:
+            return m
+        key = (m.file, m.pattern_seed)
+        if key not in made:
+            made[key] = _seeded_texture(by_name[m.file[:-4]], m.pattern_seed, scene, options, folder)
+        return replace(m, file=made[key], source=m.file)
+
+    base = replace(scene.base, mask=seeded(scene.base.mask))
+    layers = tuple(replace(layer, masks=tuple(seeded(m) for m in layer.masks)) for layer in scene.layers)
+    return replace(scene, base=base, layers=layers, search_path=tuple(scene.search_path) + (str(folder),))
+
+
+def _seeded_dir() -> Path:
+    from .optimise import cache_dir
+
+    folder = cache_dir() / "seeded"
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder
+
+
+def _seeded_texture(spec, seed: int, scene: Scene, options: Options, folder: Path) -> str:
+    """The library entry's generator and parameters with another seed: a new painting of the same
+    kind. Made at the resolution the output needs (at most the library's), so a catalog stays cheap."""
+    from dataclasses import replace
+    from .resolution import needed_size
+    from .textures import generate_texture, write_opacity_png
+
+    size = spec.size if not options.match_textures else min(spec.size, needed_size(scene.iris_radius, scene))
+    name = f"{spec.name}-seed{seed}-{size}px.png"
+    out = folder / name
+    if not out.exists():
+        image = generate_texture(replace(spec, seed=seed), size)
+        write_opacity_png(out, image)      # written beside the target, then renamed
+    return name
 
 
 def atomic_write_text(path: str, text: str) -> None:
@@ -79,13 +124,22 @@ def atomic_write_text(path: str, text: str) -> None:
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as f:
             f.write(text)
-        os.replace(tmp, path)
+        publish(tmp, path)
     except OSError as e:
         _cleanup(tmp)
         raise UserError(f"cannot write {path}: {e.strerror}", _disk_hint(folder)) from None
     except BaseException:
         _cleanup(tmp)
         raise
+
+
+def publish(tmp: str, path: str) -> None:
+    """Rename a finished temporary file to its name, readable as a normal file would be
+    (mkstemp creates 0600; renders and catalogs are meant to be shared and served)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)
+    os.replace(tmp, path)
 
 
 def _check_writable(folder: str) -> None:
@@ -168,7 +222,7 @@ def atomic_write_bytes_via(path: str, write: Callable[[str], bool]) -> None:
         ok = write(tmp)
         if ok is False:
             raise UserError(f"cannot write {path}")
-        os.replace(tmp, path)
+        publish(tmp, path)
     except BaseException:
         _cleanup(tmp)
         raise

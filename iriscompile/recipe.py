@@ -29,8 +29,9 @@ PAINT_NAME = re.compile(r"^[a-z][a-z0-9_]{0,39}$")
 TEXTURE_NAME = re.compile(r"^[a-z0-9][a-z0-9._-]{0,79}$")
 FILE_NAME = re.compile(r"^[A-Za-z0-9._-]+(/[A-Za-z0-9._-]+)*$")
 
-TOP_KEYS = ("iriscompile", "name", "description", "seed", "style", "palette", "base", "sclera",
+TOP_KEYS = ("iriscompile", "name", "description", "seed", "style", "patterns", "palette", "base", "sclera",
             "layers", "geometry", "render")
+PATTERNS = ("library", "seeded")
 BASE_KEYS = ("family", "texture", "colour", "under")
 LAYER_KEYS = ("name", "component", "components", "colour", "opacity", "enabled", "note", "style",
               "repeat", "seed")
@@ -174,6 +175,7 @@ def validate(root: Node, path: str, *, texture_names: Optional[Sequence[str]] = 
     description = c.text(top.get("description"), "description")
     seed = int(c.number(top.get("seed"), "seed", 1, 0, 2**31 - 1, integer=True))
     style = c.choice(top.get("style"), "style", "dit-dot", STYLES)
+    patterns = c.choice(top.get("patterns"), "patterns", "library", PATTERNS)
     palette = _palette(c, top.get("palette"))
     paint_names = [p.name for p in palette]
 
@@ -207,7 +209,7 @@ def validate(root: Node, path: str, *, texture_names: Optional[Sequence[str]] = 
         raise RecipeError(c.diagnostics)
     return Recipe(path=path, name=name, description=description, seed=seed, style=style,
                   palette=palette, base=base, layers=layers, geometry=geometry, render=render,
-                  sclera_colour=sclera_colour)
+                  sclera_colour=sclera_colour, patterns=patterns)
 
 
 def _palette(c: Checker, node: Optional[Node]) -> Tuple[Paint, ...]:

@@ -90,6 +90,15 @@ def _rotation(seed: int, given: Optional[float]) -> float:
     return round(random.Random(seed * 31 + 7).uniform(0.0, 360.0), 3)
 
 
+def pattern_seed(recipe: Recipe, picker: "TexturePicker", file: str, seed: int) -> Optional[int]:
+    """With `patterns: seeded`, a generated library texture is painted afresh from this seed
+    (pipeline.ensure_textures makes it); scans and user files stay as they are."""
+    spec = picker.by_name.get(file[:-4]) if file.endswith(".png") else None
+    if recipe.patterns != "seeded" or spec is None or spec.is_scan:
+        return None
+    return (seed * 2654435761 + 97) % (2 ** 31)
+
+
 def resolve(recipe: Recipe, options: Options = Options(), texture_specs=None) -> Scene:
     if texture_specs is None:
         from .textures import load_manifest
@@ -125,7 +134,9 @@ def resolve(recipe: Recipe, options: Options = Options(), texture_specs=None) ->
     under_spec = b.under or ColourSpec(("ivory_black",), 0.0, b.pos)
     under_colour, under_nir = colour_of(under_spec)
     base = BaseLayer(geometry.cones_from_profile(geometry.iris_layer_points(eye, 0, g.layer_spacing)),
-                     Mask(base_tex + ".png", _rotation(recipe.seed, None)), base_colour, under_colour,
+                     Mask(base_tex + ".png", _rotation(recipe.seed, None),
+                          pattern_seed=pattern_seed(recipe, picker, base_tex + ".png", recipe.seed)),
+                     base_colour, under_colour,
                      base_nir, under_nir)
 
     layers: List[PaintedLayer] = []
@@ -140,7 +151,8 @@ def resolve(recipe: Recipe, options: Options = Options(), texture_specs=None) ->
                 name = comp.texture + ".png"
             else:
                 name = picker.pick(comp.kind, layer.style or recipe.style, seed) + ".png"
-            masks.append(Mask(name, _rotation(seed, comp.rotate)))
+            masks.append(Mask(name, _rotation(seed, comp.rotate),
+                              pattern_seed=pattern_seed(recipe, picker, name, seed)))
         colour, nir = colour_of(layer.colour)
         pts = geometry.iris_layer_points(eye, layer.number, g.layer_spacing)
         layers.append(PaintedLayer(layer.number, layer.name,

@@ -14,7 +14,9 @@
 //     (1-a) C L for shadow rays, which is (2). The paper applies (2) where a shadow ray "intersects
 //     a semi-transparent texture": where there is paint. A texel with no paint at all (a = 0) is clear
 //     varnish and passes the light untouched; without that, every layer would tint the whole iris by
-//     its colour C and a 50-layer stack would be black (C^50).
+//     its colour C and a 50-layer stack would be black (C^50). Between the two, paint thinner than
+//     IC_PaintThreshold filters in proportion: a cliff at the faintest paint would give every blurred
+//     edge a hard dark footprint on the layers below.
 // `a` is the layer's opacity map (an image_pattern, read linear) times the layer's opacity.
 
 #ifndef (IC_Unit)
@@ -29,9 +31,10 @@
 
 // Paint is matte: a highlight would shine through fully transparent texels (specular is not
 // reduced by transmit), so layers carry no specular at all.
-// Below this opacity a texel counts as clear varnish for shadow rays (see IC_PaintedSurface).
+// Paint at least this dense filters shadow rays by equation (2) exactly; thinner paint filters them
+// in proportion, down to clear varnish (a = 0), which passes them untouched (see IC_ShadowMap).
 #ifndef (IC_PaintThreshold)
-  #declare IC_PaintThreshold = 1 / 256;
+  #declare IC_PaintThreshold = 0.1;
 #end
 
 #declare IC_PaintFinish = finish { ambient IC_Ambient diffuse 1 specular 0 phong 0 }
@@ -75,13 +78,19 @@
 #macro IC_VisibleMap(C, Opacity)
   color_map { [0 rgbt <C.red, C.green, C.blue, 1>] [1 rgbt <C.red, C.green, C.blue, 1 - Opacity>] }
 #end
-// Shadow copy: clear varnish (a = 0) passes light untouched; from the faintest paint on
-// (a >= IC_PaintThreshold) the shadow ray keeps (1 - a) C, equation (2); between them a short ramp.
+// Shadow copy: where there is paint (a >= IC_PaintThreshold) the shadow ray keeps (1 - a) C,
+// equation (2); clear varnish (a = 0) passes it untouched; between them a linear ramp.
 #macro IC_ShadowMap(C, Opacity)
-  #local Knee = min(1, IC_PaintThreshold / max(Opacity, IC_PaintThreshold));
-  color_map { [0 rgbf <1, 1, 1, 1>]
-              [Knee rgbf <C.red, C.green, C.blue, 1 - Knee * Opacity>]
-              [1 rgbf <C.red, C.green, C.blue, 1 - Opacity>] }
+  #local Knee = IC_PaintThreshold / max(Opacity, 1e-6);   // the knee as a mask value m
+  #if (Knee < 1)
+    color_map { [0 rgbf <1, 1, 1, 1>]
+                [Knee rgbf <C.red, C.green, C.blue, 1 - IC_PaintThreshold>]
+                [1 rgbf <C.red, C.green, C.blue, 1 - Opacity>] }
+  #else
+    // Paint this thin never reaches the knee: at full density it is 1/Knee of the way to C.
+    #local Tint = <1, 1, 1> - (<1, 1, 1> - <C.red, C.green, C.blue>) / Knee;
+    color_map { [0 rgbf <1, 1, 1, 1>] [1 rgbf <Tint.x, Tint.y, Tint.z, 1 - Opacity>] }
+  #end
 #end
 
 // A painted surface whose density is a function of (x, y, z): the visible and the shadow copy.

@@ -142,21 +142,21 @@ def test_axes_substitute_paints_and_truncate_layers(tmp_path):
         name: sub
         recipes: [{ROOT}/recipes/blue-50.yaml]
         axes:
-          paints: [{{}}, {{cobalt_blue: viridian}}, {{cobalt_blue: '#ff0000'}}]
+          paints: [{{}}, {{cerulean_blue: viridian}}, {{cerulean_blue: '#ff0000'}}]
           layers: [7, all]
         """)
     ex = cat.expand(str(c), str(tmp_path / "o"))
     assert len(ex.items) == 6
-    by = {(dict(i.axes)["paints"].get("cobalt_blue", ""), dict(i.axes)["layers"]): i for i in ex.items}
+    by = {(dict(i.axes)["paints"].get("cerulean_blue", ""), dict(i.axes)["layers"]): i for i in ex.items}
     rec = {k: load(str(tmp_path / "o" / "items" / (i.name + ".yaml"))) for k, i in by.items()}
     assert len(rec[("", 7)].layers) == 7 and len(rec[("", "all")].layers) == 50
     full = rec[("", "all")]
     # truncation keeps the kept layers' seeds: a truncated item is a step of the whole painting
     assert [l.seed for l in rec[("", 7)].layers] == [l.seed for l in full.layers[:7]]
     used = lambda r: {p for l in r.layers for p in l.colour.paints}  # noqa: E731
-    assert "cobalt_blue" in used(full)
-    assert "cobalt_blue" not in used(rec[("viridian", "all")]) and "viridian" in used(rec[("viridian", "all")])
-    assert rec[("#ff0000", "all")].paint("cobalt_blue").srgb == (1.0, 0.0, 0.0)
+    assert "cerulean_blue" in used(full)
+    assert "cerulean_blue" not in used(rec[("viridian", "all")]) and "viridian" in used(rec[("viridian", "all")])
+    assert rec[("#ff0000", "all")].paint("cerulean_blue").srgb == (1.0, 0.0, 0.0)
 
 
 def test_expansion_is_deterministic_byte_for_byte(tmp_path):
@@ -227,6 +227,10 @@ def _structure(path, mask_path) -> np.ndarray:
     img = _read(path)[..., :3].mean(axis=2)
     m = _read(mask_path)[..., 0]
     ring = np.abs(m - 128 / 255) < 0.01
+    # away from the pupil and limbus edges: those are the
+    # same in every item and would dominate the high-pass of a small image
+    for _ in range(4):
+        ring = ring & np.roll(ring, 1, 0) & np.roll(ring, -1, 0) & np.roll(ring, 1, 1) & np.roll(ring, -1, 1)
     k = np.ones(5) / 5
     blur = np.apply_along_axis(lambda r: np.convolve(r, k, "same"), 1, img)
     blur = np.apply_along_axis(lambda r: np.convolve(r, k, "same"), 0, blur)

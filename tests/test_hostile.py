@@ -320,7 +320,8 @@ def test_absolute_path_only_with_allow_path(tmp_path, outside_texture):
     assert check_one(p, "--allow-path", outside_texture.parent).returncode == 0
     sdl = compile_text(p, "--exact", "--allow-path", outside_texture.parent)
     assert_sdl_clean(sdl)
-    assert f'"{outside_texture}"' in sdl
+    # the file itself, or its copy filtered to the output's resolution (iriscompile/resolution.py)
+    assert f'"{outside_texture}"' in sdl or f'"{outside_texture.stem}-' in sdl
     # --allow-path DIR does not open its parent, nor '..'
     p = _recipe_with_file(folder, str(outside_texture.parent.parent / "x.png"))
     assert "must be a relative path" in one_error(check_one(p, "--allow-path", outside_texture.parent), p)

@@ -13,7 +13,7 @@ import numpy as np
 import OpenImageIO as oiio
 import pytest
 
-from iriscompile.composite import shadow_factor
+from iriscompile.composite import PAINT_THRESHOLD, shadow_factor
 from iriscompile.scene import TEMPLATES_DIR
 
 C = (0.8, 0.5, 0.2)
@@ -61,7 +61,9 @@ def test_equation_1_camera_ray(tmp_path, mask, opacity):
     assert np.allclose(got, want, atol=2e-3), (got, want)
 
 
-@pytest.mark.parametrize("mask,opacity", [(1.0, 0.5), (0.5, 0.6), (0.0, 1.0)])
+# (1.0, 0.5) and (0.5, 0.6): paint, equation (2) exactly; (0.0, 1.0): clear varnish; (1.0, 0.05) and
+# (0.5, 0.1): paint thinner than the threshold, part of the way from clear to equation (2).
+@pytest.mark.parametrize("mask,opacity", [(1.0, 0.5), (0.5, 0.6), (0.0, 1.0), (1.0, 0.05), (0.5, 0.1)])
 def test_equation_2_shadow_ray(tmp_path, mask, opacity):
     uniform_mask(tmp_path / "m.png", mask)
     plane = ("plane { z, 10 texture { pigment { rgb 1 } finish { ambient 0 diffuse 1 } } }\n"
@@ -73,7 +75,10 @@ def test_equation_2_shadow_ray(tmp_path, mask, opacity):
     # The camera looks through the ring's hole at the plane; the light reaches that point through
     # the ring (at z = 0 the shadow ray is 3 units off the axis).
     a = mask * opacity
-    want = [(1 - a) * c for c in C] if a > 0 else [1.0, 1.0, 1.0]   # clear varnish: no tint
+    ramp = min(1.0, a / PAINT_THRESHOLD)
+    want = [(1 - a) * (1 - ramp * (1 - c)) for c in C]
+    if a >= PAINT_THRESHOLD:
+        assert np.allclose(want, [(1 - a) * c for c in C])           # equation (2) as the paper writes it
     assert np.allclose(shadowed / lit, want, atol=3e-3), (shadowed / lit, want)
     # and the 2D compositor uses the same factor
     assert np.allclose(shadow_factor(np.array([[a]], np.float32), C)[0, 0], want, atol=1e-6)

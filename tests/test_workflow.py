@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from iriscompile import composite, images, pipeline
 from iriscompile.cli import main
@@ -25,8 +26,9 @@ PY = [sys.executable, "-m", "iriscompile"]
 
 
 def scene_of(path, **kw):
+    """Full-resolution opacity maps, as flatten uses them."""
     recipe = pipeline.load(str(path))
-    return recipe, pipeline.resolve(recipe, Options(exact=True, **kw))
+    return recipe, pipeline.resolve(recipe, Options(exact=True, match_textures=False, **kw))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -98,11 +100,11 @@ def test_selection_options_on_the_command_line(tmp_path):
 
 
 def test_enabled_false_drops_the_layer(tmp_path):
-    text = (RECIPES / "minimal.yaml").read_text()
-    off = text.replace("    opacity: 0.7\n", "    opacity: 0.7\n    enabled: false\n", 1)
-    assert off != text
+    data = yaml.safe_load((RECIPES / "minimal.yaml").read_text())
+    assert len(data["layers"]) == 2
+    data["layers"][0]["enabled"] = False
     p = tmp_path / "off.yaml"
-    p.write_text(off)
+    p.write_text(yaml.safe_dump(data))
     _, scene = scene_of(p)
     assert [layer.number for layer in scene.layers] == [2]      # numbers (and depths) are kept
     assert counts(scene) == (1, 1)
@@ -114,11 +116,15 @@ def test_solo_of_a_missing_layer_is_refused(tmp_path):
 
 
 def test_repeat_names_and_seeds(blue):
-    first = blue.layers[:6]                                       # "blue stroma fibres", repeat: 6
-    assert [layer.name for layer in first] == [f"blue stroma fibres #{i}" for i in range(1, 7)]
-    assert len({layer.seed for layer in first}) == 6
+    entries = yaml.safe_load((RECIPES / "blue-50.yaml").read_text())["layers"]
+    first = entries[0]
+    n = first["repeat"]
+    assert n >= 2
+    copies = blue.layers[:n]
+    assert [layer.name for layer in copies] == [f"{first['name']} #{i}" for i in range(1, n + 1)]
+    assert len({layer.seed for layer in copies}) == n
     scene = pipeline.resolve(blue, Options(exact=True))
-    assert len({(layer.masks[0].file, layer.masks[0].rotate) for layer in scene.layers[:6]}) == 6
+    assert len({(layer.masks[0].file, layer.masks[0].rotate) for layer in scene.layers[:n]}) == n
 
 
 # ---------------------------------------------------------------------------------------------
@@ -221,7 +227,9 @@ def bilinear(img, fx, fy):
     return top * (1 - ay) + bottom * ay
 
 
-def flatten_at_render_pixels(scene, x, y, cosine, size=1024):
+def flatten_at_render_pixels(scene, x, y, cosine, size=2048):
+    # Twice the maps' resolution: the paint model is not linear in a (shadows), so a flatten sampled
+    # at texel centres and interpolated differs from the model evaluated between them on crisp fibres.
     flat = composite.flatten(scene, size)
     rgb = flat[..., :3] * flat[..., 3:]                              # over black (the pupil is black)
     step = 2 * scene.iris_radius / size
@@ -264,8 +272,9 @@ def compare(scene, render_lin, flat_scene=None):
     return float(np.sqrt((diff ** 2).mean())), float(np.percentile(diff, 99))
 
 
-# Measured on brown-12 at 200 px, draft (no antialiasing): RMS 0.44, p99 0.98 steps of 8-bit sRGB
-# (the render's own quantisation). With the masks turned the wrong way: RMS 18; with the layers
+# Both sides use the scene's opacity maps filtered to the render (iriscompile/resolution.py): a map
+# with 1-texel fibres point-sampled at 200 px is aliasing, and two samplers a hair apart disagree.
+# Measured on brown-12 at 200 px, draft (no antialiasing): RMS 0.73, p99 2.8 steps of 8-bit sRGB. With the masks turned the wrong way: RMS 18; with the layers
 # composited in the wrong order: RMS 25. Tolerances: about 3x and 4x the measurement.
 RMS_TOL = 1.5
 P99_TOL = 4.0
@@ -323,10 +332,12 @@ def test_watch_renders_on_change(tmp_path):
     assert any(p.endswith(".png") and "textures" in p for p in w.watched)   # textures are watched
     first = out.stat().st_mtime_ns
     assert w.step() is None                                                 # nothing changed
-    recipe.write_text(recipe.read_text().replace("opacity: 0.7", "opacity: 0.2"))
+    import re
+    opacity = re.compile(r"opacity: [0-9.]+")
+    recipe.write_text(opacity.sub("opacity: 0.2", recipe.read_text(), count=1))
     os.utime(recipe, ns=(time.time_ns() + 10**9, time.time_ns() + 10**9))
     assert w.step() is True and out.stat().st_mtime_ns != first
-    recipe.write_text(recipe.read_text().replace("opacity: 0.2", "opacity: 7"))   # an error: kept going
+    recipe.write_text(opacity.sub("opacity: 7", recipe.read_text(), count=1))   # an error: kept going
     os.utime(recipe, ns=(time.time_ns() + 2 * 10**9, time.time_ns() + 2 * 10**9))
     assert w.step() is False and any("opacity" in s for s in logs)
 

@@ -54,7 +54,9 @@ class Watcher:
         from ..scene import TEMPLATES_DIR
 
         files = {os.path.abspath(self.recipe_path), str(TEMPLATES_DIR / "iriscompile.inc")}
-        names = {scene.base.mask.file} | {m.file for layer in scene.layers for m in layer.masks}
+        # the textures themselves, not their filtered copies in the cache (resolution.py)
+        masks = [scene.base.mask] + [m for layer in scene.layers for m in layer.masks]
+        names = {m.source or m.file for m in masks}
         for name in names:
             try:
                 files.add(str(find_file(name, scene.search_path)))
