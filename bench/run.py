@@ -119,7 +119,7 @@ def main(argv=None) -> int:
                          rms=diff.rms, fail=diff.fail_fraction, passed=diff.passed,
                          comp=composite_time(n, a.size)))
     one = rows[0]
-    lines += [f"## Render time against layers", "",
+    lines += ["## Render time against layers", "",
               f"Optimised: {a.size} px, final quality (5x5 adaptive area light, antialiasing 0.3, cornea), "
               f"median of {a.runs}. Exact and its optimised twin: {a.exact_size} px, point lights, antialiasing 0.3, "
               "one run. Difference: optimised against exact at that size (golden limits: rms 0.01, 0.5% of pixels "

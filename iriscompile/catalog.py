@@ -19,8 +19,6 @@ writes YAML, so a thousand items take a second or two.
 from __future__ import annotations
 
 import copy
-import hashlib
-import itertools
 import json
 import math
 import os
@@ -36,7 +34,7 @@ from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import yaml
 
-from .diagnostics import Diagnostic, RecipeError, UserError, did_you_mean
+from .diagnostics import RecipeError, UserError
 from .model import LIGHTINGS, QUALITIES, STYLES, VIEWS, Pos
 from .yamlnodes import Node, load_file
 
@@ -225,7 +223,6 @@ def _axis(c, key: str, node: Node) -> Optional[Axis]:
 
 
 def _axis_value(c, key: str, n: Node, what: str):
-    from .paint import DEFAULT_PALETTE
 
     if key == "seed":
         return int(c.number(n, f"{what} value", None, 0, 2**31 - 1, integer=True)) if _ok_number(n) else \

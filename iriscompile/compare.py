@@ -48,7 +48,6 @@ def _read(path: str):
 
 def compare(image: str, golden: str, diff_out: Optional[str] = None, *, rms_limit: float = RMS_LIMIT,
             pixel_limit: float = PIXEL_LIMIT, fail_fraction: float = FAIL_FRACTION) -> Comparison:
-    import OpenImageIO as oiio
     from OpenImageIO import ImageBufAlgo
 
     a, b = _read(image), _read(golden)

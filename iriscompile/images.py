@@ -9,8 +9,7 @@ from __future__ import annotations
 import math
 import os
 import tempfile
-from pathlib import Path
-from typing import Dict, Iterable, List, Optional, Sequence, Tuple, Union
+from typing import Dict, Optional, Sequence, Tuple, Union
 
 import numpy as np
 

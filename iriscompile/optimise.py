@@ -22,7 +22,7 @@ from typing import List, Sequence, Tuple
 
 import numpy as np
 
-from . import composite, geometry
+from . import composite
 from .model import CompositeLayer, Cone, PaintedLayer, Scene
 
 CACHE_DIR = Path(__file__).resolve().parent.parent / "build" / "cache"

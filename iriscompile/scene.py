@@ -11,7 +11,7 @@ import os
 import random
 from dataclasses import asdict, replace
 from pathlib import Path
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import List, Optional, Tuple
 
 from . import geometry, paint
 from .diagnostics import Diagnostic, RecipeError

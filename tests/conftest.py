@@ -29,6 +29,16 @@ def _need_povray():
         pytest.exit("povray is not installed: run `make test`, which installs it", returncode=3)
 
 
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    """In CI (CI=true) a skipped test is a failure: everything it needs is installed by `make test`."""
+    outcome = yield
+    report = outcome.get_result()
+    if os.environ.get("CI") and report.skipped and not hasattr(report, "wasxfail"):
+        report.outcome = "failed"
+        report.longrepr = f"skipped in CI, where nothing may be skipped: {report.longrepr}"
+
+
 def run_cli(*args, cwd=None, env=None, timeout=600):
     """Run `python -m iriscompile ARGS` as a user would; returns the CompletedProcess."""
     import subprocess

@@ -4,7 +4,6 @@ All through the real CLI as subprocesses."""
 from __future__ import annotations
 
 import os
-import shutil
 import signal
 import subprocess
 import sys

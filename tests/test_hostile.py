@@ -288,9 +288,9 @@ def outside_texture(tmp_path):
     """A real PNG outside the recipe's folder."""
     out = tmp_path / "elsewhere"
     out.mkdir()
-    src = next((ROOT / "build" / "textures").glob("*.png"), None)
-    if src is None:
-        pytest.skip("no generated texture to copy (run `make textures`)")
+    from iriscompile.textures import generate_library
+
+    src = generate_library(ROOT / "build" / "textures", names=["stroma-dots-dit-dot-1"])[0]
     (out / "mask.png").write_bytes(src.read_bytes())
     (tmp_path / "recipe").mkdir()
     return out / "mask.png"

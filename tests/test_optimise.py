@@ -1,9 +1,7 @@
 """The optimised scene (layers pre-composited in 2D, iriscompile/optimise.py) gives the same
 picture as the exact one (every layer its own cone, equations 1 and 2 literally)."""
-from dataclasses import replace
 from pathlib import Path
 
-import pytest
 
 from iriscompile import optimise, pipeline
 from iriscompile.compare import compare

@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 import argparse
-from typing import Optional, Tuple
+from typing import Tuple
 
 from ..model import LIGHTINGS, QUALITIES, VIEWS, Options, Selection
 
@@ -84,5 +84,15 @@ def check_selection(recipe, options: Options) -> None:
         raise UserError(f"layer {bad[0]} does not exist: the recipe has {n} layers (1-{n}) over its base")
 
 
-def output_path(path: Optional[str], default: str) -> str:
-    return path or default
+def load_for_png(args: argparse.Namespace, **overrides):
+    """What render, progression and flatten start with: a .png output, the recipe, the options
+    (with the command's own overrides), and a selection that names existing layers."""
+    from ..diagnostics import UserError
+    from ..pipeline import load
+
+    if not args.output.lower().endswith(".png"):
+        raise UserError(f"{args.output}: the output must be a .png file")
+    recipe = load(args.recipe, args.allow_path)
+    options = options_from(args, **overrides)
+    check_selection(recipe, options)
+    return recipe, options

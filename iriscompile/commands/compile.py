@@ -15,7 +15,7 @@ def configure(p) -> None:
 
 
 def run(args) -> int:
-    from ..pipeline import atomic_write_text, compile_recipe, load, resolve, emit
+    from ..pipeline import atomic_write_text, load, resolve, emit
     from ..deps import write_deps
 
     recipe = load(args.recipe, args.allow_path)

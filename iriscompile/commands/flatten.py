@@ -10,7 +10,7 @@ import argparse
 import sys
 import time
 
-from .common import add_recipe_options, check_selection, options_from
+from .common import add_recipe_options, load_for_png
 
 MM_PER_INCH = 25.4
 
@@ -71,13 +71,9 @@ def flatten_to_png(scene, output: str, size: int, dpi: float) -> None:
 
 def run(args) -> int:
     from ..diagnostics import UserError
-    from ..pipeline import load, resolve
+    from ..pipeline import resolve
 
-    if not args.output.lower().endswith(".png"):
-        raise UserError(f"{args.output}: the output must be a .png file")
-    recipe = load(args.recipe, args.allow_path)
-    options = options_from(args, exact=True, cornea=False, lighting="flat", match_textures=False)
-    check_selection(recipe, options)
+    recipe, options = load_for_png(args, exact=True, cornea=False, lighting="flat", match_textures=False)
     scene = resolve(recipe, options)
     size, dpi = size_for(scene.iris_radius * 2, args.size, args.dpi)
     if size > 8192:

@@ -17,7 +17,7 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import replace
 from typing import List, Optional, Tuple
 
-from .common import add_recipe_options, check_selection, options_from
+from .common import add_recipe_options, load_for_png
 
 
 def _every(text: str) -> int:
@@ -102,13 +102,8 @@ def layers_in_frame(scene) -> int:
 def run(args) -> int:
     from .. import images
     from ..diagnostics import UserError
-    from ..pipeline import load
 
-    if not args.output.lower().endswith(".png"):
-        raise UserError(f"{args.output}: the output must be a .png file")
-    recipe = load(args.recipe, args.allow_path)
-    options = options_from(args)
-    check_selection(recipe, options)
+    recipe, options = load_for_png(args)
     plan = frame_plan([layer.number for layer in recipe.layers], args.every)
     out_dir = os.path.dirname(os.path.abspath(args.output))
     if not os.path.isdir(out_dir):

@@ -5,7 +5,7 @@ import os
 import sys
 import time
 
-from .common import add_recipe_options, check_selection, options_from
+from .common import add_recipe_options, load_for_png
 
 
 def configure(p) -> None:
@@ -20,15 +20,10 @@ def configure(p) -> None:
 
 def run(args) -> int:
     from ..deps import write_deps
-    from ..pipeline import emit, load, render_scene, resolve
+    from ..pipeline import emit, render_scene, resolve
     from ..povray import terminal_progress
 
-    if not args.output.lower().endswith(".png"):
-        from ..diagnostics import UserError
-        raise UserError(f"{args.output}: the output must be a .png file")
-    recipe = load(args.recipe, args.allow_path)
-    options = options_from(args)
-    check_selection(recipe, options)
+    recipe, options = load_for_png(args)
     scene = resolve(recipe, options)
     text = emit(scene)
     start = time.monotonic()
