@@ -15,9 +15,13 @@ RECIPES := $(wildcard recipes/*.yaml)
 IMAGES  := $(patsubst recipes/%.yaml,build/%.png,$(RECIPES))
 APT_UPDATED := build/.apt-updated
 
-.PHONY: all setup test goldens textures texture-sheet bench fuzz catalog clean
 
-all: $(IMAGES)
+.PHONY: all images setup test goldens textures texture-sheet bench fuzz catalog clean
+
+all: build/textures/.library
+	@$(MAKE) --no-print-directory images
+
+images: $(IMAGES)
 
 # ---- installing what is missing -------------------------------------------------------------
 # Debian packages: povray (the ray tracer), python3-venv (for the venv), fonts-dejavu-core (labels
@@ -50,8 +54,12 @@ build/%.png: recipes/%.yaml $(STAMP)
 	@mkdir -p build
 	$(IRIS) render $< -o $@ --scene build/$*.pov --deps build/$*.d
 
-build/textures/%.png: textures/manifest.yaml $(STAMP)
-	$(IRIS) textures --out build/textures $*
+# The texture library first, then the images (a second make, so that the images see the new
+# texture files): `textures` rewrites a PNG only when its manifest entry or generator changed, so
+# a render is redone only when a texture it uses really changed.
+build/textures/.library: textures/manifest.yaml $(wildcard iriscompile/textures/*.py) $(STAMP)
+	$(IRIS) textures --out build/textures
+	@touch $@
 
 -include $(wildcard build/*.d)
 
