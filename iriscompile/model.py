@@ -252,6 +252,7 @@ class Scene:
     iris_radius: float
     quality: str
     lighting: str
+    view: str
     antialias: float              # 0 = off
     max_trace_level: int
     nir: bool = False

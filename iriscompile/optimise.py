@@ -106,8 +106,7 @@ def optimise(scene: Scene) -> Scene:
     if not scene.layers:
         return scene
     spacing = _spacing(scene)
-    view = "front" if abs(scene.camera.location[0]) < 1.0 else "oblique"
-    groups = group_layers(scene, spacing, view)
+    groups = group_layers(scene, spacing, scene.view)
     size = texture_size(scene)
     folder = cache_dir()
     folder.mkdir(parents=True, exist_ok=True)

@@ -207,6 +207,7 @@ def resolve(recipe: Recipe, options: Options = Options(), texture_specs=None) ->
         iris_radius=eye.iris_radius,
         quality=quality,
         lighting=lighting,
+        view=view,
         antialias=antialias,
         max_trace_level=min(256, 16 + 2 * cones_crossed),
         nir=options.nir,
