@@ -286,7 +286,7 @@ def _band_grid(size: int, radius_mm: float, rows: slice, cols: slice):
 
 
 def _composite_band(scene, layers_top_down, size: int, rows: slice, with_base: bool, with_top: bool,
-                    samplers, base_sampler):
+                    samplers, base_sampler, clip_to_ring: bool = True):
     r = scene.iris_radius
     n = rows.stop - rows.start
     colour_full = np.zeros((3, n, size), np.float32)
@@ -296,7 +296,7 @@ def _composite_band(scene, layers_top_down, size: int, rows: slice, with_base: b
     if cols.stop <= cols.start:
         return colour_full, transmit_full, light_full
     x, y = _band_grid(size, r, rows, cols)
-    inside = ring(x, y, scene.pupil_radius, r, 2 * r / size)
+    inside = ring(x, y, scene.pupil_radius, r, 2 * r / size) if clip_to_ring else np.ones_like(x)
     m = cols.stop - cols.start
     colour = np.zeros((3, n, m), np.float32)
     light = np.ones((3, n, m), np.float32)
@@ -354,7 +354,7 @@ def _composite_band(scene, layers_top_down, size: int, rows: slice, with_base: b
 
 
 def composite_fast(scene, layers_top_down, size: int, *, with_base: bool, with_top: bool = False,
-                   workers: Optional[int] = None) -> Stack:
+                   clip_to_ring: bool = True, workers: Optional[int] = None) -> Stack:
     """`composite(...)` computed band by band on all cores; the same Stack (HxWx3 colour and light)."""
     import os
     from concurrent.futures import ThreadPoolExecutor
@@ -366,7 +366,8 @@ def composite_fast(scene, layers_top_down, size: int, *, with_base: bool, with_t
     workers = workers or os.cpu_count() or 1
 
     def one(rows):
-        return _composite_band(scene, layers_top_down, size, rows, with_base, with_top, samplers, base_sampler)
+        return _composite_band(scene, layers_top_down, size, rows, with_base, with_top, samplers, base_sampler,
+                               clip_to_ring)
 
     if workers > 1 and len(bands) > 1:
         with ThreadPoolExecutor(max_workers=min(workers, len(bands))) as pool:

@@ -118,7 +118,8 @@ def optimise(scene: Scene) -> Scene:
         image = f"group-{key}.png"
         shadow = f"group-{key}-shadow.png"
         if not (folder / image).exists() or not (folder / shadow).exists():
-            stack = composite.composite(scene, list(reversed(group)), size, with_base=with_base, clip_to_ring=False)
+            stack = composite.composite_fast(scene, list(reversed(group)), size, with_base=with_base,
+                                            clip_to_ring=False)
             alpha = 1.0 - stack.transmit
             # Premultiplied colour (read with `premultiplied on`): bilinear interpolation of straight
             # colour would bleed the undefined colour of clear texels into painted ones.
