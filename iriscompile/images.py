@@ -85,6 +85,9 @@ def write_png(path: Union[str, os.PathLike], pixels: np.ndarray, *, bits: int = 
     top = 65535.0 if bits == 16 else 255.0
     data = np.round(np.clip(px, 0.0, 1.0) * top).astype(np.uint16 if bits == 16 else np.uint8)
     spec = oiio.ImageSpec(w, h, c, fmt)
+    # Fast zlib, no row filters: 4x faster to write a 16-bit RGBA disc, and hardly larger.
+    spec.attribute("png:compressionLevel", 1)
+    spec.attribute("png:filter", 8)  # PNG_FILTER_NONE
     if c == 4:
         spec.alpha_channel = 3
         if straight_alpha:
