@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from dataclasses import replace
 from typing import Dict, Optional
 
@@ -178,28 +177,11 @@ def truth_from_label(classes: np.ndarray) -> Dict:
 
 
 def write_mask(path: str, classes: np.ndarray) -> None:
-    import OpenImageIO as oiio
+    """The class mask as an 8-bit grey PNG (pupil 0, other 64, iris 128, sclera 255), atomically."""
+    from .images import write_png
 
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".png", dir=folder)
-    os.close(fd)
-    try:
-        h, w = classes.shape
-        out = oiio.ImageOutput.create(tmp)
-        spec = oiio.ImageSpec(w, h, 1, oiio.UINT8)
-        spec.attribute("ImageDescription", "iriscompile ground-truth mask: pupil 0, other 64, iris 128, sclera 255")
-        if not out.open(tmp, spec):
-            raise OSError(oiio.geterror())
-        out.write_image(np.ascontiguousarray(classes))
-        out.close()
-        from .pipeline import publish
-        publish(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    write_png(path, (classes.astype(np.float32) / 255.0)[..., None], bits=8,
+              metadata={"ImageDescription": "iriscompile ground-truth mask: pupil 0, other 64, iris 128, sclera 255"})
 
 
 def ground_truth(recipe_path: str, sidecar: str, mask: str, label: Optional[str] = None, *,
