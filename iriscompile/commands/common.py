@@ -30,14 +30,21 @@ def layer_list(text: str) -> Tuple[int, ...]:
     return tuple(out)
 
 
-def positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not a whole number") from None
-    if not 16 <= v <= 8192:
-        raise argparse.ArgumentTypeError(f"{v} is out of range (16 to 8192)")
-    return v
+def ranged(lo, hi, *, integer: bool = True, unit: str = ""):
+    """An argparse type: a whole number (or a number) from lo to hi, with a clear message."""
+    def parse(text: str):
+        try:
+            v = int(text) if integer else float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"'{text}' is not a {'whole number' if integer else 'number'}") from None
+        if not lo <= v <= hi:
+            raise argparse.ArgumentTypeError(f"{v:g}{unit} is out of range ({lo} to {hi})")
+        return v
+    return parse
+
+
+positive_int = ranged(16, 8192)     # image sizes in pixels
 
 
 def add_recipe_options(p: argparse.ArgumentParser, *, size: bool = True, layers: bool = True) -> None:

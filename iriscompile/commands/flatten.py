@@ -6,36 +6,20 @@ file says so: its DPI (pHYs) and an `iriscompile:iris_diameter_mm` text attribut
 """
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 
-from .common import add_recipe_options, load_for_png
+from .common import add_recipe_options, load_for_png, positive_int, ranged
 
 MM_PER_INCH = 25.4
-
-
-def _size(text: str) -> int:
-    from .common import positive_int
-    return positive_int(text)
-
-
-def _dpi(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
-    if not 10 <= v <= 20000:
-        raise argparse.ArgumentTypeError(f"{v:g} dpi is out of range (10 to 20000)")
-    return v
 
 
 def configure(p) -> None:
     p.add_argument("recipe", metavar="RECIPE")
     p.add_argument("-o", "--output", metavar="IRIS.png", required=True)
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--size", type=_size, metavar="PX", help="image width and height in pixels (default 1024)")
-    g.add_argument("--dpi", type=_dpi, metavar="D",
+    g.add_argument("--size", type=positive_int, metavar="PX", help="image width and height in pixels (default 1024)")
+    g.add_argument("--dpi", type=ranged(10, 20000, integer=False, unit=" dpi"), metavar="D",
                    help="print resolution: the size becomes iris diameter (mm) / 25.4 x D")
     p.add_argument("--nir", action="store_true", help="near-infrared-like grey (paint NIR reflectance)")
     add_recipe_options(p, size=False)

@@ -17,24 +17,13 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import replace
 from typing import List, Optional, Tuple
 
-from .common import add_recipe_options, load_for_png
-
-
-def _every(text: str) -> int:
-    import argparse
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not a whole number") from None
-    if not 1 <= v <= 200:
-        raise argparse.ArgumentTypeError(f"{v} is out of range (1 to 200)")
-    return v
+from .common import add_recipe_options, load_for_png, ranged
 
 
 def configure(p) -> None:
     p.add_argument("recipe", metavar="RECIPE")
     p.add_argument("-o", "--output", metavar="SHEET.png", required=True)
-    p.add_argument("--every", type=_every, default=10, metavar="N",
+    p.add_argument("--every", type=ranged(1, 200), default=10, metavar="N",
                    help="a frame after every N layers (default 10, as in the paper's Figure 9)")
     p.add_argument("--columns", type=int, metavar="C", help="frames per row (default: one row up to 6)")
     p.add_argument("--jobs", type=int, metavar="J", help="frames rendered at once (default: one per core)")
