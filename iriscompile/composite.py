@@ -203,64 +203,228 @@ def flatten(scene, size: int) -> np.ndarray:
 # the compositing is `Stack.paint` / `Stack.opaque` term for term. Results equal `composite(...)`
 # to float32 rounding (tests/test_workflow.py checks it) inside the iris ring; outside the ring
 # everything is multiplied by 0 in both.
+#
+# What makes it fast, measured (bench/run.py, flatten row): every numpy call writes into a buffer
+# allocated once per band (`out=`), since a fresh 256 KB temporary costs more in page faults than
+# the arithmetic; the four texels of a bilinear lookup are fetched by one `take(mode="clip")` of
+# 16-byte quads (the default mode checks every index and is 2.5x slower); masks are decoded on all
+# cores (ImageInput releases the GIL; ImageBuf does not).
 
 BAND_ROWS = 64
 
 
-@lru_cache(maxsize=64)
-def _padded_mask(path: str, mtime: float) -> np.ndarray:
-    """The zero-padded map as quads: q[y, x] = (p[y, x], p[y, x+1], p[y+1, x], p[y+1, x+1]), so one
-    gather fetches the four texels of a bilinear lookup."""
-    p = np.pad(_read_mask(path, mtime), 1)
-    p = np.pad(p, ((0, 1), (0, 1)))
-    q = np.stack([p[:-1, :-1], p[:-1, 1:], p[1:, :-1], p[1:, 1:]], axis=-1)
-    return np.ascontiguousarray(q, dtype=np.float32)
+def _decode_mask(path: str) -> np.ndarray:
+    """A map's values as float32 HxW, like `_read_mask`, but through ImageInput, which releases the
+    GIL while it decodes (so masks decode in parallel)."""
+    import OpenImageIO as oiio
+
+    inp = oiio.ImageInput.open(path)
+    if inp is None:
+        raise OSError(oiio.geterror() or f"cannot read {path}")
+    try:
+        spec = inp.spec()
+        px = inp.read_image(0, 0, 0, spec.nchannels, oiio.FLOAT)
+        err = inp.geterror() if px is None else ""
+    finally:
+        inp.close()
+    if px is None or px.size == 0:
+        raise OSError(err or f"cannot read {path}")
+    px = np.asarray(px, dtype=np.float32).reshape(spec.height, spec.width, spec.nchannels)
+    if px.shape[2] in (1, 2):
+        return np.ascontiguousarray(px[..., 0])
+    return (0.2126 * px[..., 0] + 0.7152 * px[..., 1] + 0.0722 * px[..., 2]).astype(np.float32)
 
 
-def _mask_sampler(scene, mask):
+@dataclass(frozen=True)
+class _MaskData:
+    """A decoded opacity map, ready for the fast sampler.
+
+    quads: the map zero-padded by one texel, as quads q[y, x] = (p[y, x], p[y, x+1], p[y+1, x],
+      p[y+1, x+1]) of the padded map p, one complex128 (16 bytes) per quad, so that one gather
+      fetches the four texels of a bilinear lookup; shape (h + 2) x (w + 2).
+    r_min, r_max: the radii (in units of the disc's radius) between which the map has any paint,
+      widened by the bilinear footprint; a sample outside them is exactly 0.
+    """
+    quads: np.ndarray
+    r_min: float
+    r_max: float
+
+
+@lru_cache(maxsize=32)
+def _mask_data(path: str, mtime: float) -> _MaskData:
+    m = _decode_mask(path)
+    h, w = m.shape
+    q = np.zeros((h + 2, w + 2, 4), np.float32)
+    q[1:h + 1, 1:w + 1, 0] = m
+    q[1:h + 1, 0:w, 1] = m
+    q[0:h, 1:w + 1, 2] = m
+    q[0:h, 0:w, 3] = m
+    painted = m != 0
+    if not painted.any():
+        r_min, r_max = 1.0, 0.0
+    else:
+        # texel centres in units of the disc radius: u = (x + 0.5) / w * 2 - 1
+        u = ((np.arange(w, dtype=np.float32) + 0.5) * (2.0 / w) - 1.0) ** 2
+        v = ((np.arange(h, dtype=np.float32) + 0.5) * (2.0 / h) - 1.0) ** 2
+        r2 = v[:, None] + u[None, :]
+        r2 = r2[painted]
+        footprint = 1.5 * 2.0 / min(w, h)          # a bilinear lookup reaches ~sqrt(2) texels
+        r_min = max(0.0, math.sqrt(float(r2.min())) - footprint)
+        r_max = math.sqrt(float(r2.max())) + footprint
+    return _MaskData(q.view(np.complex128).reshape(h + 2, w + 2), r_min, r_max)
+
+
+@dataclass(frozen=True)
+class _Sampler:
+    """One opacity map placed on the disc: its data and its turn about the axis."""
+    mask: _MaskData
+    rotate_deg: float
+
+
+def _mask_path(scene, mask) -> Tuple[str, float]:
     p = find_file(mask.file, scene.search_path)
-    padded = _padded_mask(str(p), p.stat().st_mtime)
-    return padded, float(mask.rotate)
+    return str(p), p.stat().st_mtime
 
 
-def _sample_band(quads: np.ndarray, rotate_deg: float, radius_mm: float, size: int, rows: slice,
-                 cols: slice) -> np.ndarray:
-    """sample_mask on rows x cols of the size x size disc grid, as one affine map of (col, row)."""
-    h, w = quads.shape[0] - 2, quads.shape[1] - 2
-    t = math.radians(rotate_deg)
-    ct, st = math.cos(t), math.sin(t)
-    step = 2.0 * radius_mm / size
-    # x = (j + 0.5) step - R ; y = R - (i + 0.5) step
-    # fx = (( ct x + st y) / 2R + 0.5) w - 0.5 ; fy = (0.5 - (-st x + ct y) / 2R) h - 0.5
-    kx, ky = w / (2 * radius_mm), h / (2 * radius_mm)
-    j = (np.arange(cols.start, cols.stop, dtype=np.float64) + 0.5) * step - radius_mm
-    i = radius_mm - (np.arange(rows.start, rows.stop, dtype=np.float64) + 0.5) * step
-    fx = (ct * kx * j + (0.5 * w - 0.5)).astype(np.float32)[None, :] + (st * kx * i).astype(np.float32)[:, None]
-    fy = (st * ky * j + (0.5 * h - 0.5)).astype(np.float32)[None, :] + (-ct * ky * i).astype(np.float32)[:, None]
-    x0 = np.floor(fx)
-    y0 = np.floor(fy)
-    fx -= x0                        # ax
-    fy -= y0                        # ay
-    xi = x0.astype(np.int32)
-    yi = y0.astype(np.int32)
-    xi += 1
-    yi += 1
-    np.clip(xi, 0, w, out=xi)
-    np.clip(yi, 0, h, out=yi)
-    yi *= (w + 2)
-    yi += xi
-    q = quads.reshape(-1, 4).take(yi, axis=0)
-    v00, v01, v10, v11 = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    top = v01 - v00
-    top *= fx
-    top += v00
-    bottom = v11 - v10
-    bottom *= fx
-    bottom += v10
-    bottom -= top
-    bottom *= fy
-    bottom += top
-    return bottom
+THRESHOLD_GAIN = np.float32(1.0 / PAINT_THRESHOLD)
+ONE = np.float32(1.0)
+
+
+class _Band:
+    """One band of rows of the disc grid, cut to the columns the iris touches: its state (colour,
+    light: 3 x n x m; transmittance: n x m) and work buffers allocated once and reused by every
+    layer. A layer is applied only on the column segments where its map can have paint
+    (`segments`); elsewhere its alpha is exactly 0 and would change nothing."""
+
+    def __init__(self, size: int, radius_mm: float, rows: slice, cols: slice, inside: Optional[np.ndarray]):
+        self.size, self.radius, self.rows, self.cols = size, radius_mm, rows, cols
+        n, m = rows.stop - rows.start, cols.stop - cols.start
+        self.n, self.m = n, m
+        self.step = 2.0 * radius_mm / size
+        self.x_mm = (np.arange(cols.start, cols.stop, dtype=np.float64) + 0.5) * self.step - radius_mm
+        self.y_mm = radius_mm - (np.arange(rows.start, rows.stop, dtype=np.float64) + 0.5) * self.step
+        ys = np.abs(self.y_mm)
+        self.y_near = 0.0 if self.y_mm[0] >= 0 >= self.y_mm[-1] else float(ys.min())
+        self.y_far = float(ys.max())
+        self.inside = inside
+        self.colour = np.zeros((3, n, m), np.float32)
+        self.light = np.ones((3, n, m), np.float32)
+        self.transmit = np.ones((n, m), np.float32)
+        cells = n * m
+        self._f32 = [np.empty(cells, np.float32) for _ in range(6)]
+        self._xy = np.empty(2 * cells, np.float32)
+        self._xy0 = np.empty(2 * cells, np.float32)
+        self._ixy = np.empty(2 * cells, np.intp)
+        self._tmp3 = np.empty(3 * cells, np.float32)
+        self._quads = np.empty(cells, np.complex128)
+
+    def segments(self, r_lo: float, r_hi: float):
+        """Column slices (of this band) holding every pixel whose centre lies between radii r_lo
+        and r_hi (mm), with a column to spare on each side."""
+        if self.y_near > r_hi:
+            return []
+        x_out = math.sqrt(r_hi * r_hi - self.y_near * self.y_near)
+        to_col = lambda x: (x + self.radius) / self.step - 0.5 - self.cols.start  # noqa: E731
+        c0 = max(0, int(math.floor(to_col(-x_out))) - 1)
+        c1 = min(self.m, int(math.ceil(to_col(x_out))) + 2)
+        if c1 <= c0:
+            return []
+        if self.y_far < r_lo:
+            x_in = math.sqrt(r_lo * r_lo - self.y_far * self.y_far)
+            # the hole: columns j with to_col(-x_in) < j < to_col(x_in), less one on each side
+            h0 = int(math.ceil(to_col(-x_in))) + 1
+            h1 = int(math.floor(to_col(x_in))) - 1
+            if c0 < h0 and h1 < c1:
+                return [slice(c0, h0), slice(h1, c1)]
+        return [slice(c0, c1)]
+
+    def scratch(self, k: int, width: int) -> np.ndarray:
+        return self._f32[k][:self.n * width].reshape(self.n, width)
+
+    def sample(self, s: _Sampler, seg: slice, out: np.ndarray) -> np.ndarray:
+        """`sample_mask` on the columns `seg` of this band, as one affine map of (col, row) to texel
+        coordinates, into `out` (n x width)."""
+        quads = s.mask.quads
+        h, w = quads.shape[0] - 2, quads.shape[1] - 2
+        r = self.radius
+        n, width = self.n, seg.stop - seg.start
+        t = math.radians(s.rotate_deg)
+        ct, st = math.cos(t), math.sin(t)
+        # fx = (( ct x + st y) / 2R + 0.5) w - 0.5 ; fy = (0.5 - (-st x + ct y) / 2R) h - 0.5,
+        # each + 1 for the padding; x and y are stacked as one 2 x n x width array.
+        kx, ky = w / (2 * r), h / (2 * r)
+        x, y = self.x_mm[seg], self.y_mm
+        by_col = np.stack([ct * kx * x + (0.5 * w + 0.5), st * ky * x + (0.5 * h + 0.5)]).astype(np.float32)
+        by_row = np.stack([st * kx * y, -ct * ky * y]).astype(np.float32)
+        cells = n * width
+        xy = self._xy[:2 * cells].reshape(2, n, width)
+        xy0 = self._xy0[:2 * cells].reshape(2, n, width)
+        ixy = self._ixy[:2 * cells].reshape(2, n, width)
+        np.add(by_col[:, None, :], by_row[:, :, None], out=xy)
+        np.floor(xy, out=xy0)
+        np.subtract(xy, xy0, out=xy)                     # the fractions ax, ay
+        np.copyto(ixy, xy0, casting="unsafe")
+        np.clip(ixy, 0, np.array([w, h], np.intp)[:, None, None], out=ixy)
+        index = ixy[1]
+        np.multiply(index, w + 2, out=index)
+        np.add(index, ixy[0], out=index)
+        got = self._quads[:cells].reshape(n, width)
+        quads.reshape(-1).take(index, out=got, mode="clip")
+        q = got.view(np.float32).reshape(n, width, 4)
+        v00, v01, v10, v11 = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+        top = self.scratch(2, width)
+        np.subtract(v01, v00, out=top)
+        np.multiply(top, xy[0], out=top)
+        np.add(top, v00, out=top)
+        np.subtract(v11, v10, out=out)
+        np.multiply(out, xy[0], out=out)
+        np.add(out, v10, out=out)
+        np.subtract(out, top, out=out)
+        np.multiply(out, xy[1], out=out)
+        np.add(out, top, out=out)
+        return out
+
+    def paint(self, alpha: np.ndarray, colour: Sequence[float], seg: slice) -> None:
+        """`Stack.paint` on the columns `seg`: one layer laid under what is stacked."""
+        width = seg.stop - seg.start
+        transmit, light, accumulated = self.transmit[:, seg], self.light[:, :, seg], self.colour[:, :, seg]
+        ta, one_minus, ramp = self.scratch(3, width), self.scratch(4, width), self.scratch(5, width)
+        tmp3 = self._tmp3[:3 * self.n * width].reshape(3, self.n, width)
+        c = np.array(colour, np.float32)[:, None, None]
+        np.multiply(transmit, alpha, out=ta)
+        np.subtract(ONE, alpha, out=one_minus)
+        np.multiply(alpha, THRESHOLD_GAIN, out=ramp)
+        np.minimum(ramp, ONE, out=ramp)
+        np.multiply(ramp, one_minus, out=ramp)             # (1 - a) ramp
+        np.multiply(ta, c, out=tmp3)                       # equation (1): T a C S
+        np.multiply(tmp3, light, out=tmp3)
+        np.add(accumulated, tmp3, out=accumulated)
+        # s = (1 - a) (1 - ramp (1 - c)) = (1 - a) - (1 - a) ramp (1 - c)
+        np.multiply(ramp, ONE - c, out=tmp3)
+        np.subtract(one_minus, tmp3, out=tmp3)
+        np.multiply(light, tmp3, out=light)
+        np.multiply(transmit, one_minus, out=transmit)
+
+    def layer(self, layer, samplers: Sequence[_Sampler], r_floor: float) -> None:
+        """Sample a painted layer's maps (combined as 1-(1-a)(1-b)), scale by its opacity and the
+        ring, and paint it, segment by segment."""
+        r = self.radius
+        r_lo = max(r_floor, min(s.mask.r_min for s in samplers) * r)
+        r_hi = max(s.mask.r_max for s in samplers) * r
+        for seg in self.segments(r_lo, r_hi):
+            width = seg.stop - seg.start
+            alpha = self.sample(samplers[0], seg, self.scratch(0, width))
+            for s in samplers[1:]:
+                # 1 - (1 - a)(1 - b) = a + b (1 - a)
+                other = self.sample(s, seg, self.scratch(1, width))
+                tmp = self.scratch(2, width)
+                np.subtract(ONE, alpha, out=tmp)
+                np.multiply(tmp, other, out=tmp)
+                np.add(alpha, tmp, out=alpha)
+            np.multiply(alpha, np.float32(layer.opacity), out=alpha)
+            if self.inside is not None:
+                np.multiply(alpha, self.inside[:, seg], out=alpha)
+            self.paint(alpha, layer.colour, seg)
 
 
 def _ring_columns(size: int, radius_mm: float, rows: slice) -> slice:
@@ -286,71 +450,41 @@ def _band_grid(size: int, radius_mm: float, rows: slice, cols: slice):
 
 
 def _composite_band(scene, layers_top_down, size: int, rows: slice, with_base: bool, with_top: bool,
-                    samplers, base_sampler, clip_to_ring: bool = True):
+                    samplers, base_sampler, clip_to_ring: bool, out: Stack) -> None:
+    """Composite one band of rows and write it into `out` (planes: colour and light 3 x H x W)."""
     r = scene.iris_radius
-    n = rows.stop - rows.start
-    colour_full = np.zeros((3, n, size), np.float32)
-    light_full = np.ones((3, n, size), np.float32)
-    transmit_full = np.ones((n, size), np.float32)
     cols = _ring_columns(size, r, rows)
     if cols.stop <= cols.start:
-        return colour_full, transmit_full, light_full
+        return
     x, y = _band_grid(size, r, rows, cols)
-    inside = ring(x, y, scene.pupil_radius, r, 2 * r / size) if clip_to_ring else np.ones_like(x)
-    m = cols.stop - cols.start
-    colour = np.zeros((3, n, m), np.float32)
-    light = np.ones((3, n, m), np.float32)
-    transmit = np.ones((n, m), np.float32)
-    thr = np.float32(1.0 / PAINT_THRESHOLD)
-
-    def paint(alpha, c):
-        c = [float(v) for v in c]
-        ta = transmit * alpha
-        one_minus = 1.0 - alpha
-        ramp = alpha * thr
-        np.minimum(ramp, 1.0, out=ramp)
-        ramp *= one_minus                           # (1 - a) ramp
-        tmp = np.empty_like(alpha)
-        for k in range(3):
-            np.multiply(ta, np.float32(c[k]), out=tmp)
-            tmp *= light[k]
-            colour[k] += tmp
-            # s = (1 - a) (1 - ramp (1 - c)) = (1 - a) - (1 - a) ramp (1 - c)
-            np.multiply(ramp, np.float32(1.0 - c[k]), out=tmp)
-            np.subtract(one_minus, tmp, out=tmp)
-            light[k] *= tmp
-        transmit[...] *= one_minus
-
+    inside = ring(x, y, scene.pupil_radius, r, 2 * r / size) if clip_to_ring else None
+    band = _Band(size, r, rows, cols, inside)
+    whole = slice(0, band.m)
+    # With the ring cut, nothing shows inside the pupil (less half a pixel of its anti-aliased edge).
+    r_floor = max(0.0, scene.pupil_radius - band.step) if clip_to_ring else 0.0
     if with_top:
+        ones = inside if inside is not None else np.ones_like(x)
         start = scene.limbus_outer - max(0.05, scene.limbus_softness * (scene.limbus_outer - scene.limbus_inner))
-        paint(radial_ramp(x, y, start, scene.limbus_outer) * inside, scene.limbus_colour)
+        band.paint(radial_ramp(x, y, start, scene.limbus_outer) * ones, scene.limbus_colour, whole)
         pm = scene.pupil_margin
-        paint(radial_ramp(x, y, pm.r1, pm.r0) * inside, (0.0, 0.0, 0.0))
+        band.paint(radial_ramp(x, y, pm.r1, pm.r0) * ones, (0.0, 0.0, 0.0), whole)
     for layer, masks in zip(layers_top_down, samplers):
-        alpha = None
-        for padded, rot in masks:
-            a = _sample_band(padded, rot, r, size, rows, cols)
-            if alpha is None:
-                alpha = a
-            else:
-                alpha = 1.0 - (1.0 - alpha) * (1.0 - a)
-        alpha *= np.float32(layer.opacity)
-        alpha *= inside
-        paint(alpha, layer.colour)
+        band.layer(layer, masks, r_floor)
     if with_base:
-        padded, rot = base_sampler
-        d = _sample_band(padded, rot, r, size, rows, cols)
+        d = band.sample(base_sampler, whole, band.scratch(0, band.m))
         b = scene.base
-        ti = transmit * inside
+        ti = band.transmit * inside if inside is not None else band.transmit.copy()
         for k in range(3):
             under = np.float32(b.under[k])
             base_k = under + d * np.float32(b.colour[k] - b.under[k])
-            colour[k] += ti * base_k * light[k]
-        transmit *= (1.0 - inside)
-    colour_full[:, :, cols] = colour
-    light_full[:, :, cols] = light
-    transmit_full[:, cols] = transmit
-    return colour_full, transmit_full, light_full
+            band.colour[k] += ti * base_k * band.light[k]
+        if inside is not None:
+            band.transmit *= (1.0 - inside)
+        else:
+            band.transmit[...] = 0.0
+    out.colour[:, rows, cols] = band.colour
+    out.light[:, rows, cols] = band.light
+    out.transmit[rows, cols] = band.transmit
 
 
 def composite_fast(scene, layers_top_down, size: int, *, with_base: bool, with_top: bool = False,
@@ -360,24 +494,24 @@ def composite_fast(scene, layers_top_down, size: int, *, with_base: bool, with_t
     from concurrent.futures import ThreadPoolExecutor
 
     layers_top_down = list(layers_top_down)
-    samplers = [[_mask_sampler(scene, m) for m in layer.masks] for layer in layers_top_down]
-    base_sampler = _mask_sampler(scene, scene.base.mask) if with_base else None
+    masks = [list(layer.masks) for layer in layers_top_down] + ([[scene.base.mask]] if with_base else [])
+    paths = [[_mask_path(scene, m) for m in ms] for ms in masks]
+    unique = sorted({p for ps in paths for p in ps})
     bands = [slice(s, min(size, s + BAND_ROWS)) for s in range(0, size, BAND_ROWS)]
-    workers = workers or os.cpu_count() or 1
+    workers = max(1, min(workers or os.cpu_count() or 1, len(bands)))
+    planes = Stack(np.zeros((3, size, size), np.float32), np.ones((size, size), np.float32),
+                   np.ones((3, size, size), np.float32))
 
-    def one(rows):
-        return _composite_band(scene, layers_top_down, size, rows, with_base, with_top, samplers, base_sampler,
-                               clip_to_ring)
-
-    if workers > 1 and len(bands) > 1:
-        with ThreadPoolExecutor(max_workers=min(workers, len(bands))) as pool:
-            parts = list(pool.map(one, bands))
-    else:
-        parts = [one(b) for b in bands]
-    colour = np.concatenate([p[0] for p in parts], axis=1).transpose(1, 2, 0)
-    transmit = np.concatenate([p[1] for p in parts], axis=0)
-    light = np.concatenate([p[2] for p in parts], axis=1).transpose(1, 2, 0)
-    return Stack(np.ascontiguousarray(colour), transmit, np.ascontiguousarray(light))
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        data = dict(zip(unique, pool.map(lambda p: _mask_data(*p), unique)))
+        samplers = [[_Sampler(data[p], float(m.rotate)) for p, m in zip(ps, ms)] for ps, ms in zip(paths, masks)]
+        base_sampler = samplers.pop()[0] if with_base else None
+        # Bands near the middle hold the most work: start them first.
+        order = sorted(bands, key=lambda b: abs((b.start + b.stop) / 2 - size / 2))
+        list(pool.map(lambda rows: _composite_band(scene, layers_top_down, size, rows, with_base, with_top,
+                                                   samplers, base_sampler, clip_to_ring, planes), order))
+    return Stack(np.ascontiguousarray(planes.colour.transpose(1, 2, 0)), planes.transmit,
+                 np.ascontiguousarray(planes.light.transpose(1, 2, 0)))
 
 
 def flatten_reference(scene, size: int) -> np.ndarray:
