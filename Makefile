@@ -11,6 +11,8 @@ VENV    := .venv
 PY      := $(VENV)/bin/python
 IRIS    := $(PY) -m iriscompile
 STAMP   := $(VENV)/.installed
+KERNEL  := iriscompile/_kernel.so
+READY   := $(STAMP) $(KERNEL)
 RECIPES := $(wildcard recipes/*.yaml)
 IMAGES  := $(patsubst recipes/%.yaml,build/%.png,$(RECIPES))
 APT_UPDATED := build/.apt-updated
@@ -25,7 +27,7 @@ images: $(IMAGES)
 
 # ---- installing what is missing -------------------------------------------------------------
 # Debian packages: povray (the ray tracer), python3-venv (for the venv), fonts-dejavu-core (labels
-# on contact sheets), chromium (only for the gallery test). `apt-get update` runs once, and only
+# on contact sheets), gcc (builds the 2D compositing kernel), chromium (only for the gallery test). `apt-get update` runs once, and only
 # when something has to be installed.
 define apt_install
 	@missing=""; \
@@ -39,7 +41,7 @@ define apt_install
 	fi
 endef
 
-setup: $(STAMP)
+setup: $(READY)
 
 $(STAMP): pyproject.toml
 	$(call apt_install,povray:povray python3:python3 /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf:fonts-dejavu-core)
@@ -49,43 +51,51 @@ $(STAMP): pyproject.toml
 	$(VENV)/bin/pip install --quiet --disable-pip-version-check -e '.[test]'
 	touch $@
 
+# The inner loop of the 2D paint model (flatten, the optimised scene's depth groups) in C, loaded
+# with ctypes; without it the same computation runs in numpy, ~5x slower (README: dependencies).
+# -march=native: it is built on the machine that runs it, and vector gathers are most of its speed.
+$(KERNEL): iriscompile/kernel.c
+	$(call apt_install,cc:gcc)
+	cc -O3 -march=native -fno-math-errno -Wall -Wextra -shared -fPIC -o $@.tmp $< -lm
+	mv $@.tmp $@
+
 # ---- rendering the bundled recipes ----------------------------------------------------------
-build/%.png: recipes/%.yaml $(STAMP)
+build/%.png: recipes/%.yaml $(READY)
 	@mkdir -p build
 	$(IRIS) render $< -o $@ --scene build/$*.pov --deps build/$*.d
 
 # The texture library first, then the images (a second make, so that the images see the new
 # texture files): `textures` rewrites a PNG only when its manifest entry or generator changed, so
 # a render is redone only when a texture it uses really changed.
-build/textures/.library: textures/manifest.yaml $(wildcard iriscompile/textures/*.py) $(STAMP)
+build/textures/.library: textures/manifest.yaml $(wildcard iriscompile/textures/*.py) $(READY)
 	$(IRIS) textures --out build/textures
 	@touch $@
 
 -include $(wildcard build/*.d)
 
-textures: $(STAMP)
+textures: $(READY)
 	$(IRIS) textures --out build/textures
 
-texture-sheet: $(STAMP)
+texture-sheet: $(READY)
 	$(IRIS) texture-sheet --out build/texture-sheet.png
 
 # ---- tests, goldens, benchmark ----------------------------------------------------------------
-test: $(STAMP)
+test: $(READY)
 	$(call apt_install,povray:povray /usr/bin/chromium:chromium)
 	$(PY) -m pytest -q
 
-goldens: $(STAMP)
+goldens: $(READY)
 	$(PY) -m pytest -q tests/test_golden.py --update-goldens
 	@echo "goldens rewritten in tests/golden/: look at them, then commit"
 
-bench: $(STAMP)
+bench: $(READY)
 	$(PY) bench/run.py
 
-fuzz: $(STAMP)
+fuzz: $(READY)
 	IRISCOMPILE_FUZZ_CASES=5000 $(PY) -m pytest -q tests/test_fuzz.py
 
-catalog: $(STAMP)
+catalog: $(READY)
 	$(IRIS) catalog build recipes/catalogs/example.yaml -o build/catalog
 
 clean:
-	rm -rf build
+	rm -rf build $(KERNEL)

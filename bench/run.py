@@ -68,11 +68,19 @@ def composite_time(n: int, size: int) -> float:
                 os.environ["IRISCOMPILE_CACHE"] = old
 
 
-def command_time(args, runs=5) -> float:
+def command_time(args, runs=5, **env) -> float:
+    """Median wall seconds of `iriscompile ARGS` as a user's shell runs it: Python's start and
+    imports included, bytecode cached (PYTHONDONTWRITEBYTECODE, set in some sandboxes, would make
+    every run recompile the package: ~0.05 s that no user pays). One untimed run first."""
+    environ = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    environ.update(env)
     times = []
-    for _ in range(runs):
+    for i in range(runs + 1):
         t0 = time.perf_counter()
-        r = subprocess.run([sys.executable, "-m", "iriscompile", *args], cwd=ROOT, capture_output=True, text=True)
+        r = subprocess.run([sys.executable, "-m", "iriscompile", *args], cwd=ROOT, capture_output=True, text=True,
+                           env=environ)
+        if i == 0:
+            continue
         times.append(time.perf_counter() - t0)
         if r.returncode != 0:
             raise SystemExit(f"iriscompile {' '.join(args)} failed:\n{r.stderr}")
@@ -137,23 +145,38 @@ def main(argv=None) -> int:
     print("check / compile / flatten / textures ...", file=sys.stderr, flush=True)
     check_t = command_time(["check", str(RECIPE)])
     compile_t = command_time(["compile", str(RECIPE), "-o", f"{tmp}/c.pov"])
-    flatten_t = command_time(["flatten", str(ROOT / "recipes" / "blue-50.yaml"), "-o", f"{tmp}/flat.png",
-                              "--size", "1024"], runs=3)
+    from iriscompile import composite, kernel
+
+    engine = "compiled kernel" if kernel.why_not() is None else f"numpy ({kernel.why_not()})"
+    flatten_args = ["flatten", str(ROOT / "recipes" / "blue-50.yaml"), "-o", f"{tmp}/flat.png", "--size", "1024"]
+    flatten_t = command_time(flatten_args)
+    flatten_numpy_t = command_time(flatten_args, runs=3, IRISCOMPILE_ENGINE="numpy")
     recipe50 = pipeline.load(str(ROOT / "recipes" / "blue-50.yaml"))
-    scene50 = pipeline.resolve(recipe50, Options(exact=True))
-    from iriscompile import composite
-    t0 = time.perf_counter()
-    composite.flatten(scene50, 1024)
-    flatten_core = time.perf_counter() - t0
+    scene50 = pipeline.resolve(recipe50, Options(exact=True, cornea=False, lighting="flat", match_textures=False))
+    layers50 = list(reversed(scene50.layers))
+    core = {}
+    for name in ("kernel", "numpy"):
+        if name == "kernel" and kernel.load() is None:
+            continue
+        composite.composite_fast(scene50, layers50, 1024, with_base=True, with_top=True, engine=name)  # maps read
+        times = []
+        for _ in range(3):
+            t0 = time.perf_counter()
+            composite.composite_fast(scene50, layers50, 1024, with_base=True, with_top=True, engine=name)
+            times.append(time.perf_counter() - t0)
+        core[name] = statistics.median(times)
     with tempfile.TemporaryDirectory() as tex:
         textures_t = command_time(["textures", "--force", "--out", tex], runs=1)
     lines += ["", "## Other timings (wall, Python start included, median of 5 unless noted)", "",
+              f"2D compositing here: {engine}.", "",
               "| what | seconds | target |", "|---|---|---|",
               f"| `check` of a 70-layer recipe | {check_t:.3f} | < 0.3 |",
               f"| `compile` of a 70-layer recipe (textures exist) | {compile_t:.3f} | < 0.5 |",
-              f"| `flatten` of 50 layers at 1024 px, whole command (median of 3) | {flatten_t:.2f} | < 1 |",
-              f"| `flatten` of 50 layers at 1024 px, compositing alone | {flatten_core:.2f} | |",
-              f"| the whole texture library (`textures --force`, one run) | {textures_t:.2f} | < 10 |",
+              f"| `flatten` of 50 layers at 1024 px, whole command (16-bit PNG written) | {flatten_t:.2f} | < 1 |",
+              f"| the same with IRISCOMPILE_ENGINE=numpy, the fallback (median of 3) | {flatten_numpy_t:.2f} | |"]
+    for name, t in core.items():
+        lines.append(f"| `flatten` of 50 layers at 1024 px, compositing alone, {name} (median of 3) | {t:.3f} | |")
+    lines += [f"| the whole texture library (`textures --force`, one run) | {textures_t:.2f} | < 10 |",
               f"| preview of 50 layers at 400 px (render alone) | {rows[3]['prev']:.2f} | < 3 |"]
 
     if not a.no_catalog:

@@ -38,11 +38,24 @@ def _available() -> dict:
             if importlib.util.find_spec(f"iriscompile.commands.{v[0]}") is not None}
 
 
+class _Version(argparse.Action):
+    """--version, and what composites in 2D here (the compiled kernel, or numpy and why)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from . import kernel
+
+        reason = kernel.why_not()
+        engine = "compiled kernel" if reason is None else f"numpy ({reason})"
+        print(f"iriscompile {__version__}\n2D compositing: {engine}")
+        parser.exit()
+
+
 def build_parser(only: Optional[str] = None) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="iriscompile",
         description="Compile an ocularist's layered iris recipe (YAML) into a POV-Ray scene and render it.")
-    parser.add_argument("--version", action="version", version=f"iriscompile {__version__}")
+    parser.add_argument("--version", action=_Version, nargs=0,
+                        help="show the version and the 2D compositing engine, and exit")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, (module, help_text) in _available().items():
         p = sub.add_parser(name, help=help_text, description=help_text)

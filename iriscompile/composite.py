@@ -107,13 +107,13 @@ def sample_mask(mask: np.ndarray, x: np.ndarray, y: np.ndarray, radius_mm: float
     y0 = np.floor(fy).astype(np.int32)
     ax = (fx - x0).astype(np.float32)
     ay = (fy - y0).astype(np.float32)
+    # In the map padded by one zero texel, texel x sits at x + 1; every index is clipped into the
+    # padding, so that anything beyond the map reads 0.
     padded = np.pad(mask, 1)
-    x0 += 1
-    y0 += 1
-    np.clip(x0, 0, w, out=x0)
-    np.clip(y0, 0, h, out=y0)
-    x1 = np.minimum(x0 + 1, w + 1)
-    y1 = np.minimum(y0 + 1, h + 1)
+    x1 = np.clip(x0 + 2, 0, w + 1)
+    y1 = np.clip(y0 + 2, 0, h + 1)
+    np.clip(x0 + 1, 0, w + 1, out=x0)
+    np.clip(y0 + 1, 0, h + 1, out=y0)
     top = padded[y0, x0] * (1 - ax) + padded[y0, x1] * ax
     bottom = padded[y1, x0] * (1 - ax) + padded[y1, x1] * ax
     return top * (1 - ay) + bottom * ay
@@ -237,41 +237,52 @@ def _decode_mask(path: str) -> np.ndarray:
 
 @dataclass(frozen=True)
 class _MaskData:
-    """A decoded opacity map, ready for the fast sampler.
+    """A decoded opacity map, ready for the fast paths.
 
-    quads: the map zero-padded by one texel, as quads q[y, x] = (p[y, x], p[y, x+1], p[y+1, x],
-      p[y+1, x+1]) of the padded map p, one complex128 (16 bytes) per quad, so that one gather
-      fetches the four texels of a bilinear lookup; shape (h + 2) x (w + 2).
+    shape: the map's (h, w).
     r_min, r_max: the radii (in units of the disc's radius) between which the map has any paint,
       widened by the bilinear footprint; a sample outside them is exactly 0.
+    framed: for the compiled kernel (None unless asked for): the map, float32, row 0 at the top,
+      framed by 2 texels of 0 on every side; shape (h + 4) x (w + 4).
+    quads: for the numpy path (None unless asked for): the texels of every bilinear lookup
+      as quads q[y + 2, x + 2] = (m[y, x], m[y, x+1], m[y+1, x], m[y+1, x+1]) for x from -2 to w
+      and y from -2 to h (m is 0 outside the map), one complex128 (16 bytes) per quad, so that one
+      gather fetches all four; shape (h + 3) x (w + 3). Clipping a lookup's index into that range
+      reads 0 beyond the map, as POV-Ray's `once` does.
     """
-    quads: np.ndarray
+    shape: Tuple[int, int]
     r_min: float
     r_max: float
+    framed: Optional[np.ndarray] = None
+    quads: Optional[np.ndarray] = None
+
+
+def _support(m: np.ndarray) -> Tuple[float, float]:
+    painted = m != 0
+    if not painted.any():
+        return 1.0, 0.0
+    h, w = m.shape
+    # texel centres in units of the disc radius: u = (x + 0.5) / w * 2 - 1
+    u = ((np.arange(w, dtype=np.float32) + 0.5) * (2.0 / w) - 1.0) ** 2
+    v = ((np.arange(h, dtype=np.float32) + 0.5) * (2.0 / h) - 1.0) ** 2
+    r2 = (v[:, None] + u[None, :])[painted]
+    footprint = 1.5 * 2.0 / min(w, h)          # a bilinear lookup reaches ~sqrt(2) texels
+    return max(0.0, math.sqrt(float(r2.min())) - footprint), math.sqrt(float(r2.max())) + footprint
 
 
 @lru_cache(maxsize=32)
-def _mask_data(path: str, mtime: float) -> _MaskData:
+def _mask_data(path: str, mtime: float, engine: str) -> _MaskData:
     m = _decode_mask(path)
+    r_min, r_max = _support(m)
+    if engine == "kernel":
+        return _MaskData(m.shape, r_min, r_max, framed=np.pad(m, 2))
     h, w = m.shape
-    q = np.zeros((h + 2, w + 2, 4), np.float32)
-    q[1:h + 1, 1:w + 1, 0] = m
-    q[1:h + 1, 0:w, 1] = m
-    q[0:h, 1:w + 1, 2] = m
-    q[0:h, 0:w, 3] = m
-    painted = m != 0
-    if not painted.any():
-        r_min, r_max = 1.0, 0.0
-    else:
-        # texel centres in units of the disc radius: u = (x + 0.5) / w * 2 - 1
-        u = ((np.arange(w, dtype=np.float32) + 0.5) * (2.0 / w) - 1.0) ** 2
-        v = ((np.arange(h, dtype=np.float32) + 0.5) * (2.0 / h) - 1.0) ** 2
-        r2 = v[:, None] + u[None, :]
-        r2 = r2[painted]
-        footprint = 1.5 * 2.0 / min(w, h)          # a bilinear lookup reaches ~sqrt(2) texels
-        r_min = max(0.0, math.sqrt(float(r2.min())) - footprint)
-        r_max = math.sqrt(float(r2.max())) + footprint
-    return _MaskData(q.view(np.complex128).reshape(h + 2, w + 2), r_min, r_max)
+    q = np.zeros((h + 3, w + 3, 4), np.float32)
+    q[2:h + 2, 2:w + 2, 0] = m
+    q[2:h + 2, 1:w + 1, 1] = m
+    q[1:h + 1, 2:w + 2, 2] = m
+    q[1:h + 1, 1:w + 1, 3] = m
+    return _MaskData(m.shape, r_min, r_max, quads=q.view(np.complex128).reshape(h + 3, w + 3))
 
 
 @dataclass(frozen=True)
@@ -345,16 +356,16 @@ class _Band:
         """`sample_mask` on the columns `seg` of this band, as one affine map of (col, row) to texel
         coordinates, into `out` (n x width)."""
         quads = s.mask.quads
-        h, w = quads.shape[0] - 2, quads.shape[1] - 2
+        h, w = quads.shape[0] - 3, quads.shape[1] - 3
         r = self.radius
         n, width = self.n, seg.stop - seg.start
         t = math.radians(s.rotate_deg)
         ct, st = math.cos(t), math.sin(t)
         # fx = (( ct x + st y) / 2R + 0.5) w - 0.5 ; fy = (0.5 - (-st x + ct y) / 2R) h - 0.5,
-        # each + 1 for the padding; x and y are stacked as one 2 x n x width array.
+        # each + 2 for the quads' padding; x and y are stacked as one 2 x n x width array.
         kx, ky = w / (2 * r), h / (2 * r)
         x, y = self.x_mm[seg], self.y_mm
-        by_col = np.stack([ct * kx * x + (0.5 * w + 0.5), st * ky * x + (0.5 * h + 0.5)]).astype(np.float32)
+        by_col = np.stack([ct * kx * x + (0.5 * w + 1.5), st * ky * x + (0.5 * h + 1.5)]).astype(np.float32)
         by_row = np.stack([st * kx * y, -ct * ky * y]).astype(np.float32)
         cells = n * width
         xy = self._xy[:2 * cells].reshape(2, n, width)
@@ -364,9 +375,9 @@ class _Band:
         np.floor(xy, out=xy0)
         np.subtract(xy, xy0, out=xy)                     # the fractions ax, ay
         np.copyto(ixy, xy0, casting="unsafe")
-        np.clip(ixy, 0, np.array([w, h], np.intp)[:, None, None], out=ixy)
+        np.clip(ixy, 0, np.array([w + 2, h + 2], np.intp)[:, None, None], out=ixy)
         index = ixy[1]
-        np.multiply(index, w + 2, out=index)
+        np.multiply(index, w + 3, out=index)
         np.add(index, ixy[0], out=index)
         got = self._quads[:cells].reshape(n, width)
         quads.reshape(-1).take(index, out=got, mode="clip")
@@ -488,30 +499,91 @@ def _composite_band(scene, layers_top_down, size: int, rows: slice, with_base: b
 
 
 def composite_fast(scene, layers_top_down, size: int, *, with_base: bool, with_top: bool = False,
-                   clip_to_ring: bool = True, workers: Optional[int] = None) -> Stack:
-    """`composite(...)` computed band by band on all cores; the same Stack (HxWx3 colour and light)."""
+                   clip_to_ring: bool = True, workers: Optional[int] = None,
+                   engine: Optional[str] = None) -> Stack:
+    """`composite(...)` on all cores, the same Stack (HxWx3 colour and light): through the compiled
+    kernel (kernel.c) when it is built, else band by band in numpy. engine: "kernel" or "numpy"
+    to choose (tests compare both with `composite`); by default whichever is there."""
     import os
     from concurrent.futures import ThreadPoolExecutor
 
+    from . import kernel
+
+    engine = engine or kernel.engine_name()
+    if engine not in ("kernel", "numpy"):
+        raise ValueError(f"unknown engine {engine!r}")
+    lib = kernel.load() if engine == "kernel" else None
+    if engine == "kernel" and lib is None:
+        raise RuntimeError(f"the compiled kernel is not available: {kernel.why_not()}")
     layers_top_down = list(layers_top_down)
     masks = [list(layer.masks) for layer in layers_top_down] + ([[scene.base.mask]] if with_base else [])
     paths = [[_mask_path(scene, m) for m in ms] for ms in masks]
     unique = sorted({p for ps in paths for p in ps})
     bands = [slice(s, min(size, s + BAND_ROWS)) for s in range(0, size, BAND_ROWS)]
+    # Bands near the middle hold the most work: start them first.
+    bands.sort(key=lambda b: abs((b.start + b.stop) / 2 - size / 2))
     workers = max(1, min(workers or os.cpu_count() or 1, len(bands)))
-    planes = Stack(np.zeros((3, size, size), np.float32), np.ones((size, size), np.float32),
-                   np.ones((3, size, size), np.float32))
 
     with ThreadPoolExecutor(max_workers=workers) as pool:
-        data = dict(zip(unique, pool.map(lambda p: _mask_data(*p), unique)))
+        data = dict(zip(unique, pool.map(lambda p: _mask_data(*p, engine), unique)))
         samplers = [[_Sampler(data[p], float(m.rotate)) for p, m in zip(ps, ms)] for ps, ms in zip(paths, masks)]
         base_sampler = samplers.pop()[0] if with_base else None
-        # Bands near the middle hold the most work: start them first.
-        order = sorted(bands, key=lambda b: abs((b.start + b.stop) / 2 - size / 2))
+        if lib is not None:
+            return _composite_kernel(lib, pool, bands, scene, layers_top_down, samplers, base_sampler, size,
+                                     with_top, clip_to_ring)
+        planes = Stack(np.zeros((3, size, size), np.float32), np.ones((size, size), np.float32),
+                       np.ones((3, size, size), np.float32))
         list(pool.map(lambda rows: _composite_band(scene, layers_top_down, size, rows, with_base, with_top,
-                                                   samplers, base_sampler, clip_to_ring, planes), order))
+                                                   samplers, base_sampler, clip_to_ring, planes), bands))
     return Stack(np.ascontiguousarray(planes.colour.transpose(1, 2, 0)), planes.transmit,
                  np.ascontiguousarray(planes.light.transpose(1, 2, 0)))
+
+
+def _composite_kernel(lib, pool, bands, scene, layers_top_down, samplers, base_sampler, size: int,
+                      with_top: bool, clip_to_ring: bool) -> Stack:
+    """composite_fast through kernel.c: the scene, maps and layers as the C structs, one call per
+    band of rows on the pool's threads."""
+    import ctypes
+
+    from . import kernel as k
+
+    r = scene.iris_radius
+    flat = [s for ms in samplers for s in ms] + ([base_sampler] if base_sampler is not None else [])
+    maps = (k.Map * max(1, len(flat)))()
+    for i, s in enumerate(flat):
+        framed = s.mask.framed
+        assert framed.dtype == np.float32 and framed.flags.c_contiguous
+        t = math.radians(s.rotate_deg)
+        h, w = s.mask.shape
+        maps[i] = k.Map(framed.ctypes.data_as(ctypes.POINTER(ctypes.c_float)), w, h, math.cos(t), math.sin(t))
+    layers = (k.Layer * max(1, len(layers_top_down)))()
+    first = 0
+    for i, (layer, ms) in enumerate(zip(layers_top_down, samplers)):
+        layers[i] = k.Layer(first, len(ms), float(layer.opacity), (ctypes.c_double * 3)(*layer.colour),
+                            min(s.mask.r_min for s in ms) * r, max(s.mask.r_max for s in ms) * r)
+        first += len(ms)
+    limbus_start = scene.limbus_outer - max(0.05, scene.limbus_softness * (scene.limbus_outer - scene.limbus_inner))
+    pm = scene.pupil_margin
+    b = scene.base
+    spec = k.Scene(size=size, radius=r, pupil_radius=scene.pupil_radius, clip_to_ring=int(clip_to_ring),
+                   with_top=int(with_top), limbus_r0=limbus_start, limbus_r1=scene.limbus_outer,
+                   limbus_colour=(ctypes.c_double * 3)(*scene.limbus_colour),
+                   margin_r0=pm.r1, margin_r1=pm.r0,
+                   with_base=int(base_sampler is not None), base_map=len(flat) - 1,
+                   base_under=(ctypes.c_double * 3)(*b.under), base_colour=(ctypes.c_double * 3)(*b.colour),
+                   paint_threshold=PAINT_THRESHOLD)
+    colour = np.empty((size, size, 3), np.float32)
+    transmit = np.empty((size, size), np.float32)
+    light = np.empty((size, size, 3), np.float32)
+    out = [a.ctypes.data_as(ctypes.POINTER(ctypes.c_float)) for a in (colour, transmit, light)]
+
+    def one(rows: slice) -> None:
+        if lib.ic_composite_rows(ctypes.byref(spec), maps, len(flat), layers, len(layers_top_down),
+                                 rows.start, rows.stop, *out) != 0:
+            raise ValueError("kernel.c refused its arguments")
+
+    list(pool.map(one, bands))
+    return Stack(colour, transmit, light)
 
 
 def flatten_reference(scene, size: int) -> np.ndarray:

@@ -3,6 +3,10 @@
 The YAML is *composed* (never constructed) with PyYAML's SafeLoader, so no tag can build an object;
 we then turn the node graph into `Node`s ourselves, which lets us refuse duplicate keys, bound alias
 expansion ("billion laughs"), and remember where every value came from.
+
+Composing goes through LibYAML first where PyYAML has it (10x faster on a 70-layer recipe). A file
+LibYAML refuses is read again by the pure-Python parser, whose word is final and whose messages say
+more (which character cannot start a token, say), so errors read the same with or without LibYAML.
 """
 from __future__ import annotations
 
@@ -18,6 +22,7 @@ from .model import Pos
 MAX_FILE_BYTES = 1_000_000        # a 70-layer recipe is ~10 kB
 MAX_NODES = 50_000                # after alias expansion
 MAX_DEPTH = 64
+FAST_LOADER = getattr(yaml, "CSafeLoader", None)
 
 
 @dataclass(frozen=True)
@@ -41,11 +46,11 @@ def _pos(path: str, mark) -> Pos:
     return Pos(path, mark.line + 1, mark.column + 1)
 
 
-def _check_depth(text: str, path: str) -> None:
+def _check_depth(text: str, path: str, loader) -> None:
     """PyYAML's composer recurses once per nesting level, so `[[[[...` a few hundred deep would end
     in a RecursionError: walk the (iterative) event stream first and refuse deep nesting."""
     depth = 0
-    for event in yaml.parse(text, Loader=yaml.SafeLoader):
+    for event in yaml.parse(text, Loader=loader):
         if isinstance(event, (yaml.SequenceStartEvent, yaml.MappingStartEvent)):
             depth += 1
             if depth > MAX_DEPTH:
@@ -55,10 +60,20 @@ def _check_depth(text: str, path: str) -> None:
             depth -= 1
 
 
+def _compose(text: str, path: str):
+    if FAST_LOADER is not None:
+        try:
+            _check_depth(text, path, FAST_LOADER)
+            return yaml.compose(text, Loader=FAST_LOADER)
+        except yaml.YAMLError:
+            pass                    # the pure-Python parser decides, and words the error
+    _check_depth(text, path, yaml.SafeLoader)
+    return yaml.compose(text, Loader=yaml.SafeLoader)
+
+
 def load_text(text: str, path: str) -> Node:
     try:
-        _check_depth(text, path)
-        root = yaml.compose(text, Loader=yaml.SafeLoader)
+        root = _compose(text, path)
     except yaml.reader.ReaderError as e:
         # a control character: ReaderError carries an offset, not a mark
         before = text[: e.position]

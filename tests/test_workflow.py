@@ -131,11 +131,68 @@ def test_repeat_names_and_seeds(blue):
 # flatten
 
 
-def test_flatten_fast_equals_reference():
-    _, scene = scene_of(RECIPES / "brown-12.yaml", cornea=False, lighting="flat")
-    fast = composite.flatten(scene, 256)
-    ref = composite.flatten_reference(scene, 256)
-    assert np.abs(fast - ref).max() < 1e-3
+ENGINES = ["kernel", "numpy"]
+
+
+@pytest.fixture(params=ENGINES)
+def engine(request):
+    """Both fast paths of composite_fast. The compiled kernel is built by `make` (setup); a test
+    that needs it is skipped when it is not, and under CI a skip is a failure."""
+    from iriscompile import kernel
+
+    if request.param == "kernel" and kernel.load() is None:
+        pytest.skip(f"the compiled kernel is not available: {kernel.why_not()}")
+    return request.param
+
+
+def test_the_compiled_kernel_is_built_and_current():
+    from iriscompile import kernel
+
+    if os.environ.get("IRISCOMPILE_ENGINE") == "numpy":
+        pytest.skip("IRISCOMPILE_ENGINE=numpy")
+    assert kernel.why_not() is None, kernel.why_not()
+    assert kernel.engine_name() == "kernel"
+
+
+@pytest.mark.parametrize("size", [97, 256])
+def test_flatten_fast_equals_reference(engine, size):
+    """Every layer of the 50-layer recipe, at an odd and an even size: the fast path (either engine)
+    against the plain numpy `composite`, term for term the same model. Premultiplied colour, alpha
+    and the light left for below agree to float32 rounding everywhere, pupil and corners included."""
+    _, scene = scene_of(RECIPES / "blue-50.yaml", cornea=False, lighting="flat")
+    layers = list(reversed(scene.layers))
+    fast = composite.composite_fast(scene, layers, size, with_base=True, with_top=True, engine=engine)
+    ref = composite.composite(scene, layers, size, with_base=True, with_top=True)
+    for name in ("colour", "transmit", "light"):
+        assert np.abs(getattr(fast, name) - getattr(ref, name)).max() < 1e-3, name
+
+
+def test_depth_group_textures_equal_reference(engine):
+    """The optimiser's use: a group of layers without the base, not cut to the ring (the cone cuts
+    it), over the whole square, the corners beyond the maps included."""
+    _, scene = scene_of(RECIPES / "blue-50.yaml", cornea=False, lighting="flat")
+    group = list(reversed(scene.layers[10:30]))
+    fast = composite.composite_fast(scene, group, 128, with_base=False, clip_to_ring=False, engine=engine)
+    ref = composite.composite(scene, group, 128, with_base=False, clip_to_ring=False)
+    for name in ("colour", "transmit", "light"):
+        assert np.abs(getattr(fast, name) - getattr(ref, name)).max() < 1e-3, name
+    assert fast.transmit.min() < 0.5          # the group really paints something
+
+
+def test_engines_agree_on_the_flattened_disc():
+    """What `flatten` writes, straight alpha, from both engines, where there is paint."""
+    from iriscompile import kernel
+
+    if kernel.load() is None:
+        pytest.skip(f"the compiled kernel is not available: {kernel.why_not()}")
+    _, scene = scene_of(RECIPES / "green-30.yaml", cornea=False, lighting="flat")
+    layers = list(reversed(scene.layers))
+    a, b = (composite._straight(composite.composite_fast(scene, layers, 200, with_base=True, with_top=True,
+                                                        engine=e)) for e in ENGINES)
+    painted = (a[..., 3] > 0.01) & (b[..., 3] > 0.01)
+    assert painted.mean() > 0.5
+    assert np.abs(a - b)[painted].max() < 1e-3
+    assert np.abs(a[..., 3] - b[..., 3]).max() < 1e-4
 
 
 def test_flatten_png_metadata_and_alpha(tmp_path):

@@ -1,0 +1,254 @@
+/* The inner loop of the 2D paint model (iriscompile/composite.py), compiled.
+ *
+ * `composite.composite_fast` calls ic_composite_rows() through ctypes (iriscompile/kernel.py) on
+ * bands of rows, one Python thread per core; ctypes releases the GIL for the call. It computes,
+ * pixel by pixel, exactly what `composite.composite` computes with numpy, layer by layer:
+ *
+ *   for each layer i, from the top down, with opacity a_i (its maps sampled bilinearly, turned
+ *   about the axis, combined as 1-(1-a)(1-b), times its opacity and the iris ring):
+ *     C += T a_i c_i S            equation (1): the layer's paint, lit by what reached it
+ *     S *= s(a_i, c_i)            equation (2) for the light going on down
+ *     T *= 1 - a_i                what the camera still sees through
+ *   and under the last layer the opaque base adds T base S.
+ *
+ *   s(a, c) = (1 - a) (1 - ramp (1 - c)),  ramp = min(1, a / paint_threshold)
+ *
+ * Why C: numpy needs ~45 passes over memory per layer (sampling and the three channels), and
+ * 1024 px x 50 layers took ~0.65 s on two cores; here the state of a pixel stays in registers
+ * and the same work takes a small fraction of that (bench/run.py, flatten row).
+ *
+ * Nothing here allocates, and nothing is shared between calls but read-only inputs.
+ */
+#include <math.h>
+
+#define IC_ABI 1
+
+typedef struct {
+    const float *values;        /* (h + 4) x (w + 4): the map, row 0 at the top (image order),
+                                   framed by 2 texels of 0 on every side */
+    int w, h;                   /* the map's own size */
+    double cos_t, sin_t;        /* the map's turn about the axis (POV-Ray's rotate z*deg) */
+} ic_map;
+
+typedef struct {
+    int first_map, n_maps;      /* the layer's maps: maps[first_map .. first_map + n_maps) */
+    double opacity;
+    double colour[3];
+    double r_lo, r_hi;          /* mm: outside these radii every map is exactly 0 */
+} ic_layer;
+
+typedef struct {
+    int size;                   /* the grid: size x size pixels spanning the iris disc */
+    double radius;              /* the disc's radius, mm */
+    double pupil_radius;
+    int clip_to_ring;           /* cut to the ring between the pupil and the root (a 2D image) */
+    int with_top;               /* the limbus and the pupil margin above the layers (flatten) */
+    double limbus_r0, limbus_r1, limbus_colour[3];
+    double margin_r0, margin_r1;
+    int with_base;
+    int base_map;               /* index into maps */
+    double base_under[3], base_colour[3];
+    double paint_threshold;
+} ic_scene;
+
+int ic_abi(void) { return IC_ABI; }
+
+static inline double clamp01(double v) { return v < 0.0 ? 0.0 : (v > 1.0 ? 1.0 : v); }
+
+/* A tile of pixels, composited layer by layer: its state stays in the L1 cache, and each layer's
+ * map is read over one small (turned) patch. Going pixel by pixel through all the layers instead
+ * reads 50 maps at scattered places for every pixel, and runs ~5x slower. */
+#define TILE_ROWS 32
+#define TILE_COLS 32
+#define TILE (TILE_ROWS * TILE_COLS)
+
+typedef struct {
+    int n;                                   /* pixels in use */
+    float x[TILE], y[TILE];                  /* mm */
+    double r[TILE];
+    float inside[TILE];
+    float colour[3][TILE], light[3][TILE], transmit[TILE];
+    float alpha[TILE];
+    double r_min, r_max;                     /* the tile's radii */
+    double x_min, x_max, y_min, y_max;       /* its pixel centres' extent, mm */
+} tile;
+
+static inline int floor_int(double v) {
+    int i = (int)v;
+    return i - (v < i);
+}
+
+static inline void paint_tile(tile *t, const double c[3], float gain) {
+    float c0 = (float)c[0], c1 = (float)c[1], c2 = (float)c[2];
+    for (int p = 0; p < t->n; p++) {
+        float a = t->alpha[p];               /* where a = 0 all this changes nothing, exactly */
+        float ta = t->transmit[p] * a;
+        float one_minus = 1.0f - a;
+        float ramp = a * gain;
+        if (ramp > 1.0f) ramp = 1.0f;
+        ramp *= one_minus;                    /* (1 - a) ramp */
+        t->colour[0][p] += ta * c0 * t->light[0][p];
+        t->colour[1][p] += ta * c1 * t->light[1][p];
+        t->colour[2][p] += ta * c2 * t->light[2][p];
+        t->light[0][p] *= one_minus - ramp * (1.0f - c0);
+        t->light[1][p] *= one_minus - ramp * (1.0f - c1);
+        t->light[2][p] *= one_minus - ramp * (1.0f - c2);
+        t->transmit[p] *= one_minus;
+    }
+}
+
+/* Ask for the texels a tile will read from map m (the box around its turned corners), so that
+ * they arrive while the tile works on the layer before: a turned tile walks across the map's rows,
+ * which the hardware prefetcher does not follow, and waiting for each line took most of the time. */
+static void prefetch_patch(const tile *t, const ic_map *m, double radius) {
+    const double kx = m->w / (2.0 * radius), ky = m->h / (2.0 * radius);
+    double fx_min = 1e300, fx_max = -1e300, fy_min = 1e300, fy_max = -1e300;
+    for (int c = 0; c < 4; c++) {
+        double x = c & 1 ? t->x_max : t->x_min, y = c & 2 ? t->y_max : t->y_min;
+        double fx = (m->cos_t * x + m->sin_t * y) * kx + 0.5 * m->w + 1.5;
+        double fy = -(-m->sin_t * x + m->cos_t * y) * ky + 0.5 * m->h + 1.5;
+        if (fx < fx_min) fx_min = fx;
+        if (fx > fx_max) fx_max = fx;
+        if (fy < fy_min) fy_min = fy;
+        if (fy > fy_max) fy_max = fy;
+    }
+    const int stride = m->w + 4;
+    int x0 = floor_int(fx_min), x1 = floor_int(fx_max) + 1, y0 = floor_int(fy_min), y1 = floor_int(fy_max) + 1;
+    if (x0 < 0) x0 = 0;
+    if (y0 < 0) y0 = 0;
+    if (x1 > stride - 1) x1 = stride - 1;
+    if (y1 > m->h + 3) y1 = m->h + 3;
+    for (int y = y0; y <= y1; y++) {
+        const char *row = (const char *)(m->values + (long)y * stride);
+        for (int x = x0; x < x1 + 16; x += 16)
+            __builtin_prefetch(row + (long)(x < x1 ? x : x1) * sizeof(float));
+    }
+}
+
+/* composite.sample_mask at every pixel of the tile, into out: bilinear, 0 outside the map.
+ * Branch-free, so that the compiler turns it into vector gathers: every index is clamped into the
+ * frame of zeros, where a lookup beyond the map reads 0. */
+static void sample_tile(const tile *t, const ic_map *m, double radius, float *restrict out) {
+    const int w = m->w, h = m->h, stride = m->w + 4;
+    /* image_pattern: u = x / 2R + 0.5 from the left, v = y / 2R + 0.5 from the bottom row;
+     * fx = xr w / 2R + w/2 - 0.5, fy = -yr h / 2R + h/2 - 0.5, and + 2 for the frame */
+    const float axx = (float)(m->cos_t * w / (2.0 * radius)), axy = (float)(m->sin_t * w / (2.0 * radius));
+    const float ayx = (float)(m->sin_t * h / (2.0 * radius)), ayy = (float)(-m->cos_t * h / (2.0 * radius));
+    const float bx = (float)(0.5 * w + 1.5), by = (float)(0.5 * h + 1.5);
+    const float *restrict v = m->values;
+    const float *restrict xs = t->x, *restrict ys = t->y;
+    for (int p = 0; p < t->n; p++) {
+        float fx = axx * xs[p] + axy * ys[p] + bx;
+        float fy = ayx * xs[p] + ayy * ys[p] + by;
+        float x0 = floorf(fx), y0 = floorf(fy);
+        float ax = fx - x0, ay = fy - y0;
+        int xi = (int)x0, yi = (int)y0;
+        xi = xi < 0 ? 0 : (xi > w + 2 ? w + 2 : xi);
+        yi = yi < 0 ? 0 : (yi > h + 2 ? h + 2 : yi);
+        int i = yi * stride + xi;
+        float t00 = v[i], t01 = v[i + 1], t10 = v[i + stride], t11 = v[i + stride + 1];
+        float top = t00 + (t01 - t00) * ax;
+        float bottom = t10 + (t11 - t10) * ax;
+        out[p] = top + (bottom - top) * ay;
+    }
+}
+
+static void ramp_tile(tile *t, double r0, double r1) {
+    for (int p = 0; p < t->n; p++)
+        t->alpha[p] = (float)clamp01((t->r[p] - r0) / (r1 - r0)) * t->inside[p];
+}
+
+/* Rows [row0, row1) of the grid into colour (size x size x 3), transmit (size x size) and
+ * light (size x size x 3). Returns 0, or -1 for arguments out of range. */
+int ic_composite_rows(const ic_scene *s, const ic_map *maps, int n_maps, const ic_layer *layers,
+                      int n_layers, int row0, int row1, float *colour, float *transmit, float *light) {
+    if (s->size <= 0 || row0 < 0 || row1 > s->size || row0 > row1 || (s->with_base && s->base_map >= n_maps))
+        return -1;
+    for (int l = 0; l < n_layers; l++)
+        if (layers[l].first_map < 0 || layers[l].n_maps < 1 || layers[l].first_map + layers[l].n_maps > n_maps)
+            return -1;
+    const double R = s->radius, step = 2.0 * R / s->size;
+    const float gain = (float)(1.0 / s->paint_threshold);
+    static const double black[3] = {0.0, 0.0, 0.0};
+    static __thread tile storage;             /* one per thread (60 KB: not on the stack) */
+    tile *t = &storage;
+    float other[TILE];
+
+    for (int i0 = row0; i0 < row1; i0 += TILE_ROWS) {
+        int i1 = i0 + TILE_ROWS < row1 ? i0 + TILE_ROWS : row1;
+        for (int j0 = 0; j0 < s->size; j0 += TILE_COLS) {
+            int j1 = j0 + TILE_COLS < s->size ? j0 + TILE_COLS : s->size;
+            int any_inside = 0;
+            t->n = 0;
+            t->r_min = 1e300; t->r_max = 0.0;
+            t->x_min = (j0 + 0.5) * step - R; t->x_max = (j1 - 0.5) * step - R;
+            t->y_max = R - (i0 + 0.5) * step; t->y_min = R - (i1 - 0.5) * step;
+            for (int i = i0; i < i1; i++)
+                for (int j = j0; j < j1; j++) {
+                    int p = t->n++;
+                    double x = (j + 0.5) * step - R, y = R - (i + 0.5) * step;
+                    double r = sqrt(x * x + y * y);
+                    t->x[p] = x; t->y[p] = y; t->r[p] = r;
+                    if (r < t->r_min) t->r_min = r;
+                    if (r > t->r_max) t->r_max = r;
+                    t->inside[p] = s->clip_to_ring
+                        ? (float)(clamp01((r - s->pupil_radius) / step + 0.5) * clamp01((R - r) / step + 0.5))
+                        : 1.0f;
+                    any_inside |= t->inside[p] > 0.0f;
+                    for (int k = 0; k < 3; k++) { t->colour[k][p] = 0.0f; t->light[k][p] = 1.0f; }
+                    t->transmit[p] = 1.0f;
+                }
+            if (any_inside) {
+                if (s->with_top) {
+                    ramp_tile(t, s->limbus_r0, s->limbus_r1);
+                    paint_tile(t, s->limbus_colour, gain);
+                    ramp_tile(t, s->margin_r0, s->margin_r1);
+                    paint_tile(t, black, gain);
+                }
+                int next = 0;                         /* the next layer whose maps to prefetch */
+                for (int l = 0; l < n_layers; l++) {
+                    const ic_layer *L = &layers[l];
+                    if (t->r_max < L->r_lo || t->r_min > L->r_hi)
+                        continue;                     /* alpha is exactly 0 on the whole tile */
+                    const ic_map *m = &maps[L->first_map];
+                    for (; next <= l + 1 && next < n_layers; next++)
+                        for (int k = 0; k < layers[next].n_maps; k++)
+                            prefetch_patch(t, &maps[layers[next].first_map + k], R);
+                    sample_tile(t, m, R, t->alpha);
+                    for (int k = 1; k < L->n_maps; k++) {
+                        sample_tile(t, m + k, R, other);
+                        for (int p = 0; p < t->n; p++)
+                            t->alpha[p] = 1.0f - (1.0f - t->alpha[p]) * (1.0f - other[p]);
+                    }
+                    float opacity = (float)L->opacity;
+                    for (int p = 0; p < t->n; p++)
+                        t->alpha[p] = t->alpha[p] * opacity * t->inside[p];
+                    paint_tile(t, L->colour, gain);
+                }
+                if (s->with_base) {
+                    sample_tile(t, &maps[s->base_map], R, other);
+                    for (int p = 0; p < t->n; p++) {
+                        float ti = t->transmit[p] * t->inside[p];
+                        for (int k = 0; k < 3; k++) {
+                            float under = (float)s->base_under[k];
+                            float base = under + other[p] * ((float)s->base_colour[k] - under);
+                            t->colour[k][p] += ti * base * t->light[k][p];
+                        }
+                        t->transmit[p] *= 1.0f - t->inside[p];
+                    }
+                }
+            }
+            int p = 0;
+            for (int i = i0; i < i1; i++)
+                for (int j = j0; j < j1; j++, p++) {
+                    long o = (long)i * s->size + j;
+                    for (int k = 0; k < 3; k++) {
+                        colour[o * 3 + k] = t->colour[k][p];
+                        light[o * 3 + k] = t->light[k][p];
+                    }
+                    transmit[o] = t->transmit[p];
+                }
+        }
+    }
+    return 0;
+}
