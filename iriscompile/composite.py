@@ -17,7 +17,7 @@ import math
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
-from typing import Optional, Sequence, Tuple
+from typing import Iterator, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -191,6 +191,14 @@ def flatten(scene, size: int) -> np.ndarray:
     """The iris disc, every layer composited, lit flat (light 1 straight along the axis):
     HxWx4 linear RGB with straight alpha (alpha 0 in the pupil and outside the iris)."""
     return _straight(composite_fast(scene, list(reversed(scene.layers)), size, with_base=True, with_top=True))
+
+
+def flatten_in_bands(scene, size: int) -> Iterator[Tuple[slice, np.ndarray]]:
+    """flatten() a band of rows at a time, top to bottom: (rows, that band of the disc), each as
+    soon as it is composited, so that the caller can write it while the rest is computed."""
+    for stack, rows in composite_in_bands(scene, list(reversed(scene.layers)), size, with_base=True,
+                                          with_top=True):
+        yield rows, _straight(Stack(stack.colour[rows], stack.transmit[rows], stack.light[rows]))
 
 
 # --------------------------------------------------------------------------------------------
@@ -462,7 +470,7 @@ def _band_grid(size: int, radius_mm: float, rows: slice, cols: slice):
 
 def _composite_band(scene, layers_top_down, size: int, rows: slice, with_base: bool, with_top: bool,
                     samplers, base_sampler, clip_to_ring: bool, out: Stack) -> None:
-    """Composite one band of rows and write it into `out` (planes: colour and light 3 x H x W)."""
+    """Composite one band of rows and write it into `out` (H x W x 3 colour and light, H x W transmit)."""
     r = scene.iris_radius
     cols = _ring_columns(size, r, rows)
     if cols.stop <= cols.start:
@@ -493,8 +501,8 @@ def _composite_band(scene, layers_top_down, size: int, rows: slice, with_base: b
             band.transmit *= (1.0 - inside)
         else:
             band.transmit[...] = 0.0
-    out.colour[:, rows, cols] = band.colour
-    out.light[:, rows, cols] = band.light
+    out.colour[rows, cols] = band.colour.transpose(1, 2, 0)
+    out.light[rows, cols] = band.light.transpose(1, 2, 0)
     out.transmit[rows, cols] = band.transmit
 
 
@@ -504,6 +512,19 @@ def composite_fast(scene, layers_top_down, size: int, *, with_base: bool, with_t
     """`composite(...)` on all cores, the same Stack (HxWx3 colour and light): through the compiled
     kernel (kernel.c) when it is built, else band by band in numpy. engine: "kernel" or "numpy"
     to choose (tests compare both with `composite`); by default whichever is there."""
+    stack = None
+    for stack, _ in composite_in_bands(scene, layers_top_down, size, with_base=with_base, with_top=with_top,
+                                       clip_to_ring=clip_to_ring, workers=workers, engine=engine):
+        pass
+    return stack
+
+
+def composite_in_bands(scene, layers_top_down, size: int, *, with_base: bool, with_top: bool = False,
+                       clip_to_ring: bool = True, workers: Optional[int] = None,
+                       engine: Optional[str] = None) -> Iterator[Tuple[Stack, slice]]:
+    """composite_fast as it goes: yields (stack, rows) for each band of rows, top to bottom, as soon
+    as that band is done, while the other cores go on with the bands below; `stack` is the whole
+    result, complete in the rows yielded so far. flatten writes a band's PNG rows meanwhile."""
     import os
     from concurrent.futures import ThreadPoolExecutor
 
@@ -520,29 +541,35 @@ def composite_fast(scene, layers_top_down, size: int, *, with_base: bool, with_t
     paths = [[_mask_path(scene, m) for m in ms] for ms in masks]
     unique = sorted({p for ps in paths for p in ps})
     bands = [slice(s, min(size, s + BAND_ROWS)) for s in range(0, size, BAND_ROWS)]
-    # Bands near the middle hold the most work: start them first.
-    bands.sort(key=lambda b: abs((b.start + b.stop) / 2 - size / 2))
     workers = max(1, min(workers or os.cpu_count() or 1, len(bands)))
+    out = Stack(np.zeros((size, size, 3), np.float32), np.ones((size, size), np.float32),
+                np.ones((size, size, 3), np.float32))
 
     with ThreadPoolExecutor(max_workers=workers) as pool:
         data = dict(zip(unique, pool.map(lambda p: _mask_data(*p, engine), unique)))
         samplers = [[_Sampler(data[p], float(m.rotate)) for p, m in zip(ps, ms)] for ps, ms in zip(paths, masks)]
         base_sampler = samplers.pop()[0] if with_base else None
         if lib is not None:
-            return _composite_kernel(lib, pool, bands, scene, layers_top_down, samplers, base_sampler, size,
-                                     with_top, clip_to_ring)
-        planes = Stack(np.zeros((3, size, size), np.float32), np.ones((size, size), np.float32),
-                       np.ones((3, size, size), np.float32))
-        list(pool.map(lambda rows: _composite_band(scene, layers_top_down, size, rows, with_base, with_top,
-                                                   samplers, base_sampler, clip_to_ring, planes), bands))
-    return Stack(np.ascontiguousarray(planes.colour.transpose(1, 2, 0)), planes.transmit,
-                 np.ascontiguousarray(planes.light.transpose(1, 2, 0)))
+            work = _kernel_work(lib, scene, layers_top_down, samplers, base_sampler, size, with_top, clip_to_ring,
+                                out)
+        else:
+            def work(rows: slice) -> None:
+                _composite_band(scene, layers_top_down, size, rows, with_base, with_top, samplers, base_sampler,
+                                clip_to_ring, out)
+        futures = [(rows, pool.submit(work, rows)) for rows in bands]
+        try:
+            for rows, future in futures:
+                future.result()
+                yield out, rows
+        finally:
+            for _, future in futures:
+                future.cancel()
 
 
-def _composite_kernel(lib, pool, bands, scene, layers_top_down, samplers, base_sampler, size: int,
-                      with_top: bool, clip_to_ring: bool) -> Stack:
-    """composite_fast through kernel.c: the scene, maps and layers as the C structs, one call per
-    band of rows on the pool's threads."""
+def _kernel_work(lib, scene, layers_top_down, samplers, base_sampler, size: int, with_top: bool,
+                 clip_to_ring: bool, out: Stack):
+    """composite_fast through kernel.c: the scene, maps and layers as the C structs, and a function
+    that composites one band of rows into `out` (one call, run on a pool thread)."""
     import ctypes
 
     from . import kernel as k
@@ -572,18 +599,15 @@ def _composite_kernel(lib, pool, bands, scene, layers_top_down, samplers, base_s
                    with_base=int(base_sampler is not None), base_map=len(flat) - 1,
                    base_under=(ctypes.c_double * 3)(*b.under), base_colour=(ctypes.c_double * 3)(*b.colour),
                    paint_threshold=PAINT_THRESHOLD)
-    colour = np.empty((size, size, 3), np.float32)
-    transmit = np.empty((size, size), np.float32)
-    light = np.empty((size, size, 3), np.float32)
-    out = [a.ctypes.data_as(ctypes.POINTER(ctypes.c_float)) for a in (colour, transmit, light)]
+    pointers = [a.ctypes.data_as(ctypes.POINTER(ctypes.c_float)) for a in (out.colour, out.transmit, out.light)]
 
-    def one(rows: slice) -> None:
+    def work(rows: slice) -> None:
+        # `flat` keeps the maps' arrays alive for as long as this function is
         if lib.ic_composite_rows(ctypes.byref(spec), maps, len(flat), layers, len(layers_top_down),
-                                 rows.start, rows.stop, *out) != 0:
+                                 rows.start, rows.stop, *pointers) != 0:
             raise ValueError("kernel.c refused its arguments")
 
-    list(pool.map(one, bands))
-    return Stack(colour, transmit, light)
+    return work
 
 
 def flatten_reference(scene, size: int) -> np.ndarray:

@@ -195,6 +195,32 @@ def test_engines_agree_on_the_flattened_disc():
     assert np.abs(a[..., 3] - b[..., 3]).max() < 1e-4
 
 
+def test_png_writer_writes_in_order_and_leaves_nothing_half_written(tmp_path):
+    """flatten writes its PNG a band at a time: the target changes only once every row is in."""
+    target = tmp_path / "disc.png"
+    target.write_bytes(b"the previous disc")
+    rows = np.linspace(0, 1, 8 * 8 * 4, dtype=np.float32).reshape(8, 8, 4)
+    with pytest.raises(RuntimeError):
+        with images.PngWriter(target, 8, 8, 4, bits=16) as png:
+            png.write_rows(0, rows[:4])
+            raise RuntimeError("interrupted between bands")
+    assert target.read_bytes() == b"the previous disc"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["disc.png"]          # no temporary left
+    with pytest.raises(ValueError, match="do not continue"):
+        with images.PngWriter(target, 8, 8, 4, bits=16) as png:
+            png.write_rows(4, rows[4:])                                      # rows 0-3 are missing
+    with pytest.raises(ValueError, match="4 of 8 rows"):
+        with images.PngWriter(target, 8, 8, 4, bits=16) as png:
+            png.write_rows(0, rows[:4])                                      # closed too early
+    assert target.read_bytes() == b"the previous disc"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["disc.png"]
+    with images.PngWriter(target, 8, 8, 4, bits=16) as png:
+        png.write_rows(0, rows[:3])
+        png.write_rows(3, rows[3:])
+    back, _ = images.read_image(target)
+    assert np.abs(back - rows).max() <= 0.5 / 65535 + 1e-7
+
+
 def test_flatten_png_metadata_and_alpha(tmp_path):
     out = tmp_path / "disc.png"
     assert main(["flatten", str(RECIPES / "minimal.yaml"), "-o", str(out), "--dpi", "300"]) == 0

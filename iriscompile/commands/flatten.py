@@ -35,13 +35,12 @@ def size_for(diameter_mm: float, size=None, dpi=None):
 
 
 def flatten_to_png(scene, output: str, size: int, dpi: float) -> None:
+    """Composite the disc and write it, a band of rows at a time as the bands come (the PNG's
+    compression runs while the other cores composite the rows below), atomically."""
     from .. import composite, images
 
-    rgba = composite.flatten(scene, size)
-    encoded = rgba.copy()
-    encoded[..., :3] = images.linear_to_srgb(rgba[..., :3])
     diameter = scene.iris_radius * 2
-    images.write_png(output, encoded, bits=16, dpi=dpi, metadata={
+    metadata = {
         "iriscompile:iris_diameter_mm": f"{diameter:.4f}",
         "iriscompile:pupil_diameter_mm": f"{scene.pupil_radius * 2:.4f}",
         "iriscompile:recipe": scene.name,
@@ -50,7 +49,11 @@ def flatten_to_png(scene, output: str, size: int, dpi: float) -> None:
         "ImageDescription": f"iris disc of recipe {scene.name}: {diameter:g} mm across, "
                             f"{len(scene.layers)} layers over the base, straight alpha, sRGB",
         "Software": "iriscompile flatten",
-    })
+    }
+    with images.PngWriter(output, size, size, 4, bits=16, dpi=dpi, metadata=metadata) as png:
+        for rows, rgba in composite.flatten_in_bands(scene, size):
+            rgba[..., :3] = images.linear_to_srgb(rgba[..., :3])
+            png.write_rows(rows.start, rgba)
 
 
 def run(args) -> int:

@@ -41,7 +41,6 @@ import inspect
 import json
 import os
 import re
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Callable, Iterable, Sequence
 
@@ -284,6 +283,8 @@ def generate_library(out_dir=None, manifest=None, names: Sequence[str] | None = 
         out_dir.mkdir(parents=True, exist_ok=True)
         jobs = jobs or os.cpu_count() or 1
         if jobs > 1 and len(todo) > 1:
+            from concurrent.futures import ProcessPoolExecutor  # (imports multiprocessing: only when needed)
+
             with ProcessPoolExecutor(max_workers=min(jobs, len(todo))) as pool:
                 futures = [pool.submit(_generate_one, spec, out_dir, size or spec.size)
                            for spec in todo]
