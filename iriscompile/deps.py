@@ -16,6 +16,7 @@ def dependencies(recipe: Recipe, scene: Scene) -> List[str]:
     files |= {str(p) for p in sorted(TEMPLATES_DIR.glob("*.inc"))}
     # The compiler itself: a changed stage must re-render, not only a bumped version.
     files |= {str(p) for p in sorted(Path(__file__).resolve().parent.rglob("*.py"))}
+    files.add(str(Path(__file__).resolve().parent / "kernel.c"))
     recipe_dir = os.path.dirname(os.path.abspath(recipe.path))
     masks = [scene.base.mask] + [m for layer in scene.layers for m in layer.masks]
     for m in masks:

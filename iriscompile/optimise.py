@@ -75,7 +75,7 @@ def _group_key(scene: Scene, layers: Sequence[PaintedLayer], with_base: bool, si
         return name, st.st_size, st.st_mtime
 
     data = {
-        "v": 3, "paint_threshold": composite.PAINT_THRESHOLD, "size": size, "radius": scene.iris_radius, "pupil": scene.pupil_radius,
+        "v": 4, "paint_threshold": composite.PAINT_THRESHOLD, "size": size, "radius": scene.iris_radius, "pupil": scene.pupil_radius,
         "layers": [(l.number, [(m.file, m.rotate, stamp(m.file)) for m in l.masks], l.colour, l.opacity)
                    for l in layers],
     }
