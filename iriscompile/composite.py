@@ -1,6 +1,7 @@
 """The paint model in 2D: the same equations (1) and (2) the ray tracer uses, evaluated on the iris
-disc with numpy. Used by `flatten` (the iris as a printable texture) and by the optimised scene,
-which pre-composites groups of layers into one texture each.
+disc. Used by `flatten` (the iris as a printable texture) and by the optimised scene, which
+pre-composites groups of layers into one texture each. `composite` is the plain numpy reference;
+`composite_fast` computes the same on all cores (through kernel.c when it is built).
 
 For light arriving straight along the axis with strength 1, from the top layer down:
     R  += T * a_i * C_i * S          (equation 1: layer i's paint, lit by what reached it)
@@ -202,21 +203,27 @@ def flatten_in_bands(scene, size: int) -> Iterator[Tuple[slice, np.ndarray]]:
 
 
 # --------------------------------------------------------------------------------------------
-# The same composite, fast: flatten at 1024 px for 50 layers in well under a second.
+# The same composite, fast, on all cores: flatten of 50 layers at 1024 px in well under a second.
 #
-# The grid is cut into bands of rows; each band goes through every layer with its whole state
-# (colour, transmittance, light) small enough to stay in the CPU cache, and the bands run on all
-# cores (numpy releases the GIL). Colour and light are kept as planes (3 x H x W). The sampling is
-# `sample_mask`'s bilinear lookup with the rotation folded into one affine map of pixel indices;
-# the compositing is `Stack.paint` / `Stack.opaque` term for term. Results equal `composite(...)`
-# to float32 rounding (tests/test_workflow.py checks it) inside the iris ring; outside the ring
-# everything is multiplied by 0 in both.
+# The grid is cut into bands of rows, and the bands run on a thread pool, top to bottom (so that
+# flatten can write the first rows while the rest composite). A band is composited by one of two
+# engines, with the same results as `composite(...)` to float32 rounding (tests/test_workflow.py):
 #
-# What makes it fast, measured (bench/run.py, flatten row): every numpy call writes into a buffer
-# allocated once per band (`out=`), since a fresh 256 KB temporary costs more in page faults than
-# the arithmetic; the four texels of a bilinear lookup are fetched by one `take(mode="clip")` of
-# 16-byte quads (the default mode checks every index and is 2.5x slower); masks are decoded on all
-# cores (ImageInput releases the GIL; ImageBuf does not).
+# - the compiled kernel (kernel.c, through ctypes, which releases the GIL): tiles of 32 x 32 pixels,
+#   layer by layer, the lookups as vector gathers. `make` builds it.
+# - numpy, where the kernel is not built: each band goes through every layer with its whole state
+#   (colour, transmittance, light) small enough to stay in the CPU cache (numpy releases the GIL
+#   too). The sampling is `sample_mask`'s bilinear lookup with the rotation folded into one affine
+#   map of pixel indices; the compositing is `Stack.paint` / `Stack.opaque` term for term. What
+#   makes it as fast as it is: every numpy call writes into a buffer allocated once per band
+#   (`out=`), since a fresh 256 KB temporary costs more in page faults than the arithmetic; the four
+#   texels of a bilinear lookup are fetched by one `take(mode="clip")` of 16-byte quads (the default
+#   mode checks every index and is 2.5x slower); a layer is applied only on the columns where its
+#   map has paint.
+#
+# Both skip what is exactly unchanged: the columns (or tiles) beyond the iris, and a layer where its
+# map has no paint (alpha 0 changes nothing). Masks are decoded on all cores (ImageInput releases
+# the GIL; ImageBuf does not).
 
 BAND_ROWS = 64
 

@@ -1,8 +1,8 @@
 /* The inner loop of the 2D paint model (iriscompile/composite.py), compiled.
  *
  * `composite.composite_fast` calls ic_composite_rows() through ctypes (iriscompile/kernel.py) on
- * bands of rows, one Python thread per core; ctypes releases the GIL for the call. It computes,
- * pixel by pixel, exactly what `composite.composite` computes with numpy, layer by layer:
+ * bands of rows, one Python thread per core; ctypes releases the GIL for the call. It computes
+ * what `composite.composite` computes with numpy (to float rounding; tests/test_workflow.py):
  *
  *   for each layer i, from the top down, with opacity a_i (its maps sampled bilinearly, turned
  *   about the axis, combined as 1-(1-a)(1-b), times its opacity and the iris ring):
@@ -14,8 +14,8 @@
  *   s(a, c) = (1 - a) (1 - ramp (1 - c)),  ramp = min(1, a / paint_threshold)
  *
  * Why C: numpy needs ~45 passes over memory per layer (sampling and the three channels), and
- * 1024 px x 50 layers took ~0.65 s on two cores; here the state of a pixel stays in registers
- * and the same work takes a small fraction of that (bench/run.py, flatten row).
+ * 1024 px x 50 layers took ~0.6 s on two cores; here a tile's state stays in the L1 cache, the
+ * compiler turns the lookups into vector gathers, and the same work takes ~0.15 s (bench/run.py).
  *
  * Nothing here allocates, and nothing is shared between calls but read-only inputs.
  */
@@ -57,7 +57,7 @@ static inline double clamp01(double v) { return v < 0.0 ? 0.0 : (v > 1.0 ? 1.0 :
 
 /* A tile of pixels, composited layer by layer: its state stays in the L1 cache, and each layer's
  * map is read over one small (turned) patch. Going pixel by pixel through all the layers instead
- * reads 50 maps at scattered places for every pixel, and runs ~5x slower. */
+ * reads 50 maps at scattered places for every pixel, and ran 2x slower. */
 #define TILE_ROWS 32
 #define TILE_COLS 32
 #define TILE (TILE_ROWS * TILE_COLS)
@@ -99,7 +99,8 @@ static inline void paint_tile(tile *t, const double c[3], float gain) {
 
 /* Ask for the texels a tile will read from map m (the box around its turned corners), so that
  * they arrive while the tile works on the layer before: a turned tile walks across the map's rows,
- * which the hardware prefetcher does not follow, and waiting for each line took most of the time. */
+ * which the hardware prefetcher does not follow (turned maps cost ~20% more than unturned ones,
+ * and this wins some of it back). */
 static void prefetch_patch(const tile *t, const ic_map *m, double radius) {
     const double kx = m->w / (2.0 * radius), ky = m->h / (2.0 * radius);
     double fx_min = 1e300, fx_max = -1e300, fy_min = 1e300, fy_max = -1e300;
