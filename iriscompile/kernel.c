@@ -57,7 +57,8 @@ static inline double clamp01(double v) { return v < 0.0 ? 0.0 : (v > 1.0 ? 1.0 :
 
 /* A tile of pixels, composited layer by layer: its state stays in the L1 cache, and each layer's
  * map is read over one small (turned) patch. Going pixel by pixel through all the layers instead
- * reads 50 maps at scattered places for every pixel, and ran 2x slower. */
+ * reads 50 maps at scattered places for every pixel, and ran 2x slower. (Prefetching each next
+ * layer's patch by hand was tried too: no measurable gain, so it is not here.) */
 #define TILE_ROWS 32
 #define TILE_COLS 32
 #define TILE (TILE_ROWS * TILE_COLS)
@@ -70,13 +71,7 @@ typedef struct {
     float colour[3][TILE], light[3][TILE], transmit[TILE];
     float alpha[TILE];
     double r_min, r_max;                     /* the tile's radii */
-    double x_min, x_max, y_min, y_max;       /* its pixel centres' extent, mm */
 } tile;
-
-static inline int floor_int(double v) {
-    int i = (int)v;
-    return i - (v < i);
-}
 
 static inline void paint_tile(tile *t, const double c[3], float gain) {
     float c0 = (float)c[0], c1 = (float)c[1], c2 = (float)c[2];
@@ -94,35 +89,6 @@ static inline void paint_tile(tile *t, const double c[3], float gain) {
         t->light[1][p] *= one_minus - ramp * (1.0f - c1);
         t->light[2][p] *= one_minus - ramp * (1.0f - c2);
         t->transmit[p] *= one_minus;
-    }
-}
-
-/* Ask for the texels a tile will read from map m (the box around its turned corners), so that
- * they arrive while the tile works on the layer before: a turned tile walks across the map's rows,
- * which the hardware prefetcher does not follow (turned maps cost ~20% more than unturned ones,
- * and this wins some of it back). */
-static void prefetch_patch(const tile *t, const ic_map *m, double radius) {
-    const double kx = m->w / (2.0 * radius), ky = m->h / (2.0 * radius);
-    double fx_min = 1e300, fx_max = -1e300, fy_min = 1e300, fy_max = -1e300;
-    for (int c = 0; c < 4; c++) {
-        double x = c & 1 ? t->x_max : t->x_min, y = c & 2 ? t->y_max : t->y_min;
-        double fx = (m->cos_t * x + m->sin_t * y) * kx + 0.5 * m->w + 1.5;
-        double fy = -(-m->sin_t * x + m->cos_t * y) * ky + 0.5 * m->h + 1.5;
-        if (fx < fx_min) fx_min = fx;
-        if (fx > fx_max) fx_max = fx;
-        if (fy < fy_min) fy_min = fy;
-        if (fy > fy_max) fy_max = fy;
-    }
-    const int stride = m->w + 4;
-    int x0 = floor_int(fx_min), x1 = floor_int(fx_max) + 1, y0 = floor_int(fy_min), y1 = floor_int(fy_max) + 1;
-    if (x0 < 0) x0 = 0;
-    if (y0 < 0) y0 = 0;
-    if (x1 > stride - 1) x1 = stride - 1;
-    if (y1 > m->h + 3) y1 = m->h + 3;
-    for (int y = y0; y <= y1; y++) {
-        const char *row = (const char *)(m->values + (long)y * stride);
-        for (int x = x0; x < x1 + 16; x += 16)
-            __builtin_prefetch(row + (long)(x < x1 ? x : x1) * sizeof(float));
     }
 }
 
@@ -182,8 +148,6 @@ int ic_composite_rows(const ic_scene *s, const ic_map *maps, int n_maps, const i
             int any_inside = 0;
             t->n = 0;
             t->r_min = 1e300; t->r_max = 0.0;
-            t->x_min = (j0 + 0.5) * step - R; t->x_max = (j1 - 0.5) * step - R;
-            t->y_max = R - (i0 + 0.5) * step; t->y_min = R - (i1 - 0.5) * step;
             for (int i = i0; i < i1; i++)
                 for (int j = j0; j < j1; j++) {
                     int p = t->n++;
@@ -206,15 +170,11 @@ int ic_composite_rows(const ic_scene *s, const ic_map *maps, int n_maps, const i
                     ramp_tile(t, s->margin_r0, s->margin_r1);
                     paint_tile(t, black, gain);
                 }
-                int next = 0;                         /* the next layer whose maps to prefetch */
                 for (int l = 0; l < n_layers; l++) {
                     const ic_layer *L = &layers[l];
                     if (t->r_max < L->r_lo || t->r_min > L->r_hi)
                         continue;                     /* alpha is exactly 0 on the whole tile */
                     const ic_map *m = &maps[L->first_map];
-                    for (; next <= l + 1 && next < n_layers; next++)
-                        for (int k = 0; k < layers[next].n_maps; k++)
-                            prefetch_patch(t, &maps[layers[next].first_map + k], R);
                     sample_tile(t, m, R, t->alpha);
                     for (int k = 1; k < L->n_maps; k++) {
                         sample_tile(t, m + k, R, other);
