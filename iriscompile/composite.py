@@ -74,18 +74,7 @@ def disc_coordinates(size: int, radius_mm: float) -> Tuple[np.ndarray, np.ndarra
 
 @lru_cache(maxsize=64)
 def _read_mask(path: str, mtime: float) -> np.ndarray:
-    import OpenImageIO as oiio
-
-    buf = oiio.ImageBuf(path)
-    if buf.has_error:
-        raise OSError(buf.geterror())
-    px = buf.get_pixels(oiio.FLOAT)
-    if px is None or px.size == 0:
-        raise OSError(f"cannot read {path}")
-    px = np.asarray(px, dtype=np.float32)
-    if px.ndim == 3:
-        px = px[..., 0] if px.shape[2] in (1, 2) else (0.2126 * px[..., 0] + 0.7152 * px[..., 1] + 0.0722 * px[..., 2])
-    return np.ascontiguousarray(px)
+    return _decode_mask(path)
 
 
 def read_mask(path: str) -> np.ndarray:
@@ -229,8 +218,8 @@ BAND_ROWS = 64
 
 
 def _decode_mask(path: str) -> np.ndarray:
-    """A map's values as float32 HxW, like `_read_mask`, but through ImageInput, which releases the
-    GIL while it decodes (so masks decode in parallel)."""
+    """A map's values as float32 HxW (the luminance of an RGB map), through ImageInput, which
+    releases the GIL while it decodes (so the fast path decodes maps in parallel)."""
     import OpenImageIO as oiio
 
     inp = oiio.ImageInput.open(path)
