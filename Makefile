@@ -27,7 +27,9 @@ images: $(IMAGES)
 
 # ---- installing what is missing -------------------------------------------------------------
 # Debian packages: povray (the ray tracer), python3-venv (for the venv), fonts-dejavu-core (labels
-# on contact sheets), gcc (builds the 2D compositing kernel), chromium (only for the gallery test). `apt-get update` runs once, and only
+# on contact sheets), gcc and libc6-dev (build the 2D compositing kernel; with --no-install-recommends
+# gcc comes without the C library's headers), chromium (only for the gallery test).
+# `apt-get update` runs once, and only
 # when something has to be installed.
 define apt_install
 	@missing=""; \
@@ -55,7 +57,7 @@ $(STAMP): pyproject.toml
 # with ctypes; without it the same computation runs in numpy, ~5x slower (README: dependencies).
 # -march=native: it is built on the machine that runs it, and vector gathers are most of its speed.
 $(KERNEL): iriscompile/kernel.c
-	$(call apt_install,cc:gcc)
+	$(call apt_install,cc:gcc /usr/include/math.h:libc6-dev)
 	cc -O3 -march=native -fno-math-errno -Wall -Wextra -shared -fPIC -o $@.tmp $< -lm
 	mv $@.tmp $@
 
