@@ -50,7 +50,7 @@ $(STAMP): pyproject.toml
 	@python3 -c 'import ensurepip' 2>/dev/null || { apt-get update -qq && \
 	  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq python3-venv; }
 	python3 -m venv $(VENV)
-	$(VENV)/bin/pip install --quiet --disable-pip-version-check -e '.[test]'
+	$(VENV)/bin/pip install --quiet --disable-pip-version-check -e '.[test,cluster]'
 	touch $@
 
 # The inner loop of the 2D paint model (flatten, the optimised scene's depth groups) in C, loaded
