@@ -5,6 +5,7 @@
     write_expansion(catalog, items, "out/")                    # out/items/*.yaml, catalog.json, build.mk
     jobs    = plan(catalog, items, "out/")                     # a list of independent Jobs
     run_jobs(jobs, "out/", workers=2)                          # or: make -C out -f build.mk -j2
+                                                               # or on Dask: runner.py, cluster.py
 
 The build is a plain list of independent `Job`s: each names its recipe, its outputs and the command
 lines (`Step.argv`, paths relative to the catalog folder, `iriscompile` meaning this package's CLI)
@@ -24,17 +25,14 @@ import math
 import os
 import random
 import re
-import subprocess
 import sys
-import threading
-import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import yaml
 
-from .diagnostics import RecipeError, UserError
+from .diagnostics import RecipeError
 from .model import LIGHTINGS, QUALITIES, STYLES, VIEWS, Pos
 from .yamlnodes import Node, load_file
 
@@ -591,116 +589,8 @@ def build_mk(cat: Catalog, items: Sequence[Item], threads: int = 1) -> str:
 
 
 # ---------------------------------------------------------------------------------------------
-# Running the jobs here (what `catalog build` does; a cluster would run the same steps)
+# Running the jobs lives in runner.py (here, or on a Dask cluster through cluster.py); its names
+# stay importable from here.
 
-
-def read_deps(path: str) -> List[str]:
-    """The prerequisites of the first rule of a make dependency file written by deps.write_deps."""
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except OSError:
-        return []
-    rule = text.split("\n\n", 1)[0].replace("\\\n", " ")
-    if ":" not in rule:
-        return []
-    body = rule.split(":", 1)[1]
-    return [t.replace("\\ ", " ") for t in re.split(r"(?<!\\)\s+", body.strip()) if t]
-
-
-def up_to_date(job: Job, folder: str) -> bool:
-    """A job is done when every output exists, the sidecar (written last) records the hash of the
-    recipe as it is now, and no file its renders depended on is newer than its outputs."""
-    from .pipeline import load
-    from .scene import recipe_hash
-
-    full = lambda p: os.path.join(folder, p)  # noqa: E731
-    if not all(os.path.isfile(full(o)) for o in job.outputs):
-        return False
-    try:
-        with open(full(job.sidecar), encoding="utf-8") as f:
-            recorded = json.load(f).get("recipe_hash")
-        current = recipe_hash(load(full(job.recipe)))
-    except (OSError, ValueError, RecipeError):
-        return False
-    if recorded != current:
-        return False
-    for s in job.steps:
-        oldest = min(os.path.getmtime(full(o)) for o in s.outputs)
-        for d in read_deps(full(s.deps)) or [full(job.recipe)]:
-            try:
-                if os.path.getmtime(d) > oldest:
-                    return False
-            except OSError:
-                return False
-    return True
-
-
-def command(argv: Sequence[str]) -> List[str]:
-    return [sys.executable, "-m", "iriscompile"] + list(argv[1:]) if argv and argv[0] == "iriscompile" else list(argv)
-
-
-def run_job(job: Job, folder: str, timeout: float = 3600) -> None:
-    for s in job.steps:
-        proc = subprocess.run(command(s.argv), cwd=folder, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                              stdin=subprocess.DEVNULL, timeout=timeout, text=True)
-        if proc.returncode != 0:
-            raise UserError(f"{job.name}: `{' '.join(s.argv)}` failed:\n{proc.stderr.strip()[-1500:]}")
-
-
-@dataclass
-class BuildResult:
-    done: int = 0
-    skipped: int = 0
-    failed: List[str] = field(default_factory=list)
-    seconds: float = 0.0
-
-
-def run_jobs(jobs: Sequence[Job], folder: str, workers: int = 2,
-             progress: Optional[Callable[[int, int, float, float], None]] = None,
-             runner: Callable[[Job, str], None] = run_job) -> BuildResult:
-    """Run the jobs that are not up to date, `workers` at a time (each povray on one thread).
-    progress(done, total, elapsed, eta) is called after each item."""
-    from concurrent.futures import ThreadPoolExecutor, as_completed
-
-    start = time.monotonic()
-    res = BuildResult()
-    todo = []
-    for j in jobs:
-        if up_to_date(j, folder):
-            res.skipped += 1
-        else:
-            todo.append(j)
-    total = len(jobs)
-    lock = threading.Lock()
-    if progress:
-        progress(res.skipped, total, 0.0, float("nan"))
-    with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
-        futures = {pool.submit(runner, j, folder): j for j in todo}
-        try:
-            for fut in as_completed(futures):
-                j = futures[fut]
-                try:
-                    fut.result()
-                    with lock:
-                        res.done += 1
-                except Exception as e:  # one bad item does not stop the catalog
-                    res.failed.append(f"{j.name}: {e}")
-                if progress:
-                    elapsed = time.monotonic() - start
-                    finished = res.done + len(res.failed)
-                    eta = elapsed / finished * (len(todo) - finished) if finished else float("nan")
-                    progress(res.skipped + finished, total, elapsed, eta)
-        except BaseException:
-            for f in futures:
-                f.cancel()
-            raise
-    res.seconds = time.monotonic() - start
-    return res
-
-
-def ensure_library() -> None:
-    """Generate the texture library once, before the workers start (never two at once)."""
-    from .scene import texture_dir
-    from .textures import generate_library
-
-    generate_library(texture_dir())
+from .runner import (BuildResult, command, ensure_library, read_deps, run_job, run_jobs,  # noqa: E402,F401
+                     up_to_date)

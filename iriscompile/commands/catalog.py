@@ -77,11 +77,15 @@ def _expand(args) -> int:
 
 
 def _build(args) -> int:
-    from ..catalog import ensure_library, run_jobs
+    from ..runner import LocalRunner, build, ensure_library
 
     ex = _prepare(args)
     ensure_library()
-    res = run_jobs(ex.jobs, args.output, workers=args.jobs, progress=_progress_bar())
+    res = build(ex.jobs, args.output, LocalRunner(args.jobs), progress=_progress_bar())
+    return _report(args, res)
+
+
+def _report(args, res) -> int:
     print(f"{res.done} rendered, {res.skipped} already up to date, {len(res.failed)} failed "
           f"({res.seconds:.1f} s)", file=sys.stderr)
     for f in res.failed:
@@ -94,17 +98,24 @@ def _build(args) -> int:
 
 
 def _progress_bar():
+    """A one-line bar on a terminal: done (rendered or up to date), failed, running, time left."""
     if not sys.stderr.isatty():
         return None
 
-    def show(done: int, total: int, elapsed: float, eta: float) -> None:
+    ended = []
+
+    def show(p) -> None:
+        if ended:
+            return
         width = 30
-        fill = int(width * done / max(total, 1))
-        left = "?" if math.isnan(eta) else _clock(eta)
-        sys.stderr.write(f"\r[{'#' * fill}{'.' * (width - fill)}] {done}/{total} items, "
-                         f"{_clock(elapsed)} elapsed, {left} left   ")
-        if done >= total:
+        fill = int(width * (p.done + p.failed) / max(p.total, 1))
+        left = "?" if math.isnan(p.eta) else _clock(p.eta)
+        failed = f", {p.failed} failed" if p.failed else ""
+        sys.stderr.write(f"\r[{'#' * fill}{'.' * (width - fill)}] {p.done}/{p.total} items{failed}, "
+                         f"{p.running} running, {_clock(p.elapsed)} elapsed, {left} left   ")
+        if p.done + p.failed >= p.total:
             sys.stderr.write("\n")
+            ended.append(True)
         sys.stderr.flush()
 
     return show

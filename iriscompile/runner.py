@@ -1,0 +1,218 @@
+"""Running a catalog's jobs: what is up to date, and one interface for where the rest runs.
+
+    jobs   = plan(items, nir)                                    # catalog.py: independent Jobs
+    result = build(jobs, "out/", LocalRunner(workers=2))         # here, each job's commands in out/
+    result = build(jobs, "out/", DaskRunner(client))             # cluster.py: each job a Dask task
+
+`build` owns what both share: it skips the jobs that are up to date (recipe hash and dependency
+times, whoever built them), counts what was done and what failed, and reports progress. A runner
+only runs the jobs it is handed and calls `finished(job, error)` for each, as each one ends; it
+keeps a bounded number in flight, so a 100,000-item catalog never holds 100,000 futures at once.
+"""
+from __future__ import annotations
+
+import json
+import os
+import re
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Callable, Iterable, Iterator, List, Optional, Sequence
+
+from .diagnostics import RecipeError, UserError
+
+if TYPE_CHECKING:  # catalog.py imports this module at its end; only its types are needed here
+    from .catalog import Job
+
+
+def read_deps(path: str) -> List[str]:
+    """The prerequisites of the first rule of a make dependency file written by deps.write_deps."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except OSError:
+        return []
+    rule = text.split("\n\n", 1)[0].replace("\\\n", " ")
+    if ":" not in rule:
+        return []
+    body = rule.split(":", 1)[1]
+    return [t.replace("\\ ", " ") for t in re.split(r"(?<!\\)\s+", body.strip()) if t]
+
+
+def up_to_date(job: "Job", folder: str) -> bool:
+    """A job is done when every output exists, the sidecar (written last) records the hash of the
+    recipe as it is now, and no file its renders depended on is newer than its outputs."""
+    from .pipeline import load
+    from .scene import recipe_hash
+
+    full = lambda p: os.path.join(folder, p)  # noqa: E731
+    if not all(os.path.isfile(full(o)) for o in job.outputs):
+        return False
+    try:
+        with open(full(job.sidecar), encoding="utf-8") as f:
+            recorded = json.load(f).get("recipe_hash")
+        current = recipe_hash(load(full(job.recipe)))
+    except (OSError, ValueError, RecipeError):
+        return False
+    if recorded != current:
+        return False
+    for s in job.steps:
+        oldest = min(os.path.getmtime(full(o)) for o in s.outputs)
+        for d in read_deps(full(s.deps)) or [full(job.recipe)]:
+            try:
+                if os.path.getmtime(d) > oldest:
+                    return False
+            except OSError:
+                return False
+    return True
+
+
+def command(argv: Sequence[str]) -> List[str]:
+    return [sys.executable, "-m", "iriscompile"] + list(argv[1:]) if argv and argv[0] == "iriscompile" else list(argv)
+
+
+def run_job(job: "Job", folder: str, timeout: float = 3600) -> None:
+    """Run one job's commands in `folder` (the catalog folder, or a worker's private copy of it)."""
+    for s in job.steps:
+        proc = subprocess.run(command(s.argv), cwd=folder, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                              stdin=subprocess.DEVNULL, timeout=timeout, text=True)
+        if proc.returncode != 0:
+            raise UserError(f"{job.name}: `{' '.join(s.argv)}` failed:\n{proc.stderr.strip()[-1500:]}")
+
+
+# ---------------------------------------------------------------------------------------------
+# The interface every runner has, and the build that uses it
+
+
+Finished = Callable[["Job", Optional[str]], None]    # (job, None) when done, (job, message) when it failed
+
+
+class Runner:
+    """Where jobs run. `run(jobs, folder, finished)` takes jobs from the iterator only as it has
+    room for them, calls `finished` once per job as it ends (in this thread), and returns when all
+    have ended; it raises only for the build as a whole (interrupted, the cluster lost), after
+    cancelling what it had in flight. `running()` is how many jobs are being worked on now."""
+
+    def run(self, jobs: Iterator["Job"], folder: str, finished: Finished) -> None:  # pragma: no cover
+        raise NotImplementedError
+
+    def running(self) -> int:  # pragma: no cover
+        return 0
+
+
+class LocalRunner(Runner):
+    """Each job's commands run here, in the catalog folder, `workers` jobs at a time."""
+
+    def __init__(self, workers: int = 2, run_one: Callable[["Job", str], None] = run_job):
+        self.workers = max(1, workers)
+        self.run_one = run_one
+        self._in_flight = 0
+
+    def run(self, jobs: Iterator["Job"], folder: str, finished: Finished) -> None:
+        from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
+
+        in_flight = {}
+        with ThreadPoolExecutor(max_workers=self.workers) as pool:
+            try:
+                while True:
+                    while len(in_flight) < self.workers:
+                        job = next(jobs, None)
+                        if job is None:
+                            break
+                        in_flight[pool.submit(self.run_one, job, folder)] = job
+                    self._in_flight = len(in_flight)
+                    if not in_flight:
+                        return
+                    done, _ = wait(in_flight, return_when=FIRST_COMPLETED)
+                    for fut in done:
+                        job = in_flight.pop(fut)
+                        self._in_flight = len(in_flight)
+                        try:
+                            fut.result()
+                        except Exception as e:  # one bad item does not stop the catalog
+                            finished(job, str(e))
+                        else:
+                            finished(job, None)
+            except BaseException:
+                for fut in in_flight:
+                    fut.cancel()
+                raise
+
+    def running(self) -> int:
+        return self._in_flight
+
+
+@dataclass(frozen=True)
+class Progress:
+    total: int
+    done: int                      # rendered now or already up to date
+    failed: int
+    running: int
+    elapsed: float
+    eta: float                     # seconds, nan until something finished
+
+
+@dataclass
+class BuildResult:
+    done: int = 0
+    skipped: int = 0
+    failed: List[str] = field(default_factory=list)
+    seconds: float = 0.0
+
+
+def build(jobs: Sequence["Job"], folder: str, runner: Runner,
+          progress: Optional[Callable[[Progress], None]] = None) -> BuildResult:
+    """Run every job that is not up to date on `runner`; progress(Progress) after each item (and
+    now and then while up-to-date items are skipped). Jobs are checked as the runner takes them,
+    so a huge catalog starts at once."""
+    start = time.monotonic()
+    res = BuildResult()
+    last = [0.0]
+
+    def report(force: bool = True) -> None:
+        now = time.monotonic()
+        if progress is None or (not force and now - last[0] < 0.25):
+            return
+        last[0] = now
+        elapsed = now - start
+        finished = res.done + len(res.failed)
+        left = len(jobs) - res.skipped - finished
+        eta = elapsed / finished * left if finished else float("nan")
+        progress(Progress(len(jobs), res.skipped + res.done, len(res.failed), runner.running(), elapsed, eta))
+
+    def todo() -> Iterator["Job"]:
+        for job in jobs:
+            if up_to_date(job, folder):
+                res.skipped += 1
+                report(force=False)
+            else:
+                yield job
+
+    def finished(job: "Job", error: Optional[str]) -> None:
+        if error is None:
+            res.done += 1
+        else:
+            res.failed.append(error if error.startswith(job.name + ":") else f"{job.name}: {error}")
+        report()
+
+    report()
+    runner.run(todo(), folder, finished)
+    res.seconds = time.monotonic() - start
+    report()
+    return res
+
+
+def run_jobs(jobs: Sequence["Job"], folder: str, workers: int = 2,
+             progress: Optional[Callable[[Progress], None]] = None,
+             runner: Callable[["Job", str], None] = run_job) -> BuildResult:
+    """The local build: `build` on a LocalRunner (`runner` runs one job; tests replace it)."""
+    return build(jobs, folder, LocalRunner(workers, runner), progress)
+
+
+def ensure_library() -> None:
+    """Generate the texture library once, before the workers start (never two at once)."""
+    from .scene import texture_dir
+    from .textures import generate_library
+
+    generate_library(texture_dir())
