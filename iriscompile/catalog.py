@@ -521,7 +521,7 @@ def expand(catalog_path: str, out_dir: str, *, width: Optional[int] = None, heig
 
 
 def _write_if_changed(path: str, text: str) -> int:
-    from .pipeline import atomic_write_text
+    from .store import write_text
 
     try:
         with open(path, encoding="utf-8") as f:
@@ -529,16 +529,8 @@ def _write_if_changed(path: str, text: str) -> int:
                 return 0
     except OSError:
         pass
-    atomic_write_text(path, text)
-    make_readable(path)
+    write_text(path, text)      # readable by all, as a catalog is meant to be shared and served
     return 1
-
-
-def make_readable(path: str) -> None:
-    """Temporary files are created 0600; a catalog is meant to be shared and served (index.html)."""
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(path, 0o666 & ~umask)
 
 
 def manifest_json(cat: Catalog, items: Sequence[Item], jobs: Sequence[Job]) -> str:

@@ -64,10 +64,12 @@ def compare(image: str, golden: str, diff_out: Optional[str] = None, *, rms_limi
     fraction = r.nfail / n
     passed = r.rms_error <= rms_limit and fraction <= fail_fraction
     if diff_out:
-        from .pipeline import atomic_write_bytes_via
+        from . import store
 
         diff = ImageBufAlgo.absdiff(a, b)
         diff = ImageBufAlgo.mul(diff, 4.0)       # small differences made visible
-        atomic_write_bytes_via(diff_out, lambda tmp: diff.write(tmp, "uint8"))
+        store.write_via(diff_out, lambda tmp: diff.write(tmp, "uint8"),
+                        lambda tmp: store.verify_png(tmp, sa.width, sa.height) if tmp.lower().endswith(".png")
+                        else store.verify_any(tmp))
     return Comparison(sa.width, sa.height, float(r.rms_error), float(r.meanerror), float(r.maxerror),
                       float(r.PSNR), int(r.nfail), fraction, passed)

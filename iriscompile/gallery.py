@@ -159,9 +159,7 @@ window.addEventListener("load", function () {{
 
 def write_index(folder: str, size: int = THUMB) -> Tuple[str, str]:
     """Write DIR/thumbs/*.png, DIR/sheet.png and DIR/index.html; returns (sheet, html) paths."""
-    from .catalog import make_readable
-    from .images import write_png
-    from .pipeline import atomic_write_text
+    from .store import write_png, write_text
 
     doc = _load(folder)
     items = doc["items"]
@@ -169,11 +167,8 @@ def write_index(folder: str, size: int = THUMB) -> Tuple[str, str]:
     for it in items:
         path = os.path.join(folder, "thumbs", it["name"] + ".png")
         write_png(path, _thumb(os.path.join(folder, it["image"]), size))
-        make_readable(path)
     sheet = os.path.join(folder, "sheet.png")
     write_png(sheet, contact_sheet(folder, items, f"catalog {doc['catalog']}: {len(items)} items"))
-    make_readable(sheet)
     page = os.path.join(folder, "index.html")
-    atomic_write_text(page, index_html(doc))
-    make_readable(page)
+    write_text(page, index_html(doc))
     return sheet, page

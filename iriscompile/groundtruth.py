@@ -23,7 +23,6 @@ from typing import Dict, Optional
 
 import numpy as np
 
-from .catalog import make_readable
 from .model import Options, Scene
 
 MASK_VALUES = {"pupil": 0, "other": 64, "iris": 128, "sclera": 255}
@@ -178,7 +177,7 @@ def truth_from_label(classes: np.ndarray) -> Dict:
 
 def write_mask(path: str, classes: np.ndarray) -> None:
     """The class mask as an 8-bit grey PNG (pupil 0, other 64, iris 128, sclera 255), atomically."""
-    from .images import write_png
+    from .store import write_png
 
     write_png(path, (classes.astype(np.float32) / 255.0)[..., None], bits=8,
               metadata={"ImageDescription": "iriscompile ground-truth mask: pupil 0, other 64, iris 128, sclera 255"})
@@ -188,7 +187,8 @@ def ground_truth(recipe_path: str, sidecar: str, mask: str, label: Optional[str]
                  threads: int = 1, deps: Optional[str] = None, options: Options = Options()) -> Dict:
     """Render the label image of a recipe, write its mask and sidecar; returns the sidecar data."""
     from .deps import write_deps
-    from .pipeline import atomic_write_text, emit, load, render_scene
+    from .pipeline import emit, load, render_scene
+    from .store import write_text
 
     recipe = load(recipe_path)
     scene = label_scene(recipe, options)
@@ -222,8 +222,7 @@ def ground_truth(recipe_path: str, sidecar: str, mask: str, label: Optional[str]
     }
     if label:
         data["label"] = os.path.relpath(os.path.abspath(label), folder)
-    atomic_write_text(sidecar, json.dumps(data, indent=1, sort_keys=True) + "\n")
-    make_readable(sidecar)
+    write_text(sidecar, json.dumps(data, indent=1, sort_keys=True) + "\n")
     if deps:
         write_deps(deps, sidecar, recipe, scene)
     return data

@@ -1,5 +1,5 @@
-"""Image helpers on OpenImageIO: PNGs written atomically with metadata, sRGB encoding, and a
-labelled contact sheet of frames (the progression, paper Figure 9).
+"""Image helpers on OpenImageIO: sRGB encoding, reading with metadata, and a labelled contact
+sheet of frames (the progression, paper Figure 9). Writing is store.py's.
 
 Every function here is self-contained: it takes numpy arrays or file names and returns arrays or
 writes one file; nothing depends on the recipe or scene types.
@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from typing import Dict, Optional, Sequence, Tuple, Union
 
 import numpy as np
@@ -69,124 +68,8 @@ def read_image(path: Union[str, os.PathLike], *, unassociated: bool = True) -> T
     return px, meta
 
 
-def write_png(path: Union[str, os.PathLike], pixels: np.ndarray, *, bits: int = 8,
-              metadata: Optional[Dict[str, object]] = None, dpi: Optional[float] = None,
-              straight_alpha: bool = True) -> str:
-    """Write HxWxC (C = 1..4) values in 0..1, already encoded (e.g. sRGB), to a PNG of 8 or 16 bits,
-    atomically: a temporary file beside the target, renamed when complete. The options are
-    PngWriter's."""
-    px = np.asarray(pixels, dtype=np.float32)
-    if px.ndim == 2:
-        px = px[..., None]
-    h, w, c = px.shape
-    with PngWriter(path, w, h, c, bits=bits, metadata=metadata, dpi=dpi, straight_alpha=straight_alpha) as png:
-        png.write_rows(0, px)
-    return os.fspath(path)
-
-
-class PngWriter:
-    """A PNG written a band of rows at a time, top to bottom, atomically: into a temporary file
-    beside the target, renamed over it by close() only when every row is in; on an error, or if
-    the `with` block ends early, the temporary file is removed and the target is untouched. Lets a
-    producer write the first rows while it computes the next (`flatten`).
-
-    Rows are HxWxC values in 0..1, already encoded (e.g. sRGB). straight_alpha: the 4th channel is
-    straight (unassociated) alpha, as PNG defines it; OIIO is told so ("oiio:UnassociatedAlpha" = 1)
-    and writes the colours unchanged rather than dividing them by alpha. dpi: written as
-    XResolution/YResolution with ResolutionUnit "in" (PNG's pHYs chunk). metadata: extra attributes
-    written as PNG text chunks (numbers as text)."""
-
-    def __init__(self, path: Union[str, os.PathLike], width: int, height: int, channels: int, *, bits: int = 8,
-                 metadata: Optional[Dict[str, object]] = None, dpi: Optional[float] = None,
-                 straight_alpha: bool = True):
-        import OpenImageIO as oiio
-
-        if bits not in (8, 16):
-            raise ValueError("bits must be 8 or 16")
-        self.path = os.fspath(path)
-        self.width, self.height, self.channels = width, height, channels
-        self.bits, self.rows_written = bits, 0
-        spec = oiio.ImageSpec(width, height, channels, oiio.UINT16 if bits == 16 else oiio.UINT8)
-        # Fast zlib, no row filters: 4x faster to write a 16-bit RGBA disc, and hardly larger.
-        spec.attribute("png:compressionLevel", 1)
-        spec.attribute("png:filter", 8)  # PNG_FILTER_NONE
-        if channels == 4:
-            spec.alpha_channel = 3
-            if straight_alpha:
-                spec.attribute("oiio:UnassociatedAlpha", 1)
-        spec.attribute("oiio:ColorSpace", "sRGB")
-        if dpi is not None:
-            spec.attribute("XResolution", float(dpi))
-            spec.attribute("YResolution", float(dpi))
-            spec.attribute("ResolutionUnit", "in")
-            spec.attribute("PixelAspectRatio", 1.0)
-        for k, v in (metadata or {}).items():
-            # PNG text chunks: OIIO's PNG writer silently drops numeric attributes, so write text.
-            spec.attribute(k, v if isinstance(v, str) else (f"{v:.6g}" if isinstance(v, float) else str(v)))
-
-        folder = os.path.dirname(os.path.abspath(self.path))
-        if not os.path.isdir(folder):
-            raise OSError(f"the output folder {folder} does not exist")
-        fd, self.tmp = tempfile.mkstemp(prefix="." + os.path.basename(self.path) + ".", suffix=".tmp.png",
-                                        dir=folder)
-        os.close(fd)
-        self.out = oiio.ImageOutput.create(self.tmp)
-        if self.out is None or not self.out.open(self.tmp, spec):
-            err = oiio.geterror() if self.out is None else self.out.geterror()
-            self._discard()
-            raise OSError(f"cannot write {self.path}: {err}")
-
-    def write_rows(self, y: int, rows: np.ndarray) -> None:
-        """Rows y .. y + len(rows) - 1; PNG is written in order, so y must follow the last row."""
-        px = np.asarray(rows, dtype=np.float32)
-        if px.ndim == 2:
-            px = px[..., None]
-        if y != self.rows_written or px.shape[1:] != (self.width, self.channels) or y + len(px) > self.height:
-            raise ValueError(f"rows {y}..{y + len(px) - 1} of shape {px.shape} do not continue a "
-                             f"{self.width}x{self.height}x{self.channels} image at row {self.rows_written}")
-        top = 65535.0 if self.bits == 16 else 255.0
-        data = np.clip(px, 0.0, 1.0)
-        data *= top
-        data = np.rint(data, out=data).astype(np.uint16 if self.bits == 16 else np.uint8)
-        if not self.out.write_scanlines(y, y + len(data), 0, np.ascontiguousarray(data)):
-            raise OSError(f"cannot write {self.path}: {self.out.geterror()}")
-        self.rows_written += len(data)
-
-    def close(self) -> None:
-        """Finish the file and put it in place of the target (all rows must be in)."""
-        if self.rows_written != self.height:
-            self._discard()
-            raise ValueError(f"{self.rows_written} of {self.height} rows written")
-        ok = self.out.close()
-        err = self.out.geterror() if not ok else ""
-        self.out = None
-        if not ok:
-            self._discard()
-            raise OSError(f"cannot write {self.path}: {err}")
-        from .pipeline import publish
-        try:
-            publish(self.tmp, self.path)
-        except BaseException:
-            self._discard()
-            raise
-
-    def _discard(self) -> None:
-        if self.out is not None:
-            self.out.close()
-            self.out = None
-        try:
-            os.unlink(self.tmp)
-        except OSError:
-            pass
-
-    def __enter__(self) -> "PngWriter":
-        return self
-
-    def __exit__(self, kind, value, traceback) -> None:
-        if kind is None:
-            self.close()
-        else:
-            self._discard()
+# PNG writing is the store's (store.write_png, store.PngWriter): one writer, verified, atomic.
+from .store import PngWriter, write_png  # noqa: E402,F401  (callers that write sheets and masks)
 
 
 def dpi_of(meta: Dict[str, object]) -> Optional[float]:

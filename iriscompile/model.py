@@ -205,6 +205,7 @@ class CompositeLayer:
     shadow: str
     first: int
     last: int
+    sources: Tuple[str, ...] = ()   # the maps composited into it (store.record: what a build read)
 
 
 @dataclass(frozen=True)

@@ -25,16 +25,10 @@ import numpy as np
 from . import composite
 from .model import CompositeLayer, Cone, PaintedLayer, Scene
 
-CACHE_DIR = Path(__file__).resolve().parent.parent / "build" / "cache"
-
 # The steepest a camera ray meets the iris (after refraction by the cornea): about 10 degrees in
 # the front view, far more in the oblique one.
 MAX_INCIDENCE_DEG = {"front": 12.0, "oblique": 50.0}
 PARALLAX_BUDGET_PX = 1.0
-
-
-def cache_dir() -> Path:
-    return Path(os.environ.get("IRISCOMPILE_CACHE", CACHE_DIR))
 
 
 def texture_size(scene: Scene) -> int:
@@ -86,20 +80,10 @@ def _group_key(scene: Scene, layers: Sequence[PaintedLayer], with_base: bool, si
 
 
 def _write_png(path: Path, pixels: np.ndarray) -> None:
-    import OpenImageIO as oiio
+    from . import store
 
-    h, w, ch = pixels.shape
-    spec = oiio.ImageSpec(w, h, ch, oiio.UINT16)
-    if ch == 4:
-        spec.alpha_channel = 3
-        spec.attribute("oiio:UnassociatedAlpha", 1)   # write the values as given, un-premultiplied
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp.png")
-    out = oiio.ImageOutput.create(str(tmp))
-    if out is None or not out.open(str(tmp), spec):
-        raise OSError(f"cannot write {path}: {oiio.geterror()}")
-    out.write_image(np.ascontiguousarray(pixels, dtype=np.float32))
-    out.close()
-    os.replace(tmp, path)
+    # 4 channels are written as given (straight_alpha), though they hold premultiplied colour.
+    store.write_png(path, pixels, bits=16, colourspace=None)
 
 
 def optimise(scene: Scene) -> Scene:
@@ -108,8 +92,9 @@ def optimise(scene: Scene) -> Scene:
     spacing = _spacing(scene)
     groups = group_layers(scene, spacing, scene.view)
     size = texture_size(scene)
-    folder = cache_dir()
-    folder.mkdir(parents=True, exist_ok=True)
+    from . import store
+
+    folder = store.cache_dir("composites")
 
     composites = []
     for index, group in enumerate(groups):
@@ -130,7 +115,8 @@ def optimise(scene: Scene) -> Scene:
         depth = sum(numbers) / len(numbers) * spacing
         cones = tuple(Cone(round(c.z0 - depth, 6), c.r0, round(c.z1 - depth, 6), c.r1) for c in scene.base.cones)
         composites.append(CompositeLayer(f"layers {group[0].number}-{group[-1].number}", cones, image, shadow,
-                                         group[0].number, group[-1].number))
+                                         group[0].number, group[-1].number,
+                                         tuple(m.source or m.file for l in group for m in l.masks)))
     search = tuple(scene.search_path) + (str(folder),)
     return replace(scene, layers=(), composites=tuple(composites), search_path=search, base=scene.base,
                    base_in_composite=True)

@@ -1,20 +1,24 @@
 """The whole way through, named in a few lines each:
 
     recipe = load(path)                      # YAML -> validated Recipe (or RecipeError)
-    scene  = resolve(recipe, options)        # Recipe -> Scene (textures ensured)
+    scene  = resolve(recipe, options)        # Recipe -> Scene: scene.resolve (pure), then materialise
     text   = emit(scene)                     # Scene -> SDL
-    render_scene(scene, text, "eye.png")     # SDL -> povray -> PNG, atomically
+    render_scene(scene, text, "eye.png")     # SDL -> povray -> PNG, verified, atomically
+    write_bundle(recipe, scene, "dir")       # or: a folder POV-Ray renders alone
 
+`scene.resolve` returns data only; `materialise` is the one step that makes files (library
+textures, seeded textures, matched maps, composites), all in the cache (store.py). What a build
+read is `store.record(recipe, scene)`: deps, watch and the bundle all use that.
 Commands are thin paths through these functions.
 """
 from __future__ import annotations
 
 import os
 import shutil
-import tempfile
 from pathlib import Path
-from typing import Callable, Optional, Sequence, Tuple
+from typing import Callable, Dict, Optional, Sequence, Tuple
 
+from . import store
 from .diagnostics import UserError
 from .model import Options, Recipe, Scene
 
@@ -27,11 +31,17 @@ def load(path: str, allow_paths: Sequence[str] = ()) -> Recipe:
 
 
 def resolve(recipe: Recipe, options: Options = Options()) -> Scene:
+    """The Scene povray will see: the pure lowering, then its files made (cached)."""
     from . import scene as scenelib
     from .textures import load_manifest
 
     specs = load_manifest()
-    scene = scenelib.resolve(recipe, options, specs)
+    return materialise(scenelib.resolve(recipe, options, specs), specs, options)
+
+
+def materialise(scene: Scene, specs, options: Options = Options()) -> Scene:
+    """Make the files a resolved scene needs, in the cache, and name them in the scene: the library
+    textures, `patterns: seeded` textures, maps filtered to the output, the optimiser's composites."""
     scene = ensure_textures(scene, specs, options)
     if options.match_textures:
         from .resolution import match_resolution
@@ -43,6 +53,10 @@ def resolve(recipe: Recipe, options: Options = Options()) -> Scene:
 
 
 def emit(scene: Scene) -> str:
+    """The scene's SDL: the eye, or its label render for ground truth (the caller picks)."""
+    if scene.label_render:
+        from .groundtruth import emit_label
+        return emit_label(scene)
     from .sdl import emit as emit_sdl
 
     return emit_sdl(scene)
@@ -57,7 +71,6 @@ def compile_recipe(path: str, options: Options = Options(), allow_paths: Sequenc
 def ensure_textures(scene: Scene, specs, options: Options = Options()) -> Scene:
     """Generate the library textures a scene uses if they are missing or stale, and the freshly
     seeded ones of `patterns: seeded` (in the cache, at the size the output needs)."""
-    from .scene import texture_dir
     from .textures import generate_library
 
     masks = [scene.base.mask] + [m for layer in scene.layers for m in layer.masks]
@@ -67,7 +80,7 @@ def ensure_textures(scene: Scene, specs, options: Options = Options()) -> Scene:
     names = {s.name for s in specs}
     library = sorted(f[:-4] for f in wanted if f.endswith(".png") and f[:-4] in names)
     if library:
-        generate_library(texture_dir(), names=library)
+        generate_library(store.cache_dir("textures"), names=library)
     if not any(m.pattern_seed is not None for m in masks):
         return scene
     from dataclasses import replace
@@ -90,11 +103,7 @@ def ensure_textures(scene: Scene, specs, options: Options = Options()) -> Scene:
 
 
 def _seeded_dir() -> Path:
-    from .optimise import cache_dir
-
-    folder = cache_dir() / "seeded"
-    folder.mkdir(parents=True, exist_ok=True)
-    return folder
+    return store.cache_dir("seeded")
 
 
 def _seeded_texture(spec, seed: int, scene: Scene, options: Options, folder: Path) -> str:
@@ -113,116 +122,117 @@ def _seeded_texture(spec, seed: int, scene: Scene, options: Options, folder: Pat
     return name
 
 
-def atomic_write_text(path: str, text: str) -> None:
-    """Write beside the target, then rename: a reader never sees half a file."""
-    folder = os.path.dirname(os.path.abspath(path))
-    _check_writable(folder)
-    try:
-        fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".tmp", dir=folder)
-    except OSError as e:
-        raise UserError(f"cannot write {path}: {e.strerror}", _disk_hint(folder)) from None
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        publish(tmp, path)
-    except OSError as e:
-        _cleanup(tmp)
-        raise UserError(f"cannot write {path}: {e.strerror}", _disk_hint(folder)) from None
-    except BaseException:
-        _cleanup(tmp)
-        raise
-
-
-def publish(tmp: str, path: str) -> None:
-    """Rename a finished temporary file to its name, readable as a normal file would be
-    (mkstemp creates 0600; renders and catalogs are meant to be shared and served)."""
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)
-    os.replace(tmp, path)
-
-
-def _check_writable(folder: str) -> None:
-    if not os.path.isdir(folder):
-        raise UserError(f"the output folder {folder} does not exist", "create it first")
-    if not os.access(folder, os.W_OK):
-        raise UserError(f"the output folder {folder} is not writable")
-
-
-def _disk_full(folder: str, margin: int = 1 << 20) -> bool:
-    try:
-        st = os.statvfs(folder)
-    except OSError:
-        return False
-    return st.f_bavail * st.f_frsize < margin or (st.f_files > 0 and st.f_favail == 0)
-
-
-def _disk_hint(folder: str) -> str:
-    return "the disk is full" if _disk_full(folder) else ""
-
-
-def _cleanup(path: str) -> None:
-    try:
-        os.unlink(path)
-    except OSError:
-        pass
-
-
 def render_scene(scene: Scene, sdl_text: str, output: str, *, width: Optional[int] = None,
                  height: Optional[int] = None, progress: Optional[Callable[[int, int], None]] = None,
                  threads: int = 0, timeout: float = 3600, keep_scene: Optional[str] = None) -> str:
     """Render SDL text to `output` (PNG). povray works in a private temporary folder (two renders
-    in one folder never clash); the PNG appears under its name only when it is complete."""
+    in one folder never clash); the PNG appears under its name only when it is complete: every
+    chunk, the pixel data for the size asked, and IEND (a povray that stops early, or a full disk,
+    publishes nothing)."""
     from . import povray
 
     povray.check_povray()
     folder = os.path.dirname(os.path.abspath(output))
-    _check_writable(folder)
-    try:
-        work = tempfile.mkdtemp(prefix=".iriscompile-", dir=folder)
-    except OSError as e:
-        raise UserError(f"cannot make a work folder in {folder}: {e.strerror}", _disk_hint(folder)) from None
+    work = store.work_folder(output)
     try:
         scene_file = os.path.join(work, "scene.pov")
         try:
             with open(scene_file, "w", encoding="utf-8") as f:
                 f.write(sdl_text)
         except OSError as e:
-            raise UserError(f"cannot write the scene in {folder}: {e.strerror}", _disk_hint(folder)) from None
+            raise UserError(f"cannot write the scene in {folder}: {e.strerror}", store.disk_hint(folder)) from None
         tmp_png = os.path.join(work, "render.png")
-        job = povray.RenderJob(scene_file, tmp_png, width or scene.camera.width, height or scene.camera.height,
-                               scene.antialias, scene.search_path, threads=threads)
+        w, h = width or scene.camera.width, height or scene.camera.height
+        job = povray.RenderJob(scene_file, tmp_png, w, h, scene.antialias, scene.search_path, threads=threads)
         try:
             log = povray.run(job, progress=progress, timeout=timeout, cwd=work)
         except UserError as e:
-            if _disk_full(folder):  # povray only says "Cannot access data in file" or "Frontend halted"
+            if store.disk_full(folder):  # povray only says "Cannot access data in file" or "Frontend halted"
                 raise UserError(f"{e.message}\nthe disk holding {folder} is full", e.hint) from None
             raise
         if not os.path.isfile(tmp_png) or os.path.getsize(tmp_png) == 0:
             raise UserError("povray finished but wrote no image", povray.summarise_error(log))
-        try:
-            os.replace(tmp_png, output)
-        except OSError as e:
-            raise UserError(f"cannot write {output}: {e.strerror}") from None
+
+        def whole(path: str) -> None:
+            try:
+                store.verify_png(path, w, h)
+            except store.Incomplete as e:
+                raise store.Incomplete(f"povray's image is not whole: {e}") from None
+
+        store.publish(tmp_png, output, whole)
         if keep_scene:
-            atomic_write_text(keep_scene, sdl_text)
+            store.write_text(keep_scene, sdl_text)
         return log
     finally:
         shutil.rmtree(work, ignore_errors=True)
 
 
-def atomic_write_bytes_via(path: str, write: Callable[[str], bool]) -> None:
-    """Let a writer (e.g. OpenImageIO's ImageBuf.write) write a temporary file, then rename it."""
-    folder = os.path.dirname(os.path.abspath(path))
-    _check_writable(folder)
-    base, ext = os.path.splitext(os.path.basename(path))
-    fd, tmp = tempfile.mkstemp(prefix=f".{base}.", suffix=ext, dir=folder)
-    os.close(fd)
-    try:
-        ok = write(tmp)
-        if ok is False:
-            raise UserError(f"cannot write {path}")
-        publish(tmp, path)
-    except BaseException:
-        _cleanup(tmp)
-        raise
+# ---------------------------------------------------------------------------------------------
+# Scenes that travel: a folder that `povray scene.ini` renders alone
+
+
+def bundle_names(record: "store.Record") -> Dict[str, str]:
+    """The name each file the SDL reads has in a bundle: the same, relative name where it is one
+    (so the SDL is unchanged), else allowed/NAME for a file from an --allow-path folder."""
+    taken = {name for name, _ in record.files if not name.startswith("/")}
+    out = {}
+    for name, _path in record.files:
+        if not name.startswith("/"):
+            out[name] = name
+            continue
+        stem, ext = os.path.splitext(os.path.basename(name))
+        new, k = f"allowed/{stem}{ext}", 1
+        while new in taken:
+            k += 1
+            new = f"allowed/{stem}-{k}{ext}"
+        taken.add(new)
+        out[name] = new
+    return out
+
+
+def renamed(scene: Scene, names: Dict[str, str]) -> Scene:
+    """The scene with every file it names renamed (the SDL of a bundle)."""
+    from dataclasses import replace
+
+    def m(mask):
+        return replace(mask, file=names.get(mask.file, mask.file))
+
+    base = replace(scene.base, mask=m(scene.base.mask))
+    layers = tuple(replace(layer, masks=tuple(m(x) for x in layer.masks)) for layer in scene.layers)
+    composites = tuple(replace(c, image=names.get(c.image, c.image), shadow=names.get(c.shadow, c.shadow))
+                       for c in scene.composites)
+    vessels = names.get(scene.sclera_vessels, scene.sclera_vessels) if scene.sclera_vessels else None
+    return replace(scene, base=base, layers=layers, composites=composites, sclera_vessels=vessels)
+
+
+def ini_text(scene: Scene) -> str:
+    """scene.ini: the options `render_scene` gives povray (povray.povray_args), as an INI file."""
+    aa = (f"Antialias=on\nAntialias_Threshold={scene.antialias:.2f}\nSampling_Method=2\nJitter=off\n"
+          if scene.antialias > 0 else "Antialias=off\n")
+    return (f"; iriscompile scene of recipe '{scene.name}' (resolved recipe hash {scene.source_hash}).\n"
+            "; Render it here with: povray scene.ini\n"
+            "Input_File_Name=scene.pov\nOutput_File_Name=scene.png\nOutput_File_Type=N\n"
+            f"Width={scene.camera.width}\nHeight={scene.camera.height}\n"
+            f"{aa}File_Gamma=sRGB\nLibrary_Path=.\nDisplay=off\nPause_When_Done=off\n")
+
+
+def write_bundle(recipe: Recipe, scene: Scene, folder: str) -> list:
+    """DIR/scene.pov, DIR/scene.ini and every file the scene reads (templates, maps, composites),
+    byte for byte: `cd DIR && povray scene.ini` renders what `render` does. No absolute paths;
+    the same recipe gives the same bytes. Returns the names written."""
+    record = store.record(recipe, scene)
+    names = bundle_names(record)
+    text = emit(renamed(scene, names))
+    files = [(names[name], path) for name, path in record.files]
+    files += [(os.path.basename(p), str(p)) for p in record.templates]
+    outputs = [os.path.join(folder, n) for n, _ in files] + [os.path.join(folder, "scene.pov"),
+                                                              os.path.join(folder, "scene.ini")]
+    store.claim(record.sources, outputs)
+    os.makedirs(folder, exist_ok=True)
+    for name, path in files:
+        target = os.path.join(folder, name)
+        os.makedirs(os.path.dirname(target), exist_ok=True)
+        store.copy_file(path, target)
+    store.write_text(os.path.join(folder, "scene.ini"), ini_text(scene))
+    store.write_text(os.path.join(folder, "scene.pov"), text)
+    return sorted(n for n, _ in files) + ["scene.ini", "scene.pov"]

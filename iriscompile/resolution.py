@@ -53,21 +53,20 @@ def _matched(name: str, span_mm: float, scene: Scene, folder: Path, done: Dict[s
     out_name = f"{stem}-{size}px-{tag}.png"
     out = folder / out_name
     if not out.exists():
+        from . import store
+
         small = ImageBufAlgo.resize(oiio.ImageBuf(str(src)), roi=oiio.ROI(0, size, 0, size, 0, 1, 0, 1))
-        tmp = folder / f".{out_name}.{os.getpid()}.tmp.png"
-        if not small.write(str(tmp), "uint16"):
-            raise OSError(f"cannot write {out}: {small.geterror()}")
-        os.replace(tmp, out)
+        store.write_via(out, lambda tmp: small.write(tmp, "uint16"),
+                        lambda tmp: store.verify_png(tmp, size, size))
     done[key] = out_name
     return out_name
 
 
 def match_resolution(scene: Scene) -> Scene:
     """The scene with every opacity map (and the sclera's vessel map) filtered to the output."""
-    from .optimise import cache_dir
+    from . import store
 
-    folder = cache_dir() / "masks"
-    folder.mkdir(parents=True, exist_ok=True)
+    folder = store.cache_dir("masks")
     done: Dict[str, str] = {}
     search = tuple(scene.search_path) + (str(folder),)
     lookup = replace(scene, search_path=search)

@@ -212,7 +212,7 @@ def run_jobs(jobs: Sequence["Job"], folder: str, workers: int = 2,
 
 def ensure_library() -> None:
     """Generate the texture library once, before the workers start (never two at once)."""
-    from .scene import texture_dir
+    from .store import cache_dir
     from .textures import generate_library
 
-    generate_library(texture_dir())
+    generate_library(cache_dir("textures"))

@@ -13,23 +13,15 @@ from dataclasses import asdict, replace
 from pathlib import Path
 from typing import List, Optional, Tuple
 
-from . import geometry, paint
+from . import geometry, paint, store
 from .diagnostics import Diagnostic, RecipeError
 from .model import (RGB, BaseLayer, Camera, ColourSpec, Light, Mask, Options, PaintedLayer, Recipe,
                     Scene)
-
-ROOT = Path(__file__).resolve().parent.parent
-TEMPLATES_DIR = ROOT / "templates"
-DEFAULT_TEXTURE_DIR = ROOT / "build" / "textures"
 
 FRAME_MM = 16.0            # what the front view shows across: the iris and a rim of sclera
 CAMERA_DISTANCE_MM = 70.0
 OBLIQUE_DEGREES = 40.0
 SCLERA_VESSELS = "sclera-vessels.png"     # the library texture of the sclera's blood vessels
-
-
-def texture_dir() -> Path:
-    return Path(os.environ.get("IRISCOMPILE_TEXTURES", DEFAULT_TEXTURE_DIR))
 
 
 def mix(recipe: Recipe, spec: ColourSpec) -> RGB:
@@ -174,7 +166,7 @@ def resolve(recipe: Recipe, options: Options = Options(), texture_specs=None) ->
     if options.antialias is not None:
         antialias = options.antialias
     cones_crossed = sum(len(x.cones) for x in layers) + len(base.cones) + 2
-    search = [str(TEMPLATES_DIR), str(texture_dir())]
+    search = [str(store.templates_dir()), str(store.library_dir())]
     if recipe.path and recipe.path != "<text>":
         search.append(os.path.dirname(os.path.abspath(recipe.path)))
 

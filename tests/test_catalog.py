@@ -61,11 +61,11 @@ def _tiny_catalog(folder: Path, width: int = 96) -> Path:
 def textures(tmp_path_factory):
     """A private copy of the texture library, used through IRISCOMPILE_TEXTURES."""
     from iriscompile.catalog import ensure_library
-    from iriscompile.scene import texture_dir
+    from iriscompile.store import library_dir
 
     ensure_library()
     copy = tmp_path_factory.mktemp("textures") / "lib"
-    shutil.copytree(texture_dir(), copy)          # copy2: keeps the times, so nothing regenerates
+    shutil.copytree(library_dir(), copy)          # copy2: keeps the times, so nothing regenerates
     old = os.environ.get("IRISCOMPILE_TEXTURES")
     os.environ["IRISCOMPILE_TEXTURES"] = str(copy)
     yield copy

@@ -14,7 +14,7 @@ import OpenImageIO as oiio
 import pytest
 
 from iriscompile.composite import PAINT_THRESHOLD, shadow_factor
-from iriscompile.scene import TEMPLATES_DIR
+from iriscompile.store import templates_dir
 
 C = (0.8, 0.5, 0.2)
 T = (0.2, 0.4, 0.6)
@@ -35,7 +35,7 @@ def render(tmp: Path, body: str, size=9) -> np.ndarray:
                      + body)
     out = tmp / "s.png"
     r = subprocess.run(["povray", "-D", f"+I{scene}", f"+O{out}", f"+W{size}", f"+H{size}", "-A", "+FN16",
-                        "File_Gamma=1.0", f"+L{TEMPLATES_DIR}", f"+L{tmp}"], cwd=tmp, capture_output=True,
+                        "File_Gamma=1.0", f"+L{templates_dir()}", f"+L{tmp}"], cwd=tmp, capture_output=True,
                        text=True)
     assert r.returncode == 0, r.stderr[-800:]
     px = oiio.ImageBuf(str(out)).get_pixels(oiio.FLOAT)

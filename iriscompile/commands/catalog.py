@@ -43,7 +43,14 @@ def configure(p) -> None:
 def run(args) -> int:
     from ..diagnostics import UserError
 
+    from ..store import claim
+
     cmd = getattr(args, "catalog_command", None)
+    # Inputs are never outputs: the catalog (or a recipe) is not the folder (or a file) written.
+    if cmd in ("expand", "build"):
+        claim([args.catalog], [args.output])
+    elif cmd == "truth":
+        claim([args.recipe], [args.output, args.mask, args.label, args.deps])
     if cmd == "expand":
         return _expand(args)
     if cmd == "build":

@@ -91,6 +91,24 @@ def check_selection(recipe, options: Options) -> None:
         raise UserError(f"layer {bad[0]} does not exist: the recipe has {n} layers (1-{n}) over its base")
 
 
+def recipe_inputs(recipe) -> list:
+    """The files a recipe names (itself and its `file:` textures): never an output (store.claim)."""
+    import os
+
+    folder = os.path.dirname(os.path.abspath(recipe.path))
+    files = [recipe.path]
+    for layer in recipe.layers:
+        files += [os.path.join(folder, c.file) for c in layer.components if c.file]
+    return files
+
+
+def claim_outputs(args: argparse.Namespace, recipe, *names: str) -> None:
+    """Refuse, before anything is written, an output option (args.NAME) that names an input."""
+    from ..store import claim
+
+    claim(recipe_inputs(recipe), [getattr(args, n, None) for n in names])
+
+
 def load_for_png(args: argparse.Namespace, **overrides):
     """What render, progression and flatten start with: a .png output, the recipe, the options
     (with the command's own overrides), and a selection that names existing layers."""

@@ -27,6 +27,9 @@ def run(args) -> int:
         diff = stem + "-diff.png"
     elif diff == "none":
         diff = None
+    from ..store import claim
+
+    claim([args.image, args.golden], [diff])     # --diff GOLDEN would replace the golden
     result = compare(args.image, args.golden, diff, rms_limit=args.rms, pixel_limit=args.pixel,
                      fail_fraction=args.fail_fraction)
     print(result.summary())

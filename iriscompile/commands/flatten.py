@@ -9,7 +9,7 @@ from __future__ import annotations
 import sys
 import time
 
-from .common import add_recipe_options, load_for_png, positive_int, ranged
+from .common import add_recipe_options, claim_outputs, load_for_png, positive_int, ranged
 
 MM_PER_INCH = 25.4
 
@@ -61,6 +61,7 @@ def run(args) -> int:
     from ..pipeline import resolve
 
     recipe, options = load_for_png(args, exact=True, cornea=False, lighting="flat", match_textures=False)
+    claim_outputs(args, recipe, "output")
     scene = resolve(recipe, options)
     size, dpi = size_for(scene.iris_radius * 2, args.size, args.dpi)
     if size > 8192:

@@ -163,6 +163,9 @@ def run(args) -> int:
     output = args.output or f"{args.name}.yaml"
     if not output.lower().endswith((".yaml", ".yml")):
         raise UserError(f"{output}: a recipe file ends in .yaml")
+    from ..store import claim
+
+    claim([], [output])
     if os.path.exists(output) and not args.force:
         raise UserError(f"{output} already exists", "pass --force to overwrite it, or choose another -o")
     if args.seed is not None and not 0 <= args.seed <= 2**31 - 1:

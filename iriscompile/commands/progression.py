@@ -17,7 +17,9 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import replace
 from typing import List, Optional, Tuple
 
-from .common import add_recipe_options, load_for_png, ranged
+from .. import store
+
+from .common import add_recipe_options, claim_outputs, load_for_png, ranged
 
 
 def configure(p) -> None:
@@ -93,6 +95,7 @@ def run(args) -> int:
     from ..diagnostics import UserError
 
     recipe, options = load_for_png(args)
+    claim_outputs(args, recipe, "output")
     plan = frame_plan([layer.number for layer in recipe.layers], args.every)
     out_dir = os.path.dirname(os.path.abspath(args.output))
     if not os.path.isdir(out_dir):

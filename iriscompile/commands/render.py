@@ -5,7 +5,7 @@ import os
 import sys
 import time
 
-from .common import add_recipe_options, load_for_png
+from .common import add_recipe_options, claim_outputs, load_for_png
 
 
 def configure(p) -> None:
@@ -24,6 +24,7 @@ def run(args) -> int:
     from ..povray import terminal_progress
 
     recipe, options = load_for_png(args)
+    claim_outputs(args, recipe, "output", "scene", "deps")
     scene = resolve(recipe, options)
     text = emit(scene)
     start = time.monotonic()

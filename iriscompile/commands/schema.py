@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 
 def configure(p) -> None:
@@ -10,5 +9,7 @@ def configure(p) -> None:
 
 
 def run(args) -> int:
-    sys.stdout.write((Path(__file__).resolve().parent.parent / "recipe.schema.json").read_text())
+    from ..store import schema_path
+
+    sys.stdout.write(schema_path().read_text(encoding="utf-8"))
     return 0

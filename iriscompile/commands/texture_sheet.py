@@ -10,16 +10,17 @@ import argparse
 import sys
 from pathlib import Path
 
-from ..textures.library import (DEFAULT_MANIFEST, DEFAULT_OUT_DIR, REPO_ROOT, TextureError,
-                                generate_library, load_manifest)
+from .. import store
+from ..textures.library import TextureError, generate_library, load_manifest
 from ..textures.sheet import contact_sheet
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--out", type=Path, default=REPO_ROOT / "build" / "texture-sheet.png")
-    parser.add_argument("--textures", type=Path, default=DEFAULT_OUT_DIR,
-                        help="generated textures folder (default: build/textures)")
-    parser.add_argument("--manifest", type=Path, default=DEFAULT_MANIFEST)
+    parser.add_argument("--out", type=Path, default=Path("texture-sheet.png"))
+    parser.add_argument("--textures", type=Path, default=None,
+                        help="generated textures folder (default: the cache's textures/)")
+    parser.add_argument("--manifest", type=Path, default=None,
+                        help="texture manifest (default: the one installed with iriscompile)")
     parser.add_argument("--thumb", type=int, default=192, help="thumbnail size, px")
     parser.add_argument("--columns", type=int, default=8)
 
@@ -27,7 +28,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     try:
         specs = load_manifest(args.manifest)
-        paths = generate_library(args.textures, specs)
+        store.claim([], [args.out])
+        paths = generate_library(args.textures or store.cache_dir("textures"), specs)
         sheet = contact_sheet(zip(paths, (spec.name for spec in specs)), args.out,
                               thumb=args.thumb, columns=args.columns)
     except (TextureError, OSError) as exc:

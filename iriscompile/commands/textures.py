@@ -11,16 +11,16 @@ import sys
 import time
 from pathlib import Path
 
-from ..textures.library import (DEFAULT_MANIFEST, DEFAULT_OUT_DIR, TextureError,
-                                generate_library, load_manifest)
+from .. import store
+from ..textures.library import TextureError, generate_library, load_manifest
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("names", nargs="*", metavar="NAME", help="only these textures")
-    parser.add_argument("--out", type=Path, default=DEFAULT_OUT_DIR,
-                        help="output folder (default: build/textures)")
-    parser.add_argument("--manifest", type=Path, default=DEFAULT_MANIFEST,
-                        help="texture manifest (default: textures/manifest.yaml)")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="output folder (default: the cache's textures/, where renders look)")
+    parser.add_argument("--manifest", type=Path, default=None,
+                        help="texture manifest (default: the one installed with iriscompile)")
     parser.add_argument("--size", type=int, default=None,
                         help="edge length in px (default: the manifest's size)")
     parser.add_argument("--force", action="store_true", help="regenerate even if up to date")
@@ -33,6 +33,7 @@ def run(args: argparse.Namespace) -> int:
         if args.size is not None and args.size < 16:
             raise TextureError(f"--size must be at least 16, got {args.size}")
         specs = load_manifest(args.manifest)
+        args.out = args.out or store.cache_dir("textures")
         if args.list:
             for spec in specs:
                 kind = spec.family or spec.style

@@ -11,7 +11,7 @@ import sys
 import time
 from typing import Dict, List, Optional
 
-from .common import add_recipe_options, check_selection, options_from
+from .common import add_recipe_options, check_selection, options_from, recipe_inputs
 
 
 def configure(p) -> None:
@@ -49,20 +49,12 @@ class Watcher:
         self.seen: Optional[Dict[str, Optional[float]]] = None
         self.renders = 0
 
-    def dependencies(self, scene) -> List[str]:
-        from ..composite import find_file
-        from ..scene import TEMPLATES_DIR
+    def dependencies(self, recipe, scene) -> List[str]:
+        """What the build read (store.record), less the compiler's own code: a watch follows the
+        painting, and a changed module needs a new process anyway."""
+        from ..store import record
 
-        files = {os.path.abspath(self.recipe_path), str(TEMPLATES_DIR / "iriscompile.inc")}
-        # the textures themselves, not their filtered copies in the cache (resolution.py)
-        masks = [scene.base.mask] + [m for layer in scene.layers for m in layer.masks]
-        names = {m.source or m.file for m in masks}
-        for name in names:
-            try:
-                files.add(str(find_file(name, scene.search_path)))
-            except FileNotFoundError:
-                pass
-        return sorted(files)
+        return [p for p in record(recipe, scene).sources if not p.endswith((".py", ".c"))]
 
     def changed(self) -> bool:
         now = mtimes(self.watched)
@@ -80,7 +72,7 @@ class Watcher:
             recipe = load(self.recipe_path, self.allow_paths)
             check_selection(recipe, self.options)
             scene = resolve(recipe, self.options)
-            self.watched = self.dependencies(scene)
+            self.watched = self.dependencies(recipe, scene)
             self.seen = mtimes(self.watched)
             render_scene(scene, emit(scene), self.output, threads=self.threads)
         except RecipeError as e:
@@ -111,8 +103,15 @@ def run(args) -> int:
     output = args.output or os.path.join("build", f"{recipe.name}-preview.png")
     if not output.lower().endswith(".png"):
         raise UserError(f"{output}: the output must be a .png file")
+    from ..store import claim
+
+    claim(recipe_inputs(recipe), [output])
     if args.output is None:
-        os.makedirs(os.path.dirname(output), exist_ok=True)
+        try:
+            os.makedirs(os.path.dirname(output), exist_ok=True)
+        except OSError as e:
+            raise UserError(f"cannot make {os.path.dirname(output)}/ for the preview: {e.strerror}",
+                            "pass -o IMAGE.png in a writable folder") from None
     overrides = {} if args.quality else {"quality": "preview"}
     options = options_from(args, **overrides)
     check_selection(recipe, options)

@@ -7,12 +7,11 @@ flat-bed scans of painted layers and sheet.py for the contact sheet.
 
 from pathlib import Path
 
-# The manifest's place is known without importing numpy and OpenImageIO (library.py does): that keeps
-# `iriscompile check` fast. Everything else is imported on first use.
-MANIFEST_PATH = Path(__file__).resolve().parents[2] / "textures" / "manifest.yaml"
+# The manifest's place (store.manifest_path) is known without importing numpy and OpenImageIO
+# (library.py does): that keeps `iriscompile check` fast. Everything else is imported on first use.
 
 _LIBRARY_NAMES = (
-    "DEFAULT_MANIFEST", "DEFAULT_OUT_DIR", "TextureError", "TextureSpec", "find_texture", "generate_library",
+    "TextureError", "TextureSpec", "find_texture", "generate_library",
     "generate_texture", "is_up_to_date", "load_manifest", "read_opacity_png", "texture_path",
     "write_opacity_png",
 )
@@ -30,10 +29,12 @@ def texture_names(manifest=None) -> list:
     """The names in the manifest, read with YAML alone (no validation: load_manifest does that)."""
     import yaml
 
-    text = Path(manifest or MANIFEST_PATH).read_text(encoding="utf-8")
+    from ..store import manifest_path
+
+    text = Path(manifest or manifest_path()).read_text(encoding="utf-8")
     doc = yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader)) or {}
     entries = doc.get("textures") or [] if isinstance(doc, dict) else []
     return [e["name"] for e in entries if isinstance(e, dict) and isinstance(e.get("name"), str)]
 
 
-__all__ = list(_LIBRARY_NAMES) + ["MANIFEST_PATH", "texture_names"]
+__all__ = list(_LIBRARY_NAMES) + ["texture_names"]

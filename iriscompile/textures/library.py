@@ -49,10 +49,8 @@ import OpenImageIO as oiio
 import yaml
 
 from . import generators
+from .. import store
 
-REPO_ROOT = Path(__file__).resolve().parents[2]
-DEFAULT_MANIFEST = REPO_ROOT / "textures" / "manifest.yaml"
-DEFAULT_OUT_DIR = REPO_ROOT / "build" / "textures"
 
 COMPONENTS = ("stroma", "collarette", "sphincter", "limbus", "pupil", "base", "sclera")
 IRIS_COMPONENTS = ("stroma", "collarette", "sphincter", "limbus", "pupil")
@@ -98,7 +96,7 @@ _ENTRY_KEYS = {"name", "component", "style", "family", "generator", "params", "s
 def load_manifest(path: str | os.PathLike | None = None) -> list[TextureSpec]:
     """Read and validate the manifest; raises TextureError with a one-line message.
     Cached per file and modification time: a compile asks for it several times."""
-    path = Path(path) if path is not None else DEFAULT_MANIFEST
+    path = Path(path) if path is not None else store.manifest_path()
     try:
         mtime = path.stat().st_mtime_ns
     except OSError as exc:
@@ -110,9 +108,17 @@ def load_manifest(path: str | os.PathLike | None = None) -> list[TextureSpec]:
 def _load_manifest_cached(path_text: str, mtime: int) -> tuple:
     path = Path(path_text)
     try:
-        document = yaml.load(path.read_text(encoding="utf-8"), Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+        text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise TextureError(f"cannot read texture manifest {path}: {exc.strerror}") from None
+    return parse_manifest(text, path)
+
+
+def parse_manifest(text: str, path: Path) -> tuple:
+    """Validate manifest text as if it were the file `path` (import-scan --register checks the
+    manifest it is about to write with this, before writing anything)."""
+    try:
+        document = yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
     except yaml.YAMLError as exc:
         raise TextureError(f"{path}: not valid YAML: {exc}".splitlines()[0]) from None
     if isinstance(document, dict) and document.get("textures", []) is None:
@@ -249,7 +255,7 @@ def is_up_to_date(spec: TextureSpec, out_dir, size: int | None = None) -> bool:
 def _generate_one(spec: TextureSpec, out_dir: Path, size: int) -> Path:
     png = texture_path(spec, out_dir)
     write_opacity_png(png, generate_texture(spec, size))
-    _atomic_write_text(_stamp_path(png), texture_stamp(spec, size) + "\n")
+    store.write_text(_stamp_path(png), texture_stamp(spec, size) + "\n")
     return png
 
 
@@ -263,7 +269,7 @@ def generate_library(out_dir=None, manifest=None, names: Sequence[str] | None = 
     stamp matches are left alone unless force. Scans are not generated, only checked to exist.
     jobs: worker processes (default: one per CPU); generation is numpy-bound, so this scales.
     """
-    out_dir = Path(out_dir) if out_dir is not None else DEFAULT_OUT_DIR
+    out_dir = Path(out_dir) if out_dir is not None else store.cache_dir("textures")
     specs = manifest if isinstance(manifest, list) else load_manifest(manifest)
     if names:
         selected = []
@@ -280,7 +286,10 @@ def generate_library(out_dir=None, manifest=None, names: Sequence[str] | None = 
     todo = [spec for spec in selected if not spec.is_scan
             and (force or not is_up_to_date(spec, out_dir, size))]
     if todo:
-        out_dir.mkdir(parents=True, exist_ok=True)
+        try:
+            out_dir.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise TextureError(f"cannot make the texture folder {out_dir}: {exc.strerror}") from None
         jobs = jobs or os.cpu_count() or 1
         if jobs > 1 and len(todo) > 1:
             from concurrent.futures import ProcessPoolExecutor  # (imports multiprocessing: only when needed)
@@ -306,39 +315,15 @@ def generate_library(out_dir=None, manifest=None, names: Sequence[str] | None = 
 
 
 def write_opacity_png(path: str | os.PathLike, image: np.ndarray) -> Path:
-    """Write a [0,1] array as a 16-bit one-channel PNG, atomically (temp file + os.replace)."""
-    path = Path(path)
+    """Write a [0,1] array as a 16-bit one-channel linear PNG (store.write_png: verified, atomic).
+    Quantised by the store's writer (round, not truncate), so the bytes do not depend on OIIO's
+    conversion; deflate level 1 without row filters writes ~3x faster than the defaults, and for
+    these noise-like maps the file is no bigger (566 kB vs 553 kB at 1024 px)."""
     image = np.asarray(image, dtype=np.float32)
     if image.ndim != 2:
         raise ValueError(f"opacity map must be 2-D, got shape {image.shape}")
-    height, width = image.shape
-    # Quantise ourselves (round, not truncate) so the bytes do not depend on OIIO's conversion.
-    # Pass (H, W, 1): OIIO's Python binding misreads plain 2-D arrays.
-    pixels = np.round(np.clip(image, 0.0, 1.0) * 65535.0).astype(np.uint16)[:, :, np.newaxis]
-    spec = oiio.ImageSpec(width, height, 1, oiio.UINT16)
-    spec.channelnames = ("Y",)
-    spec.attribute("oiio:ColorSpace", "lin_rec709")  # PNG gAMA 1.0: values are linear density
-    # Speed: deflate level 1 without PNG row filters writes ~3x faster than the defaults, and
-    # for these noise-like maps the file is no bigger (measured: 566 kB vs 553 kB at 1024 px).
-    spec.attribute("png:compressionLevel", 1)
-    spec.attribute("png:filter", 8)  # PNG_FILTER_NONE
-    # The temp name keeps the .png extension (OIIO picks the writer from it) and is unique per
-    # process, so parallel writers never share one.
-    tmp = path.with_name(f".{path.stem}.tmp{os.getpid()}.png")
-    output = oiio.ImageOutput.create(str(tmp))
-    if output is None:
-        raise OSError(f"cannot create PNG writer: {oiio.geterror()}")
-    try:
-        if not output.open(str(tmp), spec) or not output.write_image(pixels):
-            raise OSError(f"cannot write {path}: {output.geterror()}")
-    finally:
-        output.close()
-    try:
-        os.replace(tmp, path)
-    except OSError:
-        tmp.unlink(missing_ok=True)
-        raise
-    return path
+    store.write_png(path, image[:, :, np.newaxis], bits=16, colourspace="linear", channel_names=("Y",))
+    return Path(path)
 
 
 def read_opacity_png(path: str | os.PathLike) -> np.ndarray:
@@ -354,8 +339,3 @@ def read_opacity_png(path: str | os.PathLike) -> np.ndarray:
         raise TextureError(f"cannot read {path}: {image_input.geterror().strip()}")
     return np.asarray(pixels, dtype=np.float32).reshape(pixels.shape[0], pixels.shape[1])
 
-
-def _atomic_write_text(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    tmp.write_text(text)
-    os.replace(tmp, path)

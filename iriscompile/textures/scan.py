@@ -18,6 +18,7 @@ To use the result by name, give it a manifest entry (generator: scan, file: scan
 
 from __future__ import annotations
 
+import json
 import os
 from pathlib import Path
 
@@ -102,16 +103,29 @@ def manifest_entry_text(name: str, file: str, component: str, style: str,
     lines = [f"  - name: {name}", f"    component: {component}", f"    style: {style}"]
     if family:
         lines.append(f"    family: {family}")
-    lines += ["    generator: scan", f"    file: {file}",
-              f"    description: {description or 'imported scan'}"]
+    # JSON strings are YAML double-quoted scalars: a ':' or '#' in a description stays text.
+    lines += ["    generator: scan", f"    file: {json.dumps(file)}",
+              f"    description: {json.dumps(description or 'imported scan', ensure_ascii=False)}"]
     return "\n".join(lines) + "\n"
 
 
-def register_scan(manifest: Path, entry_text: str) -> None:
-    """Append an entry to the manifest's textures list (text append keeps its comments)."""
-    text = manifest.read_text(encoding="utf-8")
+def registered_manifest(manifest: Path, entry_text: str) -> str:
+    """The manifest's text with the entry appended (a text append keeps its comments), validated
+    as a whole: an entry that would break the manifest is refused before anything is written."""
+    from .library import parse_manifest
+
+    try:
+        text = manifest.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise TextureError(f"cannot read texture manifest {manifest}: {exc.strerror}") from None
     if not text.endswith("\n"):
         text += "\n"
-    tmp = manifest.with_name(f".{manifest.name}.tmp{os.getpid()}")
-    tmp.write_text(text + entry_text, encoding="utf-8")
-    os.replace(tmp, manifest)
+    parse_manifest(text + entry_text, manifest)
+    return text + entry_text
+
+
+def register_scan(manifest: Path, text: str) -> None:
+    """Write the manifest text registered_manifest made (store.write_text: whole or not at all)."""
+    from .. import store
+
+    store.write_text(manifest, text)

@@ -15,6 +15,7 @@ from typing import Iterable
 import numpy as np
 import OpenImageIO as oiio
 
+from .. import store
 from .library import TextureError
 
 LABEL_HEIGHT = 18
@@ -49,12 +50,10 @@ def contact_sheet(paths_and_labels: Iterable[tuple[os.PathLike | str, str]], out
         oiio.ImageBufAlgo.render_text(sheet, x, y, label, 12, font, (0.1, 0.1, 0.1))
     out_png = Path(out_png)
     out_png.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out_png.with_name(f".{out_png.stem}.tmp{os.getpid()}.png")
     result = oiio.ImageBuf(sheet.spec())
     oiio.ImageBufAlgo.copy(result, sheet, oiio.UINT8)
-    if not result.write(str(tmp), oiio.UINT8):
-        raise TextureError(f"cannot write {out_png}: {result.geterror().strip()}")
-    os.replace(tmp, out_png)
+    store.write_via(out_png, lambda tmp: result.write(tmp, oiio.UINT8),
+                    lambda tmp: store.verify_png(tmp, width, height, 3))
     return out_png
 
 

@@ -1,0 +1,451 @@
+"""From measurements of a photographed iris to a recipe that renders like it.
+
+The recipe has a fixed plan an ocularist would recognise (paper 2.2, 3.2): an opaque base in the
+eye's family, a stroma layer in the dominant colour, up to two accent layers in the next dominant
+colours, a collarette, a sphincter ring and a limbus ring, each in a colour mixed from two paints.
+What is fitted is each layer's colour and the pupil's size.
+
+Why the fit is a loop, and why it is cheap. What the camera sees of a layer is not its paint: the
+paint model (equations 1 and 2) mixes it with the layers below and dims it by those above, the
+studio light and the cornea change it again. So the colours are solved for, not copied:
+
+- the measurements the recipe must reproduce are a *feature vector*: the mean linear colour in
+  PROFILE_BINS rings from the pupil to the limbus, and the mean of the pixels nearest each of the
+  photo's dominant colours;
+- a povray render of the current recipe gives its features as a photo would show them; `flatten`
+  (2D, ~0.05 s at FLAT_SIZE px) gives them lit flat. Their ratio, ring by ring, is the render's
+  light and cornea (the calibration);
+- in flatten space the features are nearly linear in each layer's colour, channel by channel. A
+  Jacobian by finite differences (one flatten per layer) and a bounded least-squares step give the
+  colours that hit the calibrated targets; each is then turned into the nearest paint mix;
+- a new render re-calibrates, and the best of ROUNDS renders is kept.
+"""
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import tempfile
+from dataclasses import dataclass, field, replace
+from typing import Callable, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from . import match, mixing
+from .mixing import Mix, delta_e, linear_to_lab
+from .model import Paint
+from .paint import DEFAULT_PALETTE, linear_to_srgb as channel_to_srgb, to_linear
+
+FLAT_SIZE = 112            # px of the flattened disc in the loop
+ROUNDS = 3                 # povray renders (calibrations) at most
+STEPS_PER_ROUND = 2        # Gauss-Newton steps in flatten space per calibration
+IRIS_DIAMETER_MM = 12.0
+REGULARISE = 0.5           # damping of a step (relative feature errors against linear colour)
+
+# textures per style: (stroma, accent 1, accent 2, collarette, sphincter, limbus)
+TEXTURES = {
+    "smeared": ("stroma-smear-smeared-1", "stroma-dots-smeared-1", "stroma-smear-smeared-2",
+                "collarette-spokes-smeared-1", "sphincter-ring-smeared-1", "limbus-ring-smeared-1"),
+    "dit-dot": ("stroma-dots-dit-dot-1", "stroma-dots-dit-dot-2", "stroma-dots-dit-dot-3",
+                "collarette-dots-dit-dot-1", "sphincter-ring-dit-dot-1", "limbus-ring-dit-dot-1"),
+    "detail": ("stroma-radial-detail-1", "stroma-crypts-detail-1", "stroma-radial-detail-2",
+               "collarette-spokes-detail-1", "sphincter-ring-detail-1", "limbus-ring-detail-1"),
+}
+
+
+@dataclass
+class LayerPlan:
+    role: str                 # stroma | accent | collarette | sphincter | limbus
+    name: str
+    texture: str
+    opacity: float
+    note: str
+    colour: np.ndarray        # linear RGB the solver wants
+    mix: Optional[Mix] = None # what the ocularist mixes for it
+
+
+@dataclass
+class Plan:
+    name: str
+    seed: int
+    family: str
+    style: str
+    base_texture: str
+    base_colour: np.ndarray
+    base_mix: Optional[Mix]
+    layers: List[LayerPlan]
+    pupil_diameter: float
+    extra_paints: Dict[str, Tuple[float, float, float]] = field(default_factory=dict)
+    proposals: List[Tuple[str, Mix]] = field(default_factory=list)   # measured colours out of reach
+
+
+# ---------------------------------------------------------------------------------------------
+# Choosing the plan from the measurements
+
+
+def family_of(lab: Sequence[float]) -> str:
+    """blue (and grey), green (and hazel) or brown, from the iris's mean CIELAB colour."""
+    L, a, b = lab
+    chroma = math.hypot(a, b)
+    if b < 0 or (chroma < 10 and L > 45):
+        return "blue"
+    if a < -1:
+        return "green"
+    return "brown"
+
+
+def style_of(m: match.Measurement) -> str:
+    """The ocularist's style (paper 2.2) from the texture: little contrast is smeared; structure
+    longer along the radius than round it is fibres (detail); the rest is dots (dit-dot)."""
+    if m.contrast < 5.0:
+        return "smeared"
+    if m.fibre_ratio >= 1.8:
+        return "detail"
+    return "dit-dot"
+
+
+def initial_plan(m: match.Measurement, pupil_ratio: float, name: str, seed: int) -> Plan:
+    family = family_of(linear_to_lab(m.base))
+    style = style_of(m)
+    stroma_t, accent1_t, accent2_t, coll_t, sph_t, limbus_t = TEXTURES[style]
+    dom = list(m.dominant) or [match.Dominant(tuple(linear_to_lab(m.base)), m.base, 1.0, 0.5, "fine")]
+    zones = m.zones
+    layers = [LayerPlan("stroma", "stroma", stroma_t, 0.5,
+                        f"the dominant colour, {dom[0].coverage:.0%} of the iris", np.array(dom[0].linear))]
+    for i, (d, tex) in enumerate(zip(dom[1:3], (accent1_t, accent2_t))):
+        layers.append(LayerPlan("accent", f"accent {i + 1}", tex, round(min(0.6, 0.25 + d.coverage), 2),
+                                f"dominant colour {i + 2}: {d.coverage:.0%} of the iris, {d.grain}, "
+                                f"mostly at {_where(d.rho)}", np.array(d.linear)))
+    layers += [
+        LayerPlan("collarette", "collarette", coll_t, 0.55, "the collarette's colour", np.array(zones["collarette"])),
+        LayerPlan("sphincter", "sphincter", sph_t, 0.5, "the pupillary zone's colour",
+                  np.array(zones["pupillary zone"])),
+        LayerPlan("limbus", "limbal ring", limbus_t, 0.6, "the limbal ring's colour", np.array(zones["limbal ring"])),
+    ]
+    pupil = float(np.clip(IRIS_DIAMETER_MM * pupil_ratio / 1.14, 1.0, 9.0))
+    return Plan(name, seed, family, style, f"base-{family}-1", np.array(zones["ciliary zone"]), None, layers,
+                round(pupil, 2))
+
+
+def _where(rho: float) -> str:
+    if rho < 0.3:
+        return "the pupillary zone"
+    if rho < 0.45:
+        return "the collarette"
+    if rho < 0.8:
+        return "the ciliary zone"
+    return "the limbus"
+
+
+# ---------------------------------------------------------------------------------------------
+# Colours to paints
+
+
+def quantise(plan: Plan, palette: Sequence[Paint]) -> None:
+    """Every wanted colour to the nearest mix of the palette (with the plan's added paints)."""
+    paints = palette_with(palette, plan.extra_paints)
+
+    def one(colour: np.ndarray) -> Tuple[np.ndarray, Mix]:
+        m = mixing.best_mix_linear(np.clip(colour, 0.0005, 1.0), paints)
+        return np.array(to_linear(m.srgb)), m
+
+    plan.base_colour, plan.base_mix = one(plan.base_colour)
+    for layer in plan.layers:
+        layer.colour, layer.mix = one(layer.colour)
+
+
+def add_unreachable(plan: Plan, measured: Dict[str, np.ndarray], palette: Sequence[Paint]) -> List[Tuple[str, Mix]]:
+    """A paint for every measured colour that no pair of the palette reaches within
+    mixing.REACHABLE_DE: the colour itself, named after what it was measured on. Returns the
+    colours and their best mix of the palette, for the report."""
+    added = []
+    for label, colour in measured.items():
+        m = mixing.best_mix_linear(colour, palette)
+        if not m.reachable:
+            srgb = tuple(round(channel_to_srgb(float(c)), 4) for c in np.clip(colour, 0, 1))
+            plan.extra_paints["match_" + label.replace(" ", "_")] = srgb
+            added.append((label, m))
+    return added
+
+
+def palette_with(palette: Sequence[Paint], extra: Dict[str, Tuple[float, float, float]]) -> Tuple[Paint, ...]:
+    return tuple(palette) + tuple(Paint(n, c, 0.5, "added by match") for n, c in extra.items())
+
+
+# ---------------------------------------------------------------------------------------------
+# The recipe text
+
+
+def recipe_text(plan: Plan, header: Sequence[str], palette_source: Optional[str] = None) -> str:
+    """A commented recipe: the header lines (what was measured), then the plan."""
+    lines = [f"# {h}" if h else "#" for h in header]
+    lines += ["iriscompile: 1", f"name: {plan.name}",
+              f"description: Matched from a photograph; {plan.family} eye, {plan.style} style.",
+              f"seed: {plan.seed}", f"style: {plan.style}"]
+    if plan.extra_paints:
+        lines.append("palette:                 # colours no pair of paints reaches within dE00 5")
+        for n, c in plan.extra_paints.items():
+            lines.append(f'  {n}: "{mixing.srgb_hex(c)}"')
+    lines += ["base:", f"  family: {plan.family}", f"  texture: {plan.base_texture}",
+              f"  colour: {plan.base_mix.yaml()}   # {_mix_comment(plan.base_mix)}", "layers:"]
+    for layer in plan.layers:
+        lines += [f"  - name: {layer.name}",
+                  f"    component: {{texture: {layer.texture}}}",
+                  f"    colour: {layer.mix.yaml()}   # {_mix_comment(layer.mix)}",
+                  f"    opacity: {layer.opacity:.2f}",
+                  f"    note: {_yaml_text('matches ' + layer.note)}"]
+    lines += ["geometry:", f"  pupil_diameter: {plan.pupil_diameter:.2f}",
+              "render: {width: 400, height: 400, quality: final}", ""]
+    return "\n".join(lines)
+
+
+def _mix_comment(m: Mix) -> str:
+    if m.paints[0].startswith("match_"):
+        return "an added paint (no mix of the palette is within dE00 5)"
+    return f"{m.describe()}, {mixing.srgb_hex(m.srgb)}"
+
+
+def _yaml_text(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', "'") + '"'
+
+
+# ---------------------------------------------------------------------------------------------
+# Features: what must match
+
+
+def features(annulus: np.ndarray, usable: np.ndarray, centres_lab: np.ndarray,
+             assign: Optional[np.ndarray] = None) -> Tuple[np.ndarray, np.ndarray]:
+    """(features x 3 linear means, the assignment used): PROFILE_BINS rings, then the pixels
+    nearest each dominant colour. `assign` (the nearest centre of every sample) may be given, so
+    that a Jacobian is taken with the assignment fixed."""
+    rows = []
+    for _, lo, hi in match.profile_zones():
+        rho = match.rho_centres(usable.shape[0])
+        sel = usable & ((rho >= lo) & (rho < hi))[:, None]
+        rows.append(annulus[sel].mean(axis=0) if sel.any() else np.zeros(3))
+    if len(centres_lab):
+        if assign is None:
+            lab = linear_to_lab(annulus)
+            assign = np.argmin(((lab[..., None, :] - centres_lab) ** 2).sum(axis=-1), axis=-1)
+        for j in range(len(centres_lab)):
+            sel = usable & (assign == j)
+            rows.append(annulus[sel].mean(axis=0) if sel.any() else np.full(3, np.nan))
+    return np.array(rows), assign
+
+
+# ---------------------------------------------------------------------------------------------
+# Flatten and render of a plan
+
+
+class Workspace:
+    """A private folder for the recipes and renders of the loop."""
+
+    def __init__(self, palette: Sequence[Paint]):
+        self.folder = tempfile.mkdtemp(prefix="iriscompile-match-")
+        self.palette = tuple(palette)
+        self.count = 0
+
+    def close(self) -> None:
+        shutil.rmtree(self.folder, ignore_errors=True)
+
+    def recipe(self, plan: Plan):
+        from .pipeline import load
+
+        self.count += 1
+        path = os.path.join(self.folder, f"fit-{self.count}.yaml")
+        with open(path, "w", encoding="utf-8") as f:
+            f.write(recipe_text(plan, ["fit in progress"], None) if not self.palette_extra(plan)
+                    else self._with_palette(plan))
+        return load(path)
+
+    def palette_extra(self, plan: Plan) -> bool:
+        return bool(plan.extra_paints) or self.palette != DEFAULT_PALETTE
+
+    def _with_palette(self, plan: Plan) -> str:
+        """The palette of --palette too: the recipe names its paints."""
+        extra = {p.name: p.srgb for p in self.palette if p not in DEFAULT_PALETTE}
+        extra.update(plan.extra_paints)
+        return recipe_text(replace(plan, extra_paints=extra), ["fit in progress"])
+
+
+def flat_scene(recipe):
+    from .model import Options
+    from .pipeline import resolve
+
+    return resolve(recipe, Options(exact=True, cornea=False, lighting="flat", match_textures=False))
+
+
+def with_colours(scene, base: np.ndarray, layers: Sequence[np.ndarray]):
+    """The scene with other layer colours (linear), for the Jacobian: no recipe, no resolve."""
+    new_layers = tuple(replace(l, colour=tuple(float(c) for c in colours))
+                       for l, colours in zip(scene.layers, layers))
+    return replace(scene, base=replace(scene.base, colour=tuple(float(c) for c in base)), layers=new_layers)
+
+
+def flat_annulus(scene, size: int = FLAT_SIZE) -> Tuple[np.ndarray, np.ndarray]:
+    from .composite import flatten
+
+    rgba = flatten(scene, size)
+    ratio = scene.pupil_radius / scene.iris_radius
+    pupil, iris = match.disc_circles(size, ratio)
+    annulus, inside = match.unwrap(rgba, pupil, iris)
+    usable = inside & (annulus[..., 3] > 0.5)
+    return annulus[..., :3] / np.maximum(annulus[..., 3:4], 1e-6), usable
+
+
+def render_reading(recipe, width: int, folder: str) -> match.Reading:
+    """A povray preview of the recipe (front view, its lighting), read as a photo is."""
+    from .model import Options
+    from .pipeline import emit, render_scene, resolve
+
+    scene = resolve(recipe, Options(width=width, height=width, quality="preview", view="front"))
+    out = os.path.join(folder, "render.png")
+    render_scene(scene, emit(scene), out)
+    return match.read_iris(match.read_photo(out), minimum=0.0)
+
+
+# ---------------------------------------------------------------------------------------------
+# The loop
+
+
+def _solve_bounded(a: np.ndarray, b: np.ndarray, lo: float, hi: float, x0: np.ndarray, reg: float) -> np.ndarray:
+    """min |a x - b|^2 + reg |x - x0|^2 with lo <= x <= hi (variables at a bound are fixed and the
+    rest solved again, a few times)."""
+    n = a.shape[1]
+    free = np.ones(n, bool)
+    x = x0.copy()
+    for _ in range(n + 1):
+        af = a[:, free]
+        rhs = b - a[:, ~free] @ x[~free]
+        lhs = af.T @ af + reg * np.eye(free.sum())
+        x[free] = np.linalg.solve(lhs, af.T @ rhs + reg * x0[free])
+        out = free & ((x < lo) | (x > hi))
+        x = np.clip(x, lo, hi)
+        if not out.any():
+            break
+        free &= ~out
+        if not free.any():
+            break
+    return x
+
+
+@dataclass
+class Round:
+    plan_text: str
+    plan: Plan
+    reading: match.Reading
+    zone_de: Dict[str, float]
+    score: float
+
+
+def measured_colours(m: match.Measurement) -> Dict[str, np.ndarray]:
+    """The colours a report lists: the zones, then the dominant colours."""
+    out = {z: np.array(c) for z, c in m.zones.items()}
+    for i, d in enumerate(m.dominant):
+        out[f"dominant {i + 1}"] = np.array(d.linear)
+    return out
+
+
+def zone_errors(photo: match.Measurement, render: match.Measurement) -> Dict[str, float]:
+    out = {}
+    for group in (photo.thirds, photo.zones):
+        for z, c in group.items():
+            other = render.thirds.get(z, render.zones.get(z))
+            out[z] = float(delta_e(linear_to_lab(c), linear_to_lab(other)))
+    return out
+
+
+def fit(reading: match.Reading, palette: Sequence[Paint], name: str, seed: int,
+        rounds: int = ROUNDS, progress: Optional[Callable[[str], None]] = None) -> Tuple[Plan, List[Round]]:
+    """The plan whose render best matches the photo's reading, and every round's figures."""
+    m = reading.measurement
+    photo_ratio = reading.detection.pupil.r / reading.detection.iris.r
+    plan = initial_plan(m, photo_ratio, name, seed)
+    plan.proposals = add_unreachable(plan, measured_colours(m), palette)
+    quantise(plan, palette)
+    centres = np.array([d.lab for d in m.dominant])
+    target, _ = features(reading.annulus, reading.mask.usable, centres)
+    width = int(np.clip(round(reading.detection.iris.r / 0.356), 120, 256))
+    weights = 1.0 / (target + 0.01)
+    space = Workspace(palette)
+    history: List[Round] = []
+    try:
+        for k in range(rounds):
+            recipe = space.recipe(plan)
+            rendered = render_reading(recipe, width, space.folder)
+            errors = zone_errors(m, rendered.measurement)
+            score = float(np.mean([errors[z] for z in errors]))
+            history.append(Round("", _copy(plan), rendered, errors, score))
+            if progress:
+                progress(f"round {k + 1}: render vs photo, mean dE00 of the zones {score:.2f}")
+            if k == rounds - 1:
+                break
+            # the pupil: the render's ratio to the photo's
+            r_ratio = rendered.detection.pupil.r / rendered.detection.iris.r
+            plan.pupil_diameter = round(float(np.clip(plan.pupil_diameter * photo_ratio / r_ratio, 1.0, 9.0)), 2)
+            recipe = space.recipe(plan)
+            scene = flat_scene(recipe)
+            flat, usable = flat_annulus(scene)
+            # calibration: ring by ring, then per dominant colour on the predicted render
+            r_feat, _ = features(rendered.annulus, rendered.mask.usable, centres)
+            f_feat, _ = features(flat, usable, centres)
+            n_rings = len(match.profile_zones())
+            ring_k = _ring_gain(r_feat[:n_rings], f_feat[:n_rings], flat.shape[0])
+            pred_feat, assign = features(flat * ring_k, usable, centres)
+            cluster_k = np.nan_to_num(r_feat[n_rings:] / np.maximum(pred_feat[n_rings:], 1e-4), nan=1.0)
+            cluster_k = np.clip(cluster_k, 0.5, 2.0)
+            for _ in range(STEPS_PER_ROUND):
+                plan = _step(plan, scene, ring_k, cluster_k, centres, target, weights, palette, n_rings)
+                scene = with_colours(scene, plan.base_colour, [l.colour for l in plan.layers])
+        best = min(history, key=lambda r: r.score)
+        return best.plan, history
+    finally:
+        space.close()
+
+
+def _ring_gain(render_rings: np.ndarray, flat_rings: np.ndarray, rows: int) -> np.ndarray:
+    """rows x 1 x 3: the render/flatten ratio of each ring, spread over the unwrapped rows."""
+    gain = np.clip(render_rings / np.maximum(flat_rings, 1e-4), 0.1, 10.0)
+    rho = match.rho_centres(rows)
+    ring = np.minimum((rho * len(gain)).astype(int), len(gain) - 1)
+    return gain[ring][:, None, :]
+
+
+def _step(plan: Plan, scene, ring_k, cluster_k, centres, target, weights, palette, n_rings) -> Plan:
+    """One Gauss-Newton step on the layer colours in flatten space, then the nearest paints."""
+    colours = [plan.base_colour] + [l.colour for l in plan.layers]
+
+    def predicted(cols, assign=None):
+        s = with_colours(scene, cols[0], cols[1:])
+        flat, usable = flat_annulus(s)
+        f, assign = features(flat * ring_k, usable, centres, assign)
+        f[n_rings:] *= cluster_k
+        return f, assign
+
+    f0, assign = predicted(colours)
+    delta = 0.04
+    jac = np.zeros((len(colours),) + f0.shape)
+    for i in range(len(colours)):
+        cols = [c.copy() for c in colours]
+        cols[i] = np.clip(cols[i] + delta, 0, 1)
+        step = cols[i] - colours[i]
+        fi, _ = predicted(cols, assign)
+        jac[i] = (fi - f0) / np.where(step == 0, 1, step)
+    ok = np.isfinite(target).all(axis=1) & np.isfinite(f0).all(axis=1)
+    new = np.zeros((len(colours), 3))
+    for c in range(3):
+        a = jac[:, ok, c].T * weights[ok, c][:, None]
+        x0 = np.array([col[c] for col in colours])
+        b = (target[ok, c] - f0[ok, c] + jac[:, ok, c].T @ x0) * weights[ok, c]
+        new[:, c] = _solve_bounded(a, b, 0.001, 1.0, x0, REGULARISE)
+    out = _copy(plan)
+    out.base_colour = new[0]
+    for layer, colour in zip(out.layers, new[1:]):
+        layer.colour = colour
+    quantise(out, palette)
+    return out
+
+
+def _copy(plan: Plan) -> Plan:
+    return replace(plan, base_colour=plan.base_colour.copy(), extra_paints=dict(plan.extra_paints),
+                   layers=[replace(l, colour=l.colour.copy()) for l in plan.layers])

@@ -1,0 +1,561 @@
+"""Where files live, and the one way to write one.
+
+Places:
+
+- **package data**: the POV-Ray templates, the texture manifest (and committed scans) and the JSON
+  Schema, found with `importlib.resources`. An installed package carries them in
+  `iriscompile/data/` (put there by the build step in setup.py); a source checkout reads the
+  top-level `templates/` and `textures/` directly, so an edit there is seen at once.
+- **the cache**: `$IRISCOMPILE_CACHE`, else `$XDG_CACHE_HOME/iriscompile`, else
+  `~/.cache/iriscompile` (the checkout's Makefile points it at `build/`). Its folders: `textures/`
+  (the generated library, each PNG with a stamp of what made it; `IRISCOMPILE_TEXTURES` overrides
+  this one folder), `seeded/`, `masks/` and `composites/` (named by a hash of what went into them,
+  so a name never changes meaning). Several processes may fill it at once: every file appears by
+  rename, whole and verified, and two writers of one name write the same bytes.
+
+Writing: every file iriscompile produces goes through `write_text`, `write_png`/`PngWriter`,
+`write_via` or `publish`. Each writes a temporary file in the target's folder, checks it (a text
+file has every byte; a PNG has every chunk, its CRCs, IEND and exactly the pixel data its header
+declares), then renames it into place. A full disk or a writer that stops early therefore leaves the
+old file, or none, never a truncated one. Before a command writes anything it calls `claim`, which
+refuses an output that is one of its inputs (or another of its outputs); the writers refuse a
+claimed input too, as a second line.
+"""
+from __future__ import annotations
+
+import os
+import struct
+import tempfile
+import zlib
+from pathlib import Path
+from typing import Callable, Dict, Iterable, Optional, Sequence, Union
+
+from .diagnostics import UserError
+
+PathLike = Union[str, os.PathLike]
+CACHE_FOLDERS = ("textures", "seeded", "masks", "composites")
+
+
+# ---------------------------------------------------------------------------------------------
+# Places
+
+
+def _data_root() -> Path:
+    from importlib import resources
+
+    packaged = resources.files(__package__).joinpath("data")
+    if packaged.is_dir():
+        return Path(str(packaged))
+    return Path(__file__).resolve().parent.parent      # a source checkout: templates/, textures/ at the top
+
+
+def templates_dir() -> Path:
+    return _data_root() / "templates"
+
+
+def template_files() -> list:
+    """Every template a scene may include, sorted: what a bundle copies and a render depends on."""
+    return sorted(templates_dir().glob("*.inc"))
+
+
+def manifest_path() -> Path:
+    return _data_root() / "textures" / "manifest.yaml"
+
+
+def schema_path() -> Path:
+    from importlib import resources
+
+    return Path(str(resources.files(__package__).joinpath("recipe.schema.json")))
+
+
+def cache_root() -> Path:
+    if os.environ.get("IRISCOMPILE_CACHE"):
+        return Path(os.environ["IRISCOMPILE_CACHE"])
+    if os.environ.get("XDG_CACHE_HOME"):
+        return Path(os.environ["XDG_CACHE_HOME"]) / "iriscompile"
+    return Path.home() / ".cache" / "iriscompile"
+
+
+def cache_dir(kind: str) -> Path:
+    """One folder of the cache, made on first use; an unwritable cache is a clear error."""
+    if kind not in CACHE_FOLDERS:
+        raise ValueError(f"no cache folder {kind!r}")
+    folder = library_dir() if kind == "textures" else cache_root() / kind
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise UserError(f"cannot use the cache folder {folder}: {e.strerror}",
+                        "set IRISCOMPILE_CACHE to a writable folder") from None
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise UserError(f"the cache folder {folder} is not writable", "set IRISCOMPILE_CACHE to a writable folder")
+    return folder
+
+
+def library_dir() -> Path:
+    """The generated texture library (not created here: `textures --out` and the cache do that)."""
+    if os.environ.get("IRISCOMPILE_TEXTURES"):
+        return Path(os.environ["IRISCOMPILE_TEXTURES"])
+    return cache_root() / "textures"
+
+
+# ---------------------------------------------------------------------------------------------
+# Inputs are never outputs
+
+_claimed_inputs: Dict[tuple, str] = {}
+
+
+def _identity(path: PathLike) -> Optional[tuple]:
+    """(device, inode) of an existing file, so links and other spellings of one file compare equal."""
+    try:
+        st = os.stat(path)
+    except (OSError, ValueError):
+        return None
+    return (st.st_dev, st.st_ino)
+
+
+def claim(inputs: Iterable[Optional[PathLike]], outputs: Iterable[Optional[PathLike]]) -> None:
+    """Refuse, before anything is written, an output that is one of the inputs or names the same
+    file as another output; then remember the inputs, so no writer of this process replaces them."""
+    ins = [os.fspath(p) for p in inputs if p]
+    outs = [os.fspath(p) for p in outputs if p and os.fspath(p) != "-"]
+    known = {}
+    for p in ins:
+        ident = _identity(p)
+        if ident is not None:
+            known[ident] = p
+        known[("path", os.path.realpath(p))] = p
+    seen: Dict[object, str] = {}
+    for out in outs:
+        keys = [("path", os.path.realpath(out))]
+        ident = _identity(out)
+        if ident is not None:
+            keys.append(ident)
+        for k in keys:
+            if k in known:
+                raise UserError(f"{out} is an input ({known[k]}): refusing to overwrite it",
+                                "write the output somewhere else")
+            if k in seen:
+                raise UserError(f"{out} and {seen[k]} are the same file: two outputs cannot share it")
+        for k in keys:
+            seen[k] = out
+    _claimed_inputs.update({k: v for k, v in known.items()})
+
+
+def _refuse_input(path: str) -> None:
+    keys = [("path", os.path.realpath(path))]
+    ident = _identity(path)
+    if ident is not None:
+        keys.append(ident)
+    for k in keys:
+        if k in _claimed_inputs:
+            raise UserError(f"{path} is an input ({_claimed_inputs[k]}): refusing to overwrite it",
+                            "write the output somewhere else")
+
+
+# ---------------------------------------------------------------------------------------------
+# Verifying a finished file
+
+
+class Incomplete(Exception):
+    """A temporary file is not what its writer meant to write (short, cut off, undecodable)."""
+
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+_PNG_CHANNELS = {0: 1, 2: 3, 3: 1, 4: 2, 6: 4}
+
+
+def verify_png(path: PathLike, width: Optional[int] = None, height: Optional[int] = None,
+               channels: Optional[int] = None) -> None:
+    """A complete, decodable PNG: the signature, every chunk whole with a good CRC, IHDR first,
+    IEND last, and the IDAT stream inflating to exactly the bytes its header declares (and the size
+    and channels the writer meant, when given). Pure Python and zlib: ~10 ms for a 1024 px map."""
+    try:
+        with open(path, "rb") as f:
+            data = f.read()
+    except OSError as e:
+        raise Incomplete(f"cannot read it back: {e.strerror}") from None
+    if not data.startswith(PNG_SIGNATURE):
+        raise Incomplete(f"not a PNG ({len(data)} bytes)")
+    pos, header, idat, ended = len(PNG_SIGNATURE), None, zlib.decompressobj(), False
+    size = 0
+    while pos < len(data):
+        if pos + 8 > len(data):
+            raise Incomplete("cut off inside a chunk header")
+        length, kind = struct.unpack(">I4s", data[pos:pos + 8])
+        end = pos + 12 + length
+        if end > len(data):
+            raise Incomplete(f"cut off inside its {kind.decode('latin-1')} chunk")
+        body = data[pos + 8:pos + 8 + length]
+        if zlib.crc32(kind + body) != struct.unpack(">I", data[end - 4:end])[0]:
+            raise Incomplete(f"bad CRC in its {kind.decode('latin-1')} chunk")
+        if header is None and kind != b"IHDR":
+            raise Incomplete("no IHDR chunk first")
+        if kind == b"IHDR":
+            header = struct.unpack(">IIBBBBB", body)
+        elif kind == b"IDAT":
+            try:
+                size += len(idat.decompress(body))
+            except zlib.error as e:
+                raise Incomplete(f"undecodable image data ({e})") from None
+        elif kind == b"IEND":
+            ended = True
+            pos = end
+            break
+        pos = end
+    if header is None or not ended:
+        raise Incomplete("cut off before its end (no IEND)")
+    w, h, depth, colour, _, _, interlace = header
+    ch = _PNG_CHANNELS.get(colour)
+    if ch is None:
+        raise Incomplete(f"unknown PNG colour type {colour}")
+    if interlace == 0:
+        row = (w * ch * depth + 7) // 8
+        if size != h * (row + 1) or not idat.eof:
+            raise Incomplete(f"its image data holds {size} bytes, not the {h * (row + 1)} a {w}x{h} image needs")
+    if (width, height) != (None, None) and (w, h) != (width, height):
+        raise Incomplete(f"it is {w}x{h}, not {width}x{height}")
+    if channels is not None and ch != channels:
+        raise Incomplete(f"it has {ch} channels, not {channels}")
+
+
+def verify_size(expected: int) -> Callable[[str], None]:
+    def check(path: str) -> None:
+        got = os.path.getsize(path)
+        if got != expected:
+            raise Incomplete(f"{got} of {expected} bytes were written")
+    return check
+
+
+def verify_any(path: str) -> None:
+    """By the file's kind: a .png is verified as a PNG; anything else must not be empty."""
+    if path.lower().endswith(".png"):
+        verify_png(path)
+    elif os.path.getsize(path) == 0:
+        raise Incomplete("it is empty")
+
+
+# ---------------------------------------------------------------------------------------------
+# Writing
+
+
+def _folder_of(path: str) -> str:
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise UserError(f"the output folder {folder} does not exist", "create it first")
+    if not os.access(folder, os.W_OK):
+        raise UserError(f"the output folder {folder} is not writable")
+    return folder
+
+
+def disk_full(folder: str, margin: int = 1 << 20) -> bool:
+    try:
+        st = os.statvfs(folder)
+    except OSError:
+        return False
+    return st.f_bavail * st.f_frsize < margin or (st.f_files > 0 and st.f_favail == 0)
+
+
+def disk_hint(folder: str) -> str:
+    return "the disk is full" if disk_full(folder) else ""
+
+
+def _cannot(path: str, why: str, folder: str) -> UserError:
+    return UserError(f"cannot write {path}: {why}", disk_hint(folder))
+
+
+def temp_path(path: PathLike, suffix: str = ".tmp") -> str:
+    """A new, empty, private temporary file beside `path` (same filesystem, so rename is atomic).
+    Its name keeps the extension: OpenImageIO picks its writer from it."""
+    path = os.fspath(path)
+    folder = _folder_of(path)
+    _refuse_input(path)
+    base, ext = os.path.splitext(os.path.basename(path))
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{base}.", suffix=suffix + ext, dir=folder)
+    except OSError as e:
+        raise _cannot(path, e.strerror, folder) from None
+    os.close(fd)
+    return tmp
+
+
+def publish(tmp: str, path: PathLike, verify: Optional[Callable[[str], None]] = verify_any) -> str:
+    """Verify a finished temporary file, make it readable as a normal file is (mkstemp makes 0600;
+    renders and catalogs are meant to be shared), flush it to the disk and rename it to `path`.
+    On any failure the temporary file is removed and `path` is untouched."""
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    try:
+        _refuse_input(path)
+        if verify is not None:
+            try:
+                verify(tmp)
+            except Incomplete as e:
+                raise UserError(f"cannot write {path}: the finished file is incomplete: {e}",
+                                disk_hint(folder) or "nothing was published") from None
+        umask = os.umask(0)
+        os.umask(umask)
+        try:
+            os.chmod(tmp, 0o666 & ~umask)
+            fd = os.open(tmp, os.O_RDONLY)
+            try:
+                os.fsync(fd)       # a delayed-allocation disk reports "full" here, not at write()
+            finally:
+                os.close(fd)
+            os.replace(tmp, path)
+        except OSError as e:
+            raise _cannot(path, e.strerror, folder) from None
+    except BaseException:
+        _discard(tmp)
+        raise
+    return path
+
+
+def _discard(path: str) -> None:
+    try:
+        os.unlink(path)
+    except OSError:
+        pass
+
+
+def write_bytes(path: PathLike, data: bytes, verify: Optional[Callable[[str], None]] = None) -> str:
+    path = os.fspath(path)
+    tmp = temp_path(path)
+    try:
+        with open(tmp, "wb") as f:
+            f.write(data)
+    except OSError as e:
+        _discard(tmp)
+        raise _cannot(path, e.strerror, os.path.dirname(tmp)) from None
+    except BaseException:
+        _discard(tmp)
+        raise
+    return publish(tmp, path, verify or verify_size(len(data)))
+
+
+def write_text(path: PathLike, text: str) -> str:
+    """A text file (UTF-8), whole or not at all."""
+    return write_bytes(path, text.encode("utf-8"))
+
+
+def write_via(path: PathLike, write: Callable[[str], object], verify: Callable[[str], None] = verify_any) -> str:
+    """Let another writer (OpenImageIO's ImageBuf.write, povray) fill a temporary file, then verify
+    and publish it. `write(tmp)` returning False, or raising OSError, is a failure."""
+    path = os.fspath(path)
+    tmp = temp_path(path)
+    try:
+        try:
+            ok = write(tmp)
+        except OSError as e:
+            raise _cannot(path, e.strerror or str(e), os.path.dirname(tmp)) from None
+        if ok is False:
+            raise _cannot(path, "the image writer failed", os.path.dirname(tmp))
+    except BaseException:
+        _discard(tmp)
+        raise
+    return publish(tmp, path, verify)
+
+
+def copy_file(src: PathLike, dst: PathLike) -> str:
+    """A byte-for-byte copy, verified by size (the bundle's maps and templates)."""
+    with open(src, "rb") as f:
+        data = f.read()
+    return write_bytes(dst, data)
+
+
+# ---------------------------------------------------------------------------------------------
+# PNG
+
+
+def write_png(path: PathLike, pixels, *, bits: int = 8, metadata: Optional[Dict[str, object]] = None,
+              dpi: Optional[float] = None, straight_alpha: bool = True, colourspace: Optional[str] = "sRGB",
+              channel_names: Optional[Sequence[str]] = None) -> str:
+    """Write HxWxC (C = 1..4) values in 0..1, already encoded, to a PNG of 8 or 16 bits: whole,
+    verified and renamed into place, or not at all. Options as PngWriter's."""
+    import numpy as np
+
+    px = np.asarray(pixels, dtype=np.float32)
+    if px.ndim == 2:
+        px = px[..., None]
+    h, w, c = px.shape
+    with PngWriter(path, w, h, c, bits=bits, metadata=metadata, dpi=dpi, straight_alpha=straight_alpha,
+                   colourspace=colourspace, channel_names=channel_names) as png:
+        png.write_rows(0, px)
+    return os.fspath(path)
+
+
+class PngWriter:
+    """A PNG written a band of rows at a time, top to bottom, into a temporary file beside the
+    target; close() verifies it and renames it over the target only when every row is in. On an
+    error, or if the `with` block ends early, the temporary file is removed and the target is
+    untouched. Lets a producer write the first rows while it computes the next (`flatten`).
+
+    Rows are HxWxC values in 0..1, already encoded (e.g. sRGB). Values are rounded here, not by
+    OpenImageIO, so the bytes do not depend on its conversion. straight_alpha: the 4th channel is
+    straight alpha, as PNG defines it (OIIO is told so and writes the colours as given).
+    colourspace "sRGB", "linear" (gAMA 1.0: opacity maps) or None (no colour chunk). dpi: PNG's pHYs.
+    metadata: extra attributes as PNG text chunks (OIIO drops numeric ones, so numbers as text)."""
+
+    def __init__(self, path: PathLike, width: int, height: int, channels: int, *, bits: int = 8,
+                 metadata: Optional[Dict[str, object]] = None, dpi: Optional[float] = None,
+                 straight_alpha: bool = True, colourspace: Optional[str] = "sRGB",
+                 channel_names: Optional[Sequence[str]] = None):
+        import OpenImageIO as oiio
+
+        if bits not in (8, 16):
+            raise ValueError("bits must be 8 or 16")
+        self.path = os.fspath(path)
+        self.width, self.height, self.channels = width, height, channels
+        self.bits, self.rows_written = bits, 0
+        spec = oiio.ImageSpec(width, height, channels, oiio.UINT16 if bits == 16 else oiio.UINT8)
+        # Fast zlib, no row filters: 4x faster to write a 16-bit RGBA disc, and hardly larger.
+        spec.attribute("png:compressionLevel", 1)
+        spec.attribute("png:filter", 8)  # PNG_FILTER_NONE
+        if channel_names:
+            spec.channelnames = tuple(channel_names)
+        if channels == 4:
+            spec.alpha_channel = 3
+            if straight_alpha:
+                spec.attribute("oiio:UnassociatedAlpha", 1)
+        if colourspace is not None:      # None: no colour chunk, as the optimiser's composites have
+            spec.attribute("oiio:ColorSpace", "lin_rec709" if colourspace == "linear" else "sRGB")
+        if dpi is not None:
+            spec.attribute("XResolution", float(dpi))
+            spec.attribute("YResolution", float(dpi))
+            spec.attribute("ResolutionUnit", "in")
+            spec.attribute("PixelAspectRatio", 1.0)
+        for k, v in (metadata or {}).items():
+            spec.attribute(k, v if isinstance(v, str) else (f"{v:.6g}" if isinstance(v, float) else str(v)))
+        self.tmp = temp_path(self.path)
+        self.out = oiio.ImageOutput.create(self.tmp)
+        if self.out is None or not self.out.open(self.tmp, spec):
+            err = oiio.geterror() if self.out is None else self.out.geterror()
+            self.out = None
+            self._discard()
+            raise _cannot(self.path, err.strip() or "the PNG writer failed", os.path.dirname(self.tmp))
+
+    def write_rows(self, y: int, rows) -> None:
+        """Rows y .. y + len(rows) - 1; PNG is written in order, so y must follow the last row."""
+        import numpy as np
+
+        px = np.asarray(rows, dtype=np.float32)
+        if px.ndim == 2:
+            px = px[..., None]
+        if y != self.rows_written or px.shape[1:] != (self.width, self.channels) or y + len(px) > self.height:
+            raise ValueError(f"rows {y}..{y + len(px) - 1} of shape {px.shape} do not continue a "
+                             f"{self.width}x{self.height}x{self.channels} image at row {self.rows_written}")
+        top = 65535.0 if self.bits == 16 else 255.0
+        data = np.clip(px, 0.0, 1.0)
+        data *= top
+        data = np.rint(data, out=data).astype(np.uint16 if self.bits == 16 else np.uint8)
+        if not self.out.write_scanlines(y, y + len(data), 0, np.ascontiguousarray(data)):
+            raise _cannot(self.path, self.out.geterror().strip() or "the PNG writer failed",
+                          os.path.dirname(self.tmp))
+        self.rows_written += len(data)
+
+    def close(self) -> None:
+        """Finish the file, verify it, and put it in place of the target (all rows must be in)."""
+        if self.rows_written != self.height:
+            self._discard()
+            raise ValueError(f"{self.rows_written} of {self.height} rows written")
+        ok = self.out.close()
+        err = self.out.geterror() if not ok else ""
+        self.out = None
+        if not ok:
+            self._discard()
+            raise _cannot(self.path, err.strip() or "the PNG writer failed", os.path.dirname(self.tmp))
+        publish(self.tmp, self.path, lambda t: verify_png(t, self.width, self.height, self.channels))
+
+    def _discard(self) -> None:
+        if self.out is not None:
+            self.out.close()
+            self.out = None
+        _discard(self.tmp)
+
+    def __enter__(self) -> "PngWriter":
+        return self
+
+    def __exit__(self, kind, value, traceback) -> None:
+        if kind is None:
+            self.close()
+        else:
+            self._discard()
+
+
+def work_folder(beside: PathLike, prefix: str = ".iriscompile-") -> str:
+    """A private temporary folder beside an output (renames from it stay on one filesystem)."""
+    folder = _folder_of(os.fspath(beside))
+    try:
+        return tempfile.mkdtemp(prefix=prefix, dir=folder)
+    except OSError as e:
+        raise UserError(f"cannot make a work folder in {folder}: {e.strerror}", disk_hint(folder)) from None
+
+
+# ---------------------------------------------------------------------------------------------
+# The record of what a build read
+
+
+class Record:
+    """Every input of one build, for deps, watch and the bundle.
+
+    files: (name in the SDL, absolute path) of every image povray reads, as povray finds it (the
+    first folder of the scene's search path that has it); templates: the include files;
+    sources: every file the build read to make the scene, the originals rather than their derived
+    copies in the cache (the recipe, the manifest, templates, library textures and user files, and
+    the compiler's own code), so a change to any of them means a new build."""
+
+    def __init__(self, files, templates, sources):
+        self.files = tuple(files)
+        self.templates = tuple(templates)
+        self.sources = tuple(sources)
+
+
+def _find(name: str, search_path: Sequence[str]) -> Optional[Path]:
+    if os.path.isabs(name):
+        return Path(name) if os.path.isfile(name) else None
+    for folder in search_path:
+        p = Path(folder) / name
+        if p.is_file():
+            return p
+    return None
+
+
+def _derived(path: Path) -> bool:
+    """A file the build made itself (in the cache's seeded/masks/composites), not an input."""
+    root = os.path.realpath(cache_root())
+    real = os.path.realpath(path)
+    return any(real.startswith(os.path.join(root, kind) + os.sep) for kind in ("seeded", "masks", "composites"))
+
+
+def record(recipe, scene) -> Record:
+    """What the build of `scene` from `recipe` read (see Record). A pure look at the scene and the
+    files it names: nothing is written."""
+    from .scene import SCLERA_VESSELS
+
+    search = scene.search_path
+    masks = [scene.base.mask] + [m for layer in scene.layers for m in layer.masks]
+    used = [m.file for m in masks] + [n for c in scene.composites for n in (c.image, c.shadow)]
+    if scene.sclera_vessels:
+        used.append(scene.sclera_vessels)
+    files = []
+    for name in dict.fromkeys(used):
+        p = _find(name, search)
+        if p is None:
+            raise UserError(f"the scene names {name}, which is in none of {', '.join(search)}")
+        files.append((name, str(p.resolve())))
+    templates = [str(p) for p in template_files()]
+
+    originals = [m.source or m.file for m in masks]
+    originals += [n for c in scene.composites for n in getattr(c, "sources", ())]
+    if scene.sclera_vessels:
+        originals.append(SCLERA_VESSELS)
+    sources = {os.path.abspath(recipe.path), str(manifest_path())} | set(templates)
+    for name in dict.fromkeys(originals):
+        p = _find(name, search)
+        if p is not None and not _derived(p):
+            sources.add(str(p.resolve()))
+    # The compiler itself: a changed stage must re-render, not only a bumped version.
+    here = Path(__file__).resolve().parent
+    sources |= {str(p) for p in here.rglob("*.py")}
+    if (here / "kernel.c").exists():
+        sources.add(str(here / "kernel.c"))
+    return Record(files, templates, sorted(sources))
