@@ -16,6 +16,9 @@ READY   := $(STAMP) $(KERNEL)
 RECIPES := $(wildcard recipes/*.yaml)
 IMAGES  := $(patsubst recipes/%.yaml,build/%.png,$(RECIPES))
 APT_UPDATED := build/.apt-updated
+# The checkout keeps its cache (generated textures, filtered maps, composites) in build/, where
+# the rules below and the .d files expect it; an installed iriscompile uses ~/.cache/iriscompile.
+export IRISCOMPILE_CACHE := $(CURDIR)/build
 
 
 .PHONY: all images setup test goldens textures texture-sheet bench fuzz catalog clean
