@@ -37,7 +37,7 @@ def size_for(diameter_mm: float, size=None, dpi=None):
 def flatten_to_png(scene, output: str, size: int, dpi: float) -> None:
     """Composite the disc and write it, a band of rows at a time as the bands come (the PNG's
     compression runs while the other cores composite the rows below), atomically."""
-    from .. import composite, images
+    from .. import composite, images, store
 
     diameter = scene.iris_radius * 2
     metadata = {
@@ -50,7 +50,7 @@ def flatten_to_png(scene, output: str, size: int, dpi: float) -> None:
                             f"{len(scene.layers)} layers over the base, straight alpha, sRGB",
         "Software": "iriscompile flatten",
     }
-    with images.PngWriter(output, size, size, 4, bits=16, dpi=dpi, metadata=metadata) as png:
+    with store.PngWriter(output, size, size, 4, bits=16, dpi=dpi, metadata=metadata) as png:
         for rows, rgba in composite.flatten_in_bands(scene, size):
             rgba[..., :3] = images.linear_to_srgb(rgba[..., :3])
             png.write_rows(rows.start, rgba)

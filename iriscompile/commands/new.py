@@ -155,7 +155,7 @@ def starter_text(name: str, choice: str, file: str, seed=None) -> str:
 
 def run(args) -> int:
     from ..diagnostics import UserError
-    from ..pipeline import atomic_write_text
+    from ..store import write_text
 
     if not NAME.match(args.name):
         raise UserError(f"'{args.name}' is not a valid recipe name",
@@ -170,6 +170,6 @@ def run(args) -> int:
         raise UserError(f"{output} already exists", "pass --force to overwrite it, or choose another -o")
     if args.seed is not None and not 0 <= args.seed <= 2**31 - 1:
         raise UserError("--seed must be between 0 and 2147483647")
-    atomic_write_text(output, starter_text(args.name, args.style, os.path.basename(output), args.seed))
+    write_text(output, starter_text(args.name, args.style, os.path.basename(output), args.seed))
     print(f"wrote {output} ({args.style} starter); next: iriscompile watch {output}", file=sys.stderr)
     return 0

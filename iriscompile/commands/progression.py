@@ -117,7 +117,7 @@ def run(args) -> int:
         frames = [images.read_image(p)[0] for p in paths]
         title = f"{recipe.name}: the base, then every {args.every} layers"
         sheet = images.contact_sheet(frames, [label for _k, label in plan], columns=args.columns, title=title)
-        images.write_png(args.output, sheet, bits=8, metadata={
+        store.write_png(args.output, sheet, bits=8, metadata={
             "ImageDescription": f"progression of recipe {recipe.name}: " + "; ".join(l for _k, l in plan),
             "iriscompile:frames": str(len(plan)),
             "iriscompile:every": str(args.every),
