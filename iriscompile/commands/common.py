@@ -2,44 +2,52 @@
 from __future__ import annotations
 
 import argparse
+import re
 from typing import Tuple
 
 from ..model import LIGHTINGS, QUALITIES, VIEWS, Options, Selection
 
 
+_LAYER_PART = re.compile(r"^(\d{1,6})(?:-(\d{1,6}))?$")
+
+
 def layer_list(text: str) -> Tuple[int, ...]:
-    """'1-20' / '7,9' / '3,5-8' -> layer numbers."""
+    """'1-20' / '7,9' / '3,5-8' -> layer numbers. An empty list ('', ',') is an error, not "no layers"."""
     out = []
-    try:
-        for part in text.split(","):
-            part = part.strip()
-            if not part:
-                continue
-            if "-" in part:
-                a, b = part.split("-", 1)
-                lo, hi = int(a), int(b)
-                if hi < lo or hi - lo > 10000:
-                    raise ValueError
-                out.extend(range(lo, hi + 1))
-            else:
-                out.append(int(part))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not a list of layer numbers like 1-20 or 7,9") from None
-    if any(n < 1 for n in out):
-        raise argparse.ArgumentTypeError("layer numbers start at 1 (the base layer is always kept)")
+    for part in text.split(","):
+        part = part.strip()
+        if re.match(r"^-\d", part) or part in ("0",) or re.match(r"^0+(-|$)", part):
+            raise argparse.ArgumentTypeError("layer numbers start at 1 (the base layer is always kept)")
+        m = _LAYER_PART.match(part)
+        lo = int(m.group(1)) if m else 0
+        hi = int(m.group(2)) if m and m.group(2) else lo
+        if not m or hi < lo or hi - lo > 10000 or len(out) > 10000:
+            raise argparse.ArgumentTypeError(
+                f"'{text[:40]}' is not a list of layer numbers like 1-20 or 7,9") from None
+        out.extend(range(lo, hi + 1))
     return tuple(out)
 
 
+def _fmt(x) -> str:
+    return f"{x:g}" if isinstance(x, float) else str(x)
+
+
 def ranged(lo, hi, *, integer: bool = True, unit: str = ""):
-    """An argparse type: a whole number (or a number) from lo to hi, with a clear message."""
+    """An argparse type: a whole number (or a finite number) from lo to hi, with a clear message.
+    A value out of range is a usage error (exit 2), like an unknown option."""
     def parse(text: str):
         try:
-            v = int(text) if integer else float(text)
+            if integer:
+                if len(text.strip().lstrip("+-")) > 12:
+                    raise ValueError
+                v = int(text)
+            else:
+                v = float(text)
         except ValueError:
             raise argparse.ArgumentTypeError(
-                f"'{text}' is not a {'whole number' if integer else 'number'}") from None
-        if not lo <= v <= hi:
-            raise argparse.ArgumentTypeError(f"{v:g}{unit} is out of range ({lo} to {hi})")
+                f"'{text[:40]}' is not a {'whole number' if integer else 'number'}") from None
+        if not lo <= v <= hi:           # NaN is never in range
+            raise argparse.ArgumentTypeError(f"{_fmt(v)}{unit} is out of range ({_fmt(lo)} to {_fmt(hi)})")
         return v
     return parse
 
@@ -61,7 +69,7 @@ def add_recipe_options(p: argparse.ArgumentParser, *, size: bool = True, layers:
     if layers:
         g = p.add_mutually_exclusive_group()
         g.add_argument("--only", type=layer_list, metavar="LIST", help="keep only these layers, e.g. 1-20")
-        g.add_argument("--solo", type=int, metavar="N", help="the base plus layer N alone")
+        g.add_argument("--solo", type=ranged(1, 10000), metavar="N", help="the base plus layer N alone")
         p.add_argument("--without", type=layer_list, default=(), metavar="LIST", help="drop these layers, e.g. 7,9")
     p.add_argument("--allow-path", action="append", default=[], metavar="DIR",
                    help="let texture files come from DIR too (they must stay in the recipe's folder otherwise)")
@@ -92,6 +100,12 @@ def check_selection(recipe, options: Options) -> None:
 
 
 def recipe_inputs(recipe) -> list:
+    kept = ({sel.solo} if sel.solo is not None else set(sel.only) if sel.only is not None else None)
+    if kept is not None and not kept - set(sel.without):
+        both = sorted(kept & set(sel.without))
+        raise UserError(f"--without removes every layer that --{'solo' if sel.solo is not None else 'only'} "
+                        f"keeps ({', '.join(map(str, both))}): nothing would be left over the base",
+                        "to see the base alone, use `progression` (its first frame) or disable the layers")
     """The files a recipe names (itself and its `file:` textures): never an output (store.claim)."""
     import os
 
