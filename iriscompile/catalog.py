@@ -25,6 +25,7 @@ import math
 import os
 import random
 import re
+import shlex
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,12 +33,13 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import yaml
 
-from .diagnostics import RecipeError
+from .diagnostics import RecipeError, UserError
 from .model import LIGHTINGS, QUALITIES, STYLES, VIEWS, Pos
 from .yamlnodes import Node, load_file
 
 CATALOG_VERSION = 1
 MAX_ITEMS = 100_000
+DEFAULT_COUNT_LIMIT = 1_000      # more combinations than this, and `count` must say how many
 MAX_RECIPES = 64
 NAME = re.compile(r"^[a-z0-9][a-z0-9._-]{0,59}$")
 HEX = re.compile(r"^#[0-9a-fA-F]{6}$")
@@ -174,6 +176,11 @@ def load_catalog(path: str) -> Catalog:
 
     size = math.prod(len(x) for x in axes)
     cnode = top.get("count")
+    if cnode is None and order == "grid" and size > DEFAULT_COUNT_LIMIT:
+        # every combination by default, but not 100,000 items (and 282 MB) from one seed range
+        c.error(anode.pos if anode is not None else root.pos,
+                f"the axes make {size:,} combinations: say how many items you want with `count:`",
+                f"without `count`, a catalog has every combination, at most {DEFAULT_COUNT_LIMIT:,}")
     count = int(c.number(cnode, "count", min(size, MAX_ITEMS), 1, MAX_ITEMS, integer=True))
     if order == "grid" and cnode is not None and count > size:
         c.error(cnode.pos, f"count {count} is more than the {size} combinations of the axes",
@@ -301,7 +308,10 @@ def _unflatten(flat: int, sizes: Sequence[int]) -> Tuple[int, ...]:
 
 
 class BaseRecipes:
-    """Each base recipe read once: validated with the recipe checker, its YAML kept as plain data."""
+    """Each base recipe read once: validated with the recipe checker, its YAML kept as plain data
+    exactly as the checker read it (the same safe composer: `name: 10:30` stays the text '10:30',
+    where yaml.safe_load would make it the sexagesimal 630). `files` maps each base recipe's
+    `file:` textures to their real paths and to the name they get beside the items."""
 
     def __init__(self, cat: Catalog):
         from .pipeline import load
@@ -309,14 +319,54 @@ class BaseRecipes:
         self.data: Dict[str, dict] = {}
         self.palette: Dict[str, dict] = {}
         self.recipe = {}
+        self.files: Dict[str, Dict[str, Tuple[str, str]]] = {}
         for rel in cat.recipes:
             full = cat.recipe_path(rel)
             recipe = load(full)
-            with open(full, encoding="utf-8") as f:
-                data = yaml.safe_load(f)     # already validated: plain mappings, lists and scalars
             self.recipe[rel] = recipe
-            self.data[rel] = data
+            self.data[rel] = plain(load_file(full))     # already validated: mappings, lists, scalars
             self.palette[rel] = {p.name: _paint_yaml(p) for p in recipe.palette}
+            self.files[rel] = _user_files(recipe, full)
+
+
+def plain(node: Node):
+    """A positioned YAML node as plain Python data."""
+    if isinstance(node.value, dict):
+        return {k: plain(v) for k, v in node.value.items()}
+    if isinstance(node.value, list):
+        return [plain(v) for v in node.value]
+    return node.value
+
+
+ITEM_FILES = "files"            # items/files/: the base recipes' own `file:` textures, copied
+
+
+def _user_files(recipe, recipe_path: str) -> Dict[str, Tuple[str, str]]:
+    """`file:` as written -> (its real path, its name relative to items/): a copy named by its
+    content, so that an item stays standalone and two base recipes' 'my.png' never collide."""
+    import hashlib
+
+    folder = os.path.dirname(os.path.abspath(recipe_path))
+    out = {}
+    for layer in recipe.layers:
+        for comp in layer.components:
+            if comp.file and comp.file not in out:
+                real = os.path.realpath(os.path.join(folder, comp.file))
+                with open(real, "rb") as f:
+                    digest = hashlib.sha256(f.read()).hexdigest()[:16]
+                out[comp.file] = (real, f"{ITEM_FILES}/{digest}-{os.path.basename(comp.file)}")
+    return out
+
+
+def _relink_files(data: dict, files: Dict[str, Tuple[str, str]]) -> None:
+    """Point every `file:` component of an item's layers at its copy beside the items."""
+    for layer in data.get("layers") or []:
+        if not isinstance(layer, dict):
+            continue
+        comps = [layer.get("component")] + list(layer.get("components") or [])
+        for comp in comps:
+            if isinstance(comp, dict) and comp.get("file") in files:
+                comp["file"] = files[comp["file"]][1]
 
 
 def _paint_yaml(p) -> dict:
@@ -330,6 +380,7 @@ def item_recipe(cat: Catalog, item: Item, bases: BaseRecipes) -> dict:
     """The standalone recipe of one item, as plain data: the base recipe with the item's axis
     values applied and its palette written out in full (so it renders alone, anywhere)."""
     data = copy.deepcopy(bases.data[item.recipe])
+    _relink_files(data, bases.files.get(item.recipe, {}))
     palette = copy.deepcopy(bases.palette[item.recipe])
     base_recipe = bases.recipe[item.recipe]
     axes = dict(item.axes)
@@ -505,6 +556,7 @@ def expand(catalog_path: str, out_dir: str, *, width: Optional[int] = None, heig
     cat = replace(cat, render=tuple(sorted(overrides.items())), nir=cat.nir if nir is None else nir)
     items = expand_items(cat)
     bases = BaseRecipes(cat)
+    check_out_dir(out_dir, cat, items)
     os.makedirs(os.path.join(out_dir, "items"), exist_ok=True)
     for sub in ("images", "truth", "deps") + (("nir",) if cat.nir else ()):
         os.makedirs(os.path.join(out_dir, sub), exist_ok=True)
@@ -515,9 +567,88 @@ def expand(catalog_path: str, out_dir: str, *, width: Optional[int] = None, heig
                   f"# Axes: {it.axes_text() or 'none'}. Written by `iriscompile catalog expand`; standalone.\n")
         text = dump_recipe(item_recipe(cat, it, bases), header)
         ex.written += _write_if_changed(os.path.join(out_dir, "items", it.name + ".yaml"), text)
+    copies = {dst: src for files in bases.files.values() for src, dst in files.values()}
+    if copies:
+        os.makedirs(os.path.join(out_dir, "items", ITEM_FILES), exist_ok=True)
+    for dst, src in sorted(copies.items()):
+        ex.written += _copy_if_changed(src, os.path.join(out_dir, "items", dst))
     ex.written += _write_if_changed(os.path.join(out_dir, "catalog.json"), manifest_json(cat, items, ex.jobs))
-    ex.written += _write_if_changed(os.path.join(out_dir, "build.mk"), build_mk(cat, items, threads))
+    ex.written += _write_if_changed(os.path.join(out_dir, "build.mk"), build_mk(cat, items, threads, out_dir))
     return ex
+
+
+# What iriscompile writes into a catalog folder starts with these, so that expanding into a folder
+# never replaces a file it did not write (someone's own build.mk, index.html, catalog.json).
+_MARKERS = {"build.mk": "# build.mk for catalog '", "index.html": '<body data-items="'}
+MAKE_SAFE_DIR = re.compile(r"^[\w./+,@~ :#-]+$")
+
+
+def check_out_dir(out_dir: str, cat: Catalog, items: Sequence[Item]) -> None:
+    """Refuse, before anything is written, a DIR that is not a folder, whose path make cannot
+    name, or that holds files iriscompile did not write for this catalog."""
+    if os.path.lexists(out_dir) and not os.path.isdir(out_dir):
+        raise UserError(f"{out_dir} exists and is not a folder", "a catalog is expanded into a folder: choose another -o")
+    full = os.path.abspath(out_dir)
+    if not MAKE_SAFE_DIR.match(full):
+        bad = sorted({ch for ch in full if not MAKE_SAFE_DIR.match(ch)})
+        raise UserError(f"make cannot name files in {full!r}: its path has {' '.join(repr(b) for b in bad)}",
+                        "choose a folder whose path has letters, digits, spaces and . _ - / : # , + @ ~ only")
+    if not os.path.isdir(out_dir):
+        return
+    foreign = []
+    for name, marker in _MARKERS.items():
+        if not _starts_or_has(os.path.join(out_dir, name), marker, name == "index.html"):
+            foreign.append(name)
+    manifest = os.path.join(out_dir, "catalog.json")
+    if os.path.lexists(manifest):
+        try:
+            with open(manifest, encoding="utf-8") as f:
+                doc = json.load(f)
+            other = doc.get("source") if isinstance(doc, dict) else None
+        except (OSError, ValueError):
+            other = None
+        if other is None:
+            foreign.append("catalog.json")
+        elif other != os.path.basename(cat.path) or doc.get("catalog") != cat.name:
+            raise UserError(f"{out_dir} holds catalog '{doc.get('catalog')}' (from {other}), not '{cat.name}'",
+                            "expand each catalog into its own folder")
+    for it in items:
+        path = os.path.join(out_dir, "items", it.name + ".yaml")
+        if not _starts_or_has(path, f"# {it.name}: item "):
+            foreign.append(os.path.join("items", it.name + ".yaml"))
+    if foreign:
+        shown = ", ".join(foreign[:3]) + (f" and {len(foreign) - 3} more" if len(foreign) > 3 else "")
+        raise UserError(f"{out_dir} already has {shown}, not written by `iriscompile catalog`",
+                        "expand into an empty folder, or remove those files")
+
+
+def _starts_or_has(path: str, marker: str, anywhere: bool = False) -> bool:
+    """True if `path` does not exist, or is a regular file iriscompile wrote (it has the marker)."""
+    if not os.path.lexists(path):
+        return True
+    if not os.path.isfile(path) or os.path.islink(path):
+        return False
+    try:
+        with open(path, "rb") as f:
+            head = f.read(4096 if anywhere else len(marker.encode()))
+    except OSError:
+        return False
+    return marker.encode() in head if anywhere else head == marker.encode()
+
+
+def _copy_if_changed(src: str, dst: str) -> int:
+    from .store import write_bytes
+
+    with open(src, "rb") as f:
+        data = f.read()
+    try:
+        with open(dst, "rb") as f:
+            if f.read() == data:
+                return 0
+    except OSError:
+        pass
+    write_bytes(dst, data)
+    return 1
 
 
 def _write_if_changed(path: str, text: str) -> int:
@@ -550,18 +681,30 @@ def manifest_json(cat: Catalog, items: Sequence[Item], jobs: Sequence[Job]) -> s
     return json.dumps(doc, indent=1, sort_keys=True) + "\n"
 
 
-def build_mk(cat: Catalog, items: Sequence[Item], threads: int = 1) -> str:
-    """The job list as make rules: `make -C DIR -f build.mk -jN` or `make -f DIR/build.mk -jN`."""
+def build_mk(cat: Catalog, items: Sequence[Item], threads: int = 1, folder: Optional[str] = None) -> str:
+    """The job list as make rules: `make -C DIR -f build.mk -jN` or `make -f DIR/build.mk -jN`.
+    HERE is found by make from build.mk's own place, so the folder can move; a folder whose path
+    has a space, ':' or '#' (which make's functions would split or read as syntax) is written
+    out, escaped for make in targets (HERE) and quoted for the shell in commands (HERE_SH)."""
+    from .deps import make_escape
+
+    full = os.path.abspath(folder) if folder else ""
+    literal = bool(full) and re.search(r"[ :#]", full) is not None
+    here = (f"HERE := {make_escape(full + '/')}\n" if literal
+            else "HERE := $(abspath $(dir $(lastword $(MAKEFILE_LIST))))/\n")
+    here_sh = (f"HERE_SH := \"{(full + '/').replace('#', chr(92) + '#')}\"\n" if literal else "HERE_SH := $(HERE)\n")
+    iris = shlex.quote(sys.executable).replace("$", "$$").replace("#", "\\#")
     out = [f"# build.mk for catalog '{cat.name}' ({len(items)} items), written by `iriscompile catalog expand`.\n",
            "# make -C DIR -f build.mk -j2     (or make -f DIR/build.mk -j2 from anywhere)\n",
            "# Each render writes a dependency file (deps/*.d: recipe, textures, templates, package version),\n",
            "# so a changed texture or template re-renders exactly the items that use it.\n",
            ".DELETE_ON_ERROR:\n.SUFFIXES:\n",
            "# absolute, so the targets (and the .d files) are spelled the same however make is started\n",
-           "HERE := $(abspath $(dir $(lastword $(MAKEFILE_LIST))))/\n",
-           f"IRIS ?= {sys.executable} -m iriscompile\n\n",
+           here, here_sh,
+           f"IRIS ?= {iris} -m iriscompile\n\n",
            ".PHONY: all images nir truth\n"]
     jobs = [make_job(it.name, cat.nir, threads, prefix="$(HERE)") for it in items]
+    shell_jobs = {j.name: make_job(j.name, cat.nir, threads, prefix="$(HERE_SH)") for j in jobs}
     out.append("all: images truth" + (" nir" if cat.nir else "") + "\n")
     out.append("images:" + "".join(f" \\\n  {j.image}" for j in jobs) + "\n")
     out.append("truth:" + "".join(f" \\\n  {j.sidecar}" for j in jobs) + "\n")
@@ -569,11 +712,11 @@ def build_mk(cat: Catalog, items: Sequence[Item], threads: int = 1) -> str:
         out.append("nir:" + "".join(f" \\\n  {j.nir}" for j in jobs) + "\n")
     out.append("\n")
     for j in jobs:
-        for s in j.steps:
+        for s, s_sh in zip(j.steps, shell_jobs[j.name].steps):
             target = s.outputs[-1] if len(s.outputs) > 1 else s.outputs[0]
             extra = " ".join(o for o in s.outputs if o != target)
-            cmd = " ".join(("$(IRIS)",) + s.argv[1:])
-            out.append(f"{target}: {' '.join(s.inputs)}\n\t@mkdir -p $(dir $@)\n\t{cmd}\n")
+            cmd = " ".join(("$(IRIS)",) + s_sh.argv[1:])
+            out.append(f"{target}: {' '.join(s.inputs)}\n\t@mkdir -p \"$$(dirname \"$@\")\"\n\t{cmd}\n")
             if extra:
                 out.append(f"{extra}: {target}\n")
     out.append("\n-include $(wildcard $(HERE)deps/*.d)\n")

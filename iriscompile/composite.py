@@ -222,9 +222,16 @@ def _decode_mask(path: str) -> np.ndarray:
     releases the GIL while it decodes (so the fast path decodes maps in parallel)."""
     import OpenImageIO as oiio
 
+    from .diagnostics import UserError
+    from .imagefiles import MAX_TEXTURE_SIDE, ImageProblem, probe_png
+
+    try:       # the declared size is bounded before anything is decoded
+        probe_png(path, max_side=MAX_TEXTURE_SIDE, max_pixels=MAX_TEXTURE_SIDE ** 2)
+    except ImageProblem as e:
+        raise UserError(f"the texture {path} {e}") from None
     inp = oiio.ImageInput.open(path)
     if inp is None:
-        raise OSError(oiio.geterror() or f"cannot read {path}")
+        raise UserError(f"cannot read the texture {path}: {oiio.geterror().strip() or 'unknown format'}")
     try:
         spec = inp.spec()
         px = inp.read_image(0, 0, 0, spec.nchannels, oiio.FLOAT)
@@ -232,7 +239,7 @@ def _decode_mask(path: str) -> np.ndarray:
     finally:
         inp.close()
     if px is None or px.size == 0:
-        raise OSError(err or f"cannot read {path}")
+        raise UserError(f"cannot read the texture {path}: {(err or 'no pixels').strip().splitlines()[0]}")
     px = np.asarray(px, dtype=np.float32).reshape(spec.height, spec.width, spec.nchannels)
     if px.shape[2] in (1, 2):
         return np.ascontiguousarray(px[..., 0])

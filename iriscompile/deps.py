@@ -14,8 +14,40 @@ def dependencies(recipe: Recipe, scene: Scene) -> List[str]:
     return list(record(recipe, scene).sources)
 
 
-def _escape(path: str) -> str:
-    return path.replace(" ", "\\ ").replace("$", "$$").replace("#", "\\#")
+_MAKE_SPECIAL = {" ": "\\ ", ":": "\\:", "#": "\\#", "$": "$$", "*": "\\*", "?": "\\?", "[": "\\["}
+_MAKE_CANNOT = ("\n", "\t", "\r", ";", "=", "\\")
+
+
+def make_escape(path: str) -> str:
+    """A file name as make reads it in a rule (targets and prerequisites): spaces, ':', '#', '$'
+    and wildcards escaped. Names make cannot spell in a rule (';', '=', a backslash, a newline)
+    are refused: a dependency file that make misreads is worse than none."""
+    from .diagnostics import UserError
+
+    bad = [ch for ch in _MAKE_CANNOT if ch in path]
+    if bad:
+        raise UserError(f"make cannot name {path!r} in a dependency file (it has {bad[0]!r})",
+                        "rename the file or its folder")
+    return "".join(_MAKE_SPECIAL.get(ch, ch) for ch in path)
+
+
+def make_unescape(word: str) -> str:
+    """The inverse of make_escape, for one word of a rule."""
+    out, i = [], 0
+    while i < len(word):
+        if word[i] == "\\" and i + 1 < len(word):
+            out.append(word[i + 1])
+            i += 2
+        elif word.startswith("$$", i):
+            out.append("$")
+            i += 2
+        else:
+            out.append(word[i])
+            i += 1
+    return "".join(out)
+
+
+_escape = make_escape
 
 
 def write_deps(deps_file: str, target: str, recipe: Recipe, scene: Scene) -> None:

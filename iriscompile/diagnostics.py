@@ -5,6 +5,8 @@ problem, validation collects all of them so a user fixes a recipe in one pass.
 """
 from __future__ import annotations
 
+import os
+import re
 from dataclasses import dataclass
 from typing import Iterable, Optional
 
@@ -19,13 +21,45 @@ class Diagnostic:
     severity: str = "error"
 
 
+_CONTROL = re.compile("[\x00-\x08\x0b-\x1f\x7f-\x9f\u2028\u2029\ud800-\udfff]")
+
+
+def printable(text: str) -> str:
+    """Text safe to print on a terminal: control characters (ESC, CR, BEL, C1, the line and
+    paragraph separators) and undecodable bytes of file names (surrogates) as visible escapes, so
+    that nothing from a recipe, a file name or another program can move the cursor or hide a line.
+    A newline stays a newline (messages may have several lines); a tab stays a tab."""
+    def escape(m: "re.Match") -> str:
+        ch = m.group(0)
+        code = ord(ch)
+        if 0xDC80 <= code <= 0xDCFF:           # a byte that was not UTF-8 (surrogateescape)
+            return f"\\x{code - 0xDC00:02x}"
+        return f"\\x{code:02x}" if code < 0x100 else f"\\u{code:04x}"
+    return _CONTROL.sub(escape, str(text))
+
+
 def format_diagnostic(d: Diagnostic) -> str:
-    """`path:line:col: error: message (hint)` - the shape compilers and editors understand."""
+    """`path:line:col: error: message (hint)` - the shape compilers and editors understand. The
+    one formatter of every error: control characters are escaped (`printable`)."""
     where = str(d.pos) if d.pos else "<recipe>"
     text = f"{where}: {d.severity}: {d.message}"
     if d.hint:
         text += f" ({d.hint})"
-    return text
+    return printable(text)
+
+
+def format_error(message: str, hint: str = "") -> str:
+    """`iriscompile: error: message (hint)`: a problem that is not at a place in a recipe."""
+    return printable(f"iriscompile: error: {message}" + (f" ({hint})" if hint else ""))
+
+
+def os_error_message(e: OSError) -> str:
+    """An OSError as one line that names its file: `cannot write X: No space left on device`."""
+    what = e.strerror or str(e)
+    names = [n for n in (e.filename, e.filename2) if n is not None]
+    if names:
+        return f"{' -> '.join(os.fsdecode(n) for n in names)}: {what}"
+    return what
 
 
 class RecipeError(Exception):
@@ -44,6 +78,11 @@ class UserError(Exception):
         self.message = message
         self.hint = hint
         super().__init__(message + (f" ({hint})" if hint else ""))
+
+
+class Terminated(BaseException):
+    """SIGTERM, raised in the main thread like KeyboardInterrupt is for SIGINT, so that every
+    `finally` and `except BaseException` cleans up (work folders, povray's process group)."""
 
 
 def did_you_mean(word: str, choices: Iterable[str]) -> str:

@@ -11,6 +11,7 @@ import html
 import json
 import math
 import os
+import re
 from typing import Dict, List, Sequence, Tuple
 
 import numpy as np
@@ -18,9 +19,72 @@ import numpy as np
 THUMB = 160
 
 
+MAX_MANIFEST_BYTES = 64 * 1024 * 1024      # 100,000 items take about 40 MB
+_ITEM_PATH = re.compile(r"^[a-z]+/[a-z0-9][a-z0-9._-]{0,79}\.(png|json|yaml)$")
+
+
 def _load(folder: str) -> Dict:
-    with open(os.path.join(folder, "catalog.json"), encoding="utf-8") as f:
-        return json.load(f)
+    """DIR/catalog.json, checked as a file from elsewhere: it is JSON of the shape `catalog
+    expand` writes, every item name is a catalog item name, and every path in it is a plain
+    relative path inside DIR (`images/NAME.png`), so that the index writes and links nothing
+    outside DIR, whatever the file says. Any problem is one error naming the file (and its line)."""
+    from .catalog import NAME
+    from .diagnostics import UserError
+
+    path = os.path.join(folder, "catalog.json")
+    if not os.path.isdir(folder):
+        raise UserError(f"{folder} is not a folder", "give the folder `catalog expand` wrote")
+    try:
+        size = os.stat(path).st_size
+        if size > MAX_MANIFEST_BYTES:
+            raise UserError(f"{path} is larger than {MAX_MANIFEST_BYTES // (1024 * 1024)} MB")
+        with open(path, "rb") as f:
+            text = f.read(MAX_MANIFEST_BYTES + 1).decode("utf-8")
+        doc = json.loads(text)
+    except FileNotFoundError:
+        raise UserError(f"{folder} has no catalog.json: it is not an expanded catalog",
+                        "run `iriscompile catalog expand CATALOG.yaml -o DIR` first") from None
+    except OSError as e:
+        raise UserError(f"cannot read {path}: {e.strerror}") from None
+    except UnicodeDecodeError:
+        raise UserError(f"{path} is not UTF-8 text") from None
+    except json.JSONDecodeError as e:
+        raise UserError(f"{path}:{e.lineno}:{e.colno}: not valid JSON: {e.msg}",
+                        "`catalog expand` writes it; expand again") from None
+
+    def bad(what: str):
+        return UserError(f"{path}: {what}", "`catalog expand` writes this file; expand again")
+
+    if not isinstance(doc, dict) or not isinstance(doc.get("items"), list):
+        raise bad("expected an object with an 'items' list")
+    for key in ("catalog", "source", "order"):
+        if not isinstance(doc.get(key, ""), str):
+            raise bad(f"'{key}' must be text")
+    if not isinstance(doc.get("axes", []), list) or not all(isinstance(a, str) for a in doc.get("axes", [])):
+        raise bad("'axes' must be a list of names")
+    seen = set()
+    for k, it in enumerate(doc["items"], start=1):
+        if not isinstance(it, dict):
+            raise bad(f"item {k} is not an object")
+        name = it.get("name")
+        if not isinstance(name, str) or not NAME.match(name):
+            raise bad(f"item {k}: {str(name)[:40]!r} is not a catalog item name (lower-case letters, digits, '.', '_', '-')")
+        if name in seen:
+            raise bad(f"item {k}: '{name}' is listed twice")
+        seen.add(name)
+        for key in ("image", "recipe", "sidecar", "mask", "nir"):
+            v = it.get(key)
+            if key == "nir" and v is None:
+                continue
+            if not isinstance(v, str) or not _ITEM_PATH.match(v) or ".." in v:
+                raise bad(f"item '{name}': {key} {str(v)[:60]!r} is not a path inside the catalog folder")
+        if not isinstance(it.get("base", ""), str) or not isinstance(it.get("axes", {}), dict):
+            raise bad(f"item '{name}': 'base' must be text and 'axes' an object")
+    doc.setdefault("catalog", "catalog")
+    doc.setdefault("source", "")
+    doc.setdefault("order", "")
+    doc.setdefault("axes", [])
+    return doc
 
 
 SHORT = {"pupil_diameter": "pupil", "lighting": "light", "paints": "paint"}
@@ -41,6 +105,12 @@ def _thumb(path: str, size: int) -> np.ndarray:
     """An image scaled to size x size, RGB float 0..1 as stored (sRGB); grey if it is missing."""
     import OpenImageIO as oiio
 
+    from .imagefiles import ImageProblem, check_image
+
+    try:       # a render from elsewhere: bounded and whole before it is decoded
+        check_image(path, max_side=8192)
+    except ImageProblem:
+        return np.full((size, size, 3), 0.3, np.float32)
     buf = oiio.ImageBuf(path)
     if buf.has_error or not os.path.isfile(path):
         buf.geterror()

@@ -13,6 +13,7 @@ import time
 from dataclasses import dataclass
 from typing import Callable, List, Optional, Sequence
 
+from . import children
 from .diagnostics import UserError
 
 POVRAY = os.environ.get("IRISCOMPILE_POVRAY", "povray")
@@ -35,7 +36,7 @@ class RenderJob:
 def povray_args(job: RenderJob) -> List[str]:
     """The povray command line. -D: Debian's povray.ini turns the display on. Output is sRGB PNG."""
     args = [POVRAY, "-D", "-V", "-GR", "-GD",
-            f"+I{job.scene_file}", f"+O{job.output_file}", "+FN" + ("16" if job.bits == 16 else ""),
+            f"+I{_path(job.scene_file)}", f"+O{_path(job.output_file)}", "+FN" + ("16" if job.bits == 16 else ""),
             f"+W{job.width}", f"+H{job.height}", "File_Gamma=sRGB", "-P"]
     if job.antialias > 0:
         # +AM2 adaptive, no jitter: jitter is not reproducible between runs.
@@ -47,8 +48,22 @@ def povray_args(job: RenderJob) -> List[str]:
     if job.threads:
         args += [f"+WT{job.threads}"]
     for p in job.search_path:
-        args.append(f"+L{p}")
+        args.append(f"+L{_path(p)}")
     return args
+
+
+_PLAIN_PATH = re.compile(r"^[A-Za-z0-9._/+,@~=-]+$")
+
+
+def _path(path: str) -> str:
+    """A file name as povray's option parser takes it: as it is, or in double quotes when it has
+    a space or another character povray would split on (a folder named 'my eyes'). A double quote
+    cannot be written inside one, so a name with one is refused."""
+    if _PLAIN_PATH.match(path):
+        return path
+    if '"' in path or "\n" in path:
+        raise UserError(f"povray cannot be given the file name {path!r}", "rename the folder")
+    return f'"{path}"'
 
 
 _ERROR_LINE = re.compile(r"^File '([^']*)' line (\d+): (.*)$")
@@ -100,6 +115,8 @@ def run(job: RenderJob, *, progress: Optional[Callable[[int, int], None]] = None
         args = [a for a in args if a != "-V"] + ["+V"]
     proc = subprocess.Popen(args, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                             stdin=subprocess.DEVNULL, start_new_session=True, preexec_fn=_die_with_parent)
+    # a signal to iriscompile kills it even when a worker thread started it (children.stop_all)
+    children.register(proc, own_group=True)
     err = bytearray()
     start = time.monotonic()
     try:
@@ -129,6 +146,8 @@ def run(job: RenderJob, *, progress: Optional[Callable[[int, int], None]] = None
     except BaseException:
         _kill(proc)
         raise
+    finally:
+        children.unregister(proc)
     text = err.decode("utf-8", "replace")
     if rc != 0:
         if rc < 0 or rc >= 128:

@@ -18,7 +18,7 @@ from .diagnostics import Diagnostic, RecipeError, did_you_mean
 from .model import (BASE_FAMILIES, COMPONENT_KINDS, LIGHTINGS, QUALITIES, STYLES, VIEWS, BaseSpec,
                     ColourSpec, ComponentSpec, GeometrySpec, LayerSpec, Paint, Pos, Profile, Recipe,
                     RenderSpec)
-from .yamlnodes import Node, load_file, load_text
+from .yamlnodes import BigInt, Node, load_file, load_text
 
 LANGUAGE_VERSION = 1
 MAX_LAYERS = 200
@@ -80,7 +80,8 @@ class Checker:
             self.error(node.pos, f"{what} must be a {'whole number' if integer else 'number'}, not {_show(v)}")
             return default
         if integer and not isinstance(v, int):
-            self.error(node.pos, f"{what} must be a whole number, not {_show(v)}")
+            self.error(node.pos, f"{what} must be a whole number, not {_show(v, exact=True)}",
+                       f"write {int(v)}" if math.isfinite(v) and v.is_integer() and abs(v) < 1e15 else "")
             return default
         if isinstance(v, float) and not math.isfinite(v):
             self.error(node.pos, f"{what} must be finite, not {_show(v)}")
@@ -125,7 +126,10 @@ class Checker:
         return node.value
 
 
-def _show(v) -> str:
+def _show(v, exact: bool = False) -> str:
+    """A value as a message shows it; `exact`: a float as written (256.0, not 256)."""
+    if exact and isinstance(v, float):
+        return repr(v)
     if v is None:
         return "nothing"
     if isinstance(v, bool):
@@ -147,6 +151,8 @@ def _clip(s: str, n: int = 40) -> str:
 def _num(v) -> str:
     if isinstance(v, float) and v.is_integer() and abs(v) < 1e15:
         return str(int(v))
+    if isinstance(v, BigInt):
+        return f"({v})"
     return str(v)
 
 
@@ -172,6 +178,10 @@ def validate(root: Node, path: str, *, texture_names: Optional[Sequence[str]] = 
                  integer=True)
     name = c.text(top.get("name"), "name", Path(path).stem if path != "<text>" else "recipe",
                   TEXTURE_NAME, "use lower-case letters, digits, '-', '_' and '.'")
+    if "name" not in top and not TEXTURE_NAME.match(name):
+        c.error(Pos(path, 1, 1), f"the file name gives the recipe name '{_clip(name)}', which is not valid",
+                "add `name:` with lower-case letters, digits, '-', '_' and '.', or rename the file")
+        name = "recipe"
     description = c.text(top.get("description"), "description")
     seed = int(c.number(top.get("seed"), "seed", 1, 0, 2**31 - 1, integer=True))
     style = c.choice(top.get("style"), "style", "dit-dot", STYLES)
@@ -204,6 +214,8 @@ def validate(root: Node, path: str, *, texture_names: Optional[Sequence[str]] = 
     layers = _layers(c, top.get("layers"), seed, style, colour, texture_names, path, allow_paths)
     geometry = _geometry(c, top.get("geometry"))
     render = _render(c, top.get("render"))
+    if not c.diagnostics:
+        _check_eye(c, geometry, layers, top.get("geometry"), path)
 
     if c.diagnostics:
         raise RecipeError(c.diagnostics)
@@ -329,6 +341,14 @@ def check_texture_file(c: Checker, pos: Pos, rel: str, recipe_dir: str, allow_pa
     if not os.path.isfile(real):
         c.error(pos, f"texture file '{_clip(rel)}' does not exist", f"looked in {recipe_dir or '.'}")
         return False
+    from .imagefiles import MAX_TEXTURE_SIDE, ImageProblem, probe_png
+
+    try:   # povray reads it as a PNG: refuse here what it (or the 2D compositing) would fail on
+        probe_png(real, max_side=MAX_TEXTURE_SIDE, max_pixels=MAX_TEXTURE_SIDE ** 2, verify=True)
+    except ImageProblem as e:
+        c.error(pos, f"texture file '{_clip(rel)}' {e}", "an opacity map is a grey PNG of at most "
+                f"{MAX_TEXTURE_SIDE} px a side; `iriscompile import-scan` makes one from a scan")
+        return False
     return True
 
 
@@ -450,7 +470,51 @@ def _profile(c: Checker, node: Node) -> Optional[Profile]:
                 c.error(p.pos, f"profile {key}: two consecutive points at the same z make a flat, degenerate cone",
                         "move one by at least 0.001 mm along the axis")
         parts[key] = tuple(pts)
+        if key == "iris" and not _iris_profile_ok(c, n, pts):
+            return None
     return Profile(pos=node.pos, **parts)
+
+
+def _iris_profile_ok(c: Checker, node: Node, pts: Sequence[Tuple[float, float]]) -> bool:
+    """The iris points run from the pupillary margin out to the root, and set the pupil and the
+    iris the way pupil_diameter and iris_diameter do, with the same limits: what is refused here is
+    what would make a degenerate cone, a pupil as wide as the iris, or an iris turned inside out."""
+    radii = [r for _z, r in pts]
+    for (_, ra), (_, rb), p in zip(pts, pts[1:], node.value[1:]):
+        if rb <= ra:
+            c.error(p.pos, "profile iris: the radius must grow from the pupillary margin (the first point) "
+                    "out to the root (the last point)", f"{_num(rb)} mm follows {_num(ra)} mm")
+            return False
+    pupil, iris = radii[0], radii[-1]
+    if not 0.5 <= pupil <= 4.5:
+        c.error(node.value[0].pos, f"profile iris: the pupillary margin's radius {_num(pupil)} mm is out of range",
+                "allowed: 0.5 to 4.5 mm, as pupil_diameter is 1 to 9 mm")
+        return False
+    if not 4.0 <= iris <= 7.0:
+        c.error(node.value[-1].pos, f"profile iris: the root's radius {_num(iris)} mm is out of range",
+                "allowed: 4 to 7 mm, as iris_diameter is 8 to 14 mm")
+        return False
+    if iris - pupil < 1.0:
+        c.error(node.pos, f"profile iris: the pupil (radius {_num(pupil)} mm) must be at least 1 mm narrower "
+                f"than the iris (radius {_num(iris)} mm)", "as pupil_diameter is at least 2 mm below iris_diameter")
+        return False
+    return True
+
+
+def _check_eye(c: Checker, g: GeometrySpec, layers: Sequence[LayerSpec], node: Optional[Node],
+               path: str) -> None:
+    """What resolving the scene would find wrong with the eye's shape, found here, so that what
+    `check` accepts `compile` and povray accept: the same geometry functions, run now."""
+    from . import geometry as geo
+
+    spacing = node.value.get("layer_spacing") if node is not None and node.kind == "mapping" else None
+    where = (spacing or node or (layers[-1] if layers else None))
+    pos = where.pos if where is not None else Pos(path, 1, 1)
+    eye = geo.resolve_profile(g)        # a ValueError here is a bug the fuzzer is there to find
+    clearance = geo.stack_clearance(eye, len(layers), g.layer_spacing)
+    if clearance < 0.02:
+        c.error(pos, f"{len(layers)} layers {_num(g.layer_spacing)} mm apart reach the back of the cornea",
+                "use a smaller layer_spacing, or fewer layers")
 
 
 def _render(c: Checker, node: Optional[Node]) -> RenderSpec:

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Callable, Iterable, Iterator, List, Optional, Sequence
 
+from . import children
 from .diagnostics import RecipeError, UserError
 
 if TYPE_CHECKING:  # catalog.py imports this module at its end; only its types are needed here
@@ -33,11 +34,13 @@ def read_deps(path: str) -> List[str]:
         text = Path(path).read_text(encoding="utf-8")
     except OSError:
         return []
+    from .deps import make_unescape
+
     rule = text.split("\n\n", 1)[0].replace("\\\n", " ")
-    if ":" not in rule:
+    parts = re.split(r"(?<!\\):", rule, maxsplit=1)       # the first colon make would read as one
+    if len(parts) < 2:
         return []
-    body = rule.split(":", 1)[1]
-    return [t.replace("\\ ", " ") for t in re.split(r"(?<!\\)\s+", body.strip()) if t]
+    return [make_unescape(t) for t in re.split(r"(?<!\\)\s+", parts[1].strip()) if t]
 
 
 def up_to_date(job: "Job", folder: str) -> bool:
@@ -75,8 +78,8 @@ def command(argv: Sequence[str]) -> List[str]:
 def run_job(job: "Job", folder: str, timeout: float = 3600) -> None:
     """Run one job's commands in `folder` (the catalog folder, or a worker's private copy of it)."""
     for s in job.steps:
-        proc = subprocess.run(command(s.argv), cwd=folder, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                              stdin=subprocess.DEVNULL, timeout=timeout, text=True)
+        # registered, so that a SIGTERM to the build reaches it; and it dies with the build
+        proc = children.run(command(s.argv), cwd=folder, timeout=timeout)
         if proc.returncode != 0:
             raise UserError(f"{job.name}: `{' '.join(s.argv)}` failed:\n{proc.stderr.strip()[-1500:]}")
 

@@ -11,6 +11,8 @@ more (which character cannot start a token, say), so errors read the same with o
 from __future__ import annotations
 
 import math
+import os
+import re
 from dataclasses import dataclass
 from typing import Any, Dict, List, Union
 
@@ -23,6 +25,24 @@ MAX_FILE_BYTES = 1_000_000        # a 70-layer recipe is ~10 kB
 MAX_NODES = 50_000                # after alias expansion
 MAX_DEPTH = 64
 FAST_LOADER = getattr(yaml, "CSafeLoader", None)
+
+
+MAX_INT_DIGITS = 40               # longer integers are kept only as "a number of N digits"
+
+
+class BigInt(int):
+    """An integer written with more than MAX_INT_DIGITS digits: out of every range. Its value is
+    +-10**MAX_INT_DIGITS; `digits` says how long it was, for the message."""
+
+    def __new__(cls, sign: int, digits: int):
+        self = super().__new__(cls, sign * 10 ** MAX_INT_DIGITS)
+        self.digits = digits
+        return self
+
+    def __str__(self) -> str:
+        return f"{'a negative' if self < 0 else 'a'} number of {self.digits} digits"
+
+    __repr__ = __str__
 
 
 @dataclass(frozen=True)
@@ -71,7 +91,19 @@ def _compose(text: str, path: str):
     return yaml.compose(text, Loader=yaml.SafeLoader)
 
 
+# YAML 1.1 (PyYAML) reads NEL, LS and PS as line breaks; editors and `grep -n` do not, so every
+# position after one would be off. They are refused, positioned by newlines alone.
+_HIDDEN_BREAKS = re.compile("[\u0085\u2028\u2029]")
+
+
 def load_text(text: str, path: str) -> Node:
+    hidden = _HIDDEN_BREAKS.search(text)
+    if hidden:
+        before = text[: hidden.start()]
+        pos = Pos(path, before.count("\n") + 1, hidden.start() - (before.rfind("\n") + 1) + 1)
+        raise RecipeError([Diagnostic(pos, f"the line separator U+{ord(hidden.group()):04X} is not allowed",
+                                      "YAML reads it as a line break that editors do not show; "
+                                      "write it as an escape in a quoted string")])
     try:
         root = _compose(text, path)
     except yaml.reader.ReaderError as e:
@@ -94,25 +126,46 @@ def load_text(text: str, path: str) -> Node:
     return _convert(root, path, counter, 0)
 
 
-def load_file(path: str) -> Node:
+def load_file(path: str, what: str = "recipe") -> Node:
+    """Read a YAML file within the limits: a regular file (a FIFO would block for ever, a device
+    never ends), at most MAX_FILE_BYTES read, UTF-8, no NUL, no line separators YAML 1.1 counts
+    as line breaks where editors do not."""
+    import stat
+
     try:
-        with open(path, "rb") as f:
-            data = f.read(MAX_FILE_BYTES + 1)
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
     except OSError as e:
-        raise RecipeError([Diagnostic(Pos(path, 1, 1), f"cannot read the recipe: {e.strerror}")]) from None
+        raise RecipeError([Diagnostic(Pos(path, 1, 1), f"cannot read the {what}: {e.strerror}")]) from None
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            kind = ("a folder" if stat.S_ISDIR(st.st_mode) else "a FIFO" if stat.S_ISFIFO(st.st_mode)
+                    else "a device" if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode)
+                    else "a socket" if stat.S_ISSOCK(st.st_mode) else "not a regular file")
+            raise RecipeError([Diagnostic(Pos(path, 1, 1), f"cannot read the {what}: it is {kind}",
+                                          f"a {what} is a text file")])
+        if st.st_size > MAX_FILE_BYTES:
+            data = b"x" * (MAX_FILE_BYTES + 1)
+        else:
+            with os.fdopen(fd, "rb", closefd=False) as f:
+                data = f.read(MAX_FILE_BYTES + 1)
+    except OSError as e:
+        raise RecipeError([Diagnostic(Pos(path, 1, 1), f"cannot read the {what}: {e.strerror}")]) from None
+    finally:
+        os.close(fd)
     if len(data) > MAX_FILE_BYTES:
         raise RecipeError([Diagnostic(Pos(path, 1, 1),
                                       f"the file is larger than {MAX_FILE_BYTES // 1000} kB",
-                                      "a recipe is a short text file; is this the right file?")])
+                                      f"a {what} is a short text file; is this the right file?")])
     if b"\x00" in data:
-        raise RecipeError([Diagnostic(Pos(path, 1, 1), "this is a binary file, not a YAML recipe")])
+        raise RecipeError([Diagnostic(Pos(path, 1, 1), f"this is a binary file, not a YAML {what}")])
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as e:
         line = data[: e.start].count(b"\n") + 1
-        col = e.start - (data.rfind(b"\n", 0, e.start) + 1) + 1
+        col = len(data[data.rfind(b"\n", 0, e.start) + 1: e.start].decode("utf-8", "replace")) + 1
         raise RecipeError([Diagnostic(Pos(path, line, col), "the file is not valid UTF-8",
-                                      "save the recipe as UTF-8")]) from None
+                                      f"save the {what} as UTF-8")]) from None
     if text.startswith("\ufeff"):
         text = text[1:]
     return load_text(text, path)
@@ -171,8 +224,12 @@ def _scalar(node: yaml.ScalarNode, pos: Pos) -> Union[str, int, float, bool, Non
     if tag == "tag:yaml.org,2002:bool":
         return text.lower() in ("yes", "true", "on", "y")
     if tag == "tag:yaml.org,2002:int":
+        digits = text.replace("_", "")
+        if len(digits.lstrip("+-")) > MAX_INT_DIGITS:
+            # thousands of digits: Python refuses to print such an int, and no range allows one
+            return BigInt(-1 if digits.startswith("-") else 1, len(digits.lstrip("+-")))
         try:
-            return int(text.replace("_", ""), 0)
+            return int(digits, 0)
         except ValueError:
             return text
     if tag == "tag:yaml.org,2002:float":

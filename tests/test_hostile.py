@@ -242,7 +242,18 @@ def test_huge_sparse_file_is_not_read_whole(tmp_path):
 
 def test_device_file_refused(tmp_path):
     err = one_error(check_one(Path("/dev/zero")), Path("/dev/zero"))
-    assert "larger than 1000 kB" in err
+    assert "/dev/zero:1:1: error: cannot read the recipe: it is a device" in err
+
+
+def test_fifo_refused_at_once(tmp_path):
+    """A FIFO with no writer would block open() for ever; it is refused without waiting."""
+    p = tmp_path / "pipe.yaml"
+    os.mkfifo(p)
+    proc = cli("check", p, timeout=20)
+    err = one_error(proc, p)
+    assert f"{p}:1:1: error: cannot read the recipe: it is a FIFO" in err
+    proc = cli("compile", p, timeout=20)
+    assert proc.returncode == 1 and "it is a FIFO" in proc.stderr
 
 
 def test_directory_and_missing_file(tmp_path):

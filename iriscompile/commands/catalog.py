@@ -10,9 +10,10 @@ from __future__ import annotations
 import math
 import os
 import sys
+import shlex
 import time
 
-from .common import positive_int
+from .common import positive_int, ranged
 
 
 def configure(p) -> None:
@@ -26,7 +27,7 @@ def configure(p) -> None:
         q.add_argument("--height", type=positive_int, help="image height in pixels")
         q.add_argument("--quality", choices=("draft", "preview", "final"), help="render quality of every item")
         q.add_argument("--nir", action="store_true", default=None, help="also a near-infrared-like grey render")
-    b.add_argument("--jobs", "-j", type=int, default=os.cpu_count() or 2,
+    b.add_argument("--jobs", "-j", type=ranged(1, 256), default=os.cpu_count() or 2,
                    help="items rendered at once, each povray on one thread (default: the cores)")
     b.add_argument("--no-index", action="store_true", help="skip the contact sheet and index.html")
     t = sub.add_parser("truth", help="label render -> sidecar JSON + mask PNG for one recipe")
@@ -35,7 +36,7 @@ def configure(p) -> None:
     t.add_argument("--mask", metavar="MASK.png", required=True)
     t.add_argument("--label", metavar="LABEL.png", help="also keep the label render")
     t.add_argument("--deps", metavar="FILE.d")
-    t.add_argument("--threads", type=int, default=1)
+    t.add_argument("--threads", type=ranged(0, 1024), default=1)
     i = sub.add_parser("index", help="contact sheet (sheet.png) and index.html of a built catalog folder")
     i.add_argument("folder", metavar="DIR")
 
@@ -70,7 +71,6 @@ def run(args) -> int:
 
 def _prepare(args):
     from ..catalog import expand
-    os.makedirs(args.output, exist_ok=True)
     return expand(args.catalog, args.output, width=args.width, height=args.height, quality=args.quality,
                   nir=args.nir)
 
@@ -79,7 +79,8 @@ def _expand(args) -> int:
     start = time.monotonic()
     ex = _prepare(args)
     print(f"{len(ex.items)} items in {args.output}/items ({ex.written} files changed, "
-          f"{time.monotonic() - start:.2f} s); render with: make -C {args.output} -f build.mk -j{os.cpu_count() or 2}")
+          f"{time.monotonic() - start:.2f} s); render with: make -C {shlex.quote(args.output)} -f build.mk "
+          f"-j{os.cpu_count() or 2}")
     return 0
 
 

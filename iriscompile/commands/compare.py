@@ -6,15 +6,16 @@ import os
 
 def configure(p) -> None:
     from ..compare import FAIL_FRACTION, PIXEL_LIMIT, RMS_LIMIT
+    from .common import ranged
 
     p.add_argument("image", metavar="IMAGE")
     p.add_argument("golden", metavar="GOLDEN")
     p.add_argument("--diff", metavar="DIFF.png", help="where to write the difference image "
                    "(default: IMAGE-diff.png beside IMAGE; 'none' for no file)")
-    p.add_argument("--rms", type=float, default=RMS_LIMIT, help=f"RMS error limit (default {RMS_LIMIT})")
-    p.add_argument("--pixel", type=float, default=PIXEL_LIMIT,
+    p.add_argument("--rms", type=ranged(0, 1, integer=False), default=RMS_LIMIT, help=f"RMS error limit (default {RMS_LIMIT})")
+    p.add_argument("--pixel", type=ranged(0, 1, integer=False), default=PIXEL_LIMIT,
                    help=f"a pixel fails past this difference (default {PIXEL_LIMIT})")
-    p.add_argument("--fail-fraction", type=float, default=FAIL_FRACTION,
+    p.add_argument("--fail-fraction", type=ranged(0, 1, integer=False), default=FAIL_FRACTION,
                    help=f"share of pixels allowed to fail (default {FAIL_FRACTION})")
 
 

@@ -60,17 +60,17 @@ def run(args) -> int:
     from ..diagnostics import UserError
     from ..pipeline import resolve
 
-    recipe, options = load_for_png(args, exact=True, cornea=False, lighting="flat", match_textures=False)
+    recipe, options = load_for_png(args, exact=True, cornea=False, lighting="flat", match_textures=False,
+                                   warp_maps=False)
     claim_outputs(args, recipe, "output")
     scene = resolve(recipe, options)
     size, dpi = size_for(scene.iris_radius * 2, args.size, args.dpi)
     if size > 8192:
         raise UserError(f"{size} px is too large (8192 at most)", "ask for a lower --dpi")
     start = time.monotonic()
-    try:
-        flatten_to_png(scene, args.output, size, dpi)
-    except OSError as e:
-        raise UserError(f"cannot write {args.output}: {e}") from None
+    # A texture that cannot be read is a UserError naming the texture (composite._decode_mask);
+    # the writer's own OSErrors name the output ("cannot write IRIS.png: ...").
+    flatten_to_png(scene, args.output, size, dpi)
     if sys.stderr.isatty():
         print(f"wrote {args.output} ({size}x{size} px, {scene.iris_radius * 2:g} mm at {dpi:.1f} dpi, "
               f"{len(scene.layers)} layers, {time.monotonic() - start:.2f} s)", file=sys.stderr)

@@ -9,6 +9,7 @@ use it by name.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 from pathlib import Path
@@ -16,9 +17,11 @@ from pathlib import Path
 from .. import store
 from ..textures.library import COMPONENTS, NAME_PATTERN, STYLES, TextureError, find_texture, load_manifest
 from ..textures.scan import import_scan, manifest_entry_text, register_scan, registered_manifest
+from .common import ranged
 
 
 def _numbers(count: int):
+    """COUNT comma-separated finite numbers, each within +-1e6 pixels (NaN and inf are usage errors)."""
     def parse(text: str):
         try:
             values = tuple(float(part) for part in text.split(","))
@@ -26,7 +29,10 @@ def _numbers(count: int):
             values = ()
         if len(values) != count:
             raise argparse.ArgumentTypeError(f"expected {count} comma-separated numbers, "
-                                             f"got {text!r}")
+                                             f"got {text[:60]!r}")
+        if not all(math.isfinite(v) and abs(v) <= 1e6 for v in values):
+            raise argparse.ArgumentTypeError(f"{text[:60]!r}: every number must be finite, "
+                                             "within +-1000000 pixels")
         return values
     return parse
 
@@ -40,11 +46,11 @@ def configure(parser: argparse.ArgumentParser) -> None:
                        help="pixel rectangle holding the iris disc")
     where.add_argument("--centre", "--center", type=_numbers(3), metavar="CX,CY,R",
                        help="iris disc centre and root radius, pixels")
-    parser.add_argument("--black", type=float, default=0.0,
+    parser.add_argument("--black", type=ranged(0, 1, integer=False), default=0.0,
                         help="luma at or below this is full paint (default 0)")
-    parser.add_argument("--white", type=float, default=1.0,
+    parser.add_argument("--white", type=ranged(0, 1, integer=False), default=1.0,
                         help="luma at or above this is bare paper (default 1)")
-    parser.add_argument("--size", type=int, default=1024, help="output edge length, px")
+    parser.add_argument("--size", type=ranged(16, 8192), default=1024, help="output edge length, px (16 to 8192)")
     parser.add_argument("--register", action="store_true",
                         help="append a manifest entry (generator: scan) for the output")
     parser.add_argument("--component", choices=COMPONENTS, help="with --register")

@@ -11,6 +11,8 @@ import os
 import re
 import sys
 
+from .common import ranged
+
 NAME = re.compile(r"^[a-z0-9][a-z0-9._-]{0,79}$")
 
 # style -> (base family, eye style, colours)
@@ -141,7 +143,7 @@ def configure(p) -> None:
     p.add_argument("--style", choices=sorted(EYES), default="blue",
                    help="eye colour (blue, green, brown) or ocularist's style (smeared, dit-dot, detail)")
     p.add_argument("-o", "--output", metavar="NAME.yaml", help="default: NAME.yaml in the current folder")
-    p.add_argument("--seed", type=int, default=None, help="the recipe's seed (default: from the name)")
+    p.add_argument("--seed", type=ranged(0, 2**31 - 1), default=None, help="the recipe's seed (default: from the name)")
     p.add_argument("--force", action="store_true", help="overwrite an existing file")
 
 

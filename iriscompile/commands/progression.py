@@ -27,9 +27,9 @@ def configure(p) -> None:
     p.add_argument("-o", "--output", metavar="SHEET.png", required=True)
     p.add_argument("--every", type=ranged(1, 200), default=10, metavar="N",
                    help="a frame after every N layers (default 10, as in the paper's Figure 9)")
-    p.add_argument("--columns", type=int, metavar="C", help="frames per row (default: one row up to 6)")
-    p.add_argument("--jobs", type=int, metavar="J", help="frames rendered at once (default: one per core)")
-    p.add_argument("--timeout", type=float, default=3600, help="stop a frame's povray after this many seconds")
+    p.add_argument("--columns", type=ranged(1, 200), metavar="C", help="frames per row (default: one row up to 6)")
+    p.add_argument("--jobs", type=ranged(1, 256), metavar="J", help="frames rendered at once (default: one per core)")
+    p.add_argument("--timeout", type=ranged(0.1, 864000, integer=False, unit=" s"), default=3600, help="stop a frame's povray after this many seconds")
     add_recipe_options(p)
 
 

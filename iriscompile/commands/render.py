@@ -5,7 +5,7 @@ import os
 import sys
 import time
 
-from .common import add_recipe_options, claim_outputs, load_for_png
+from .common import add_recipe_options, claim_outputs, load_for_png, ranged
 
 
 def configure(p) -> None:
@@ -13,8 +13,8 @@ def configure(p) -> None:
     p.add_argument("-o", "--output", metavar="IMAGE.png", required=True)
     p.add_argument("--scene", metavar="SCENE.pov", help="also keep the compiled scene here")
     p.add_argument("--deps", metavar="FILE.d", help="also write a make dependency file for the image")
-    p.add_argument("--threads", type=int, default=0, help="povray render threads (default: all cores)")
-    p.add_argument("--timeout", type=float, default=3600, help="stop povray after this many seconds")
+    p.add_argument("--threads", type=ranged(0, 1024), default=0, help="povray render threads (default: all cores)")
+    p.add_argument("--timeout", type=ranged(0.1, 864000, integer=False, unit=" s"), default=3600, help="stop povray after this many seconds")
     add_recipe_options(p)
 
 

@@ -13,6 +13,7 @@ from pathlib import Path
 from .. import store
 from ..textures.library import TextureError, generate_library, load_manifest
 from ..textures.sheet import contact_sheet
+from .common import ranged
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -21,8 +22,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="generated textures folder (default: the cache's textures/)")
     parser.add_argument("--manifest", type=Path, default=None,
                         help="texture manifest (default: the one installed with iriscompile)")
-    parser.add_argument("--thumb", type=int, default=192, help="thumbnail size, px")
-    parser.add_argument("--columns", type=int, default=8)
+    parser.add_argument("--thumb", type=ranged(16, 1024), default=192, help="thumbnail size, px")
+    parser.add_argument("--columns", type=ranged(1, 100), default=8)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -11,6 +11,7 @@ import sys
 import time
 from pathlib import Path
 
+from .common import ranged
 from .. import store
 from ..textures.library import TextureError, generate_library, load_manifest
 
@@ -21,10 +22,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="output folder (default: the cache's textures/, where renders look)")
     parser.add_argument("--manifest", type=Path, default=None,
                         help="texture manifest (default: the one installed with iriscompile)")
-    parser.add_argument("--size", type=int, default=None,
+    parser.add_argument("--size", type=ranged(16, 8192), default=None,
                         help="edge length in px (default: the manifest's size)")
     parser.add_argument("--force", action="store_true", help="regenerate even if up to date")
-    parser.add_argument("--jobs", type=int, default=None, help="worker processes (default: CPUs)")
+    parser.add_argument("--jobs", type=ranged(1, 256), default=None, help="worker processes (default: CPUs)")
     parser.add_argument("--list", action="store_true", help="list the textures and exit")
 
 

@@ -11,15 +11,15 @@ import sys
 import time
 from typing import Dict, List, Optional
 
-from .common import add_recipe_options, check_selection, options_from, recipe_inputs
+from .common import add_recipe_options, check_selection, options_from, recipe_inputs, ranged
 
 
 def configure(p) -> None:
     p.add_argument("recipe", metavar="RECIPE")
     p.add_argument("-o", "--output", metavar="IMAGE.png", help="default: build/NAME-preview.png")
-    p.add_argument("--interval", type=float, default=1.0, help="seconds between looks at the files (default 1)")
+    p.add_argument("--interval", type=ranged(0.1, 3600, integer=False, unit=" s"), default=1.0, help="seconds between looks at the files (default 1)")
     p.add_argument("--once", action="store_true", help="render once and stop (what one change does)")
-    p.add_argument("--threads", type=int, default=0, help="povray render threads (default: all cores)")
+    p.add_argument("--threads", type=ranged(0, 1024), default=0, help="povray render threads (default: all cores)")
     add_recipe_options(p)
 
 

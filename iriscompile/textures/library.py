@@ -50,6 +50,7 @@ import yaml
 
 from . import generators
 from .. import store
+from ..diagnostics import UserError
 
 
 COMPONENTS = ("stroma", "collarette", "sphincter", "limbus", "pupil", "base", "sclera")
@@ -61,7 +62,7 @@ NAME_PATTERN = re.compile(r"^[a-z0-9]+(-[a-z0-9]+)*$")
 DEFAULT_SIZE = 1024
 
 
-class TextureError(Exception):
+class TextureError(UserError):
     """A problem with the manifest, a texture name, or a texture file; message is user-facing."""
 
 
@@ -338,4 +339,3 @@ def read_opacity_png(path: str | os.PathLike) -> np.ndarray:
     if pixels is None:
         raise TextureError(f"cannot read {path}: {image_input.geterror().strip()}")
     return np.asarray(pixels, dtype=np.float32).reshape(pixels.shape[0], pixels.shape[1])
-

@@ -38,7 +38,16 @@ def scan_to_opacity(luma: np.ndarray, black: float = 0.0, white: float = 1.0) ->
     return (1.0 - level).astype(np.float32)
 
 
+MAX_SCAN_SIDE = 16384          # a 600 dpi scan of a 25 mm square is 590 px; a whole A4 page 7000
+
+
 def _read_luma(src: Path) -> oiio.ImageBuf:
+    from ..imagefiles import MAX_PIXELS, ImageProblem, check_image
+
+    try:       # a bounded declared size before anything is decoded; a truncated file is an error
+        check_image(str(src), max_side=MAX_SCAN_SIDE, max_pixels=MAX_PIXELS)
+    except ImageProblem as e:
+        raise TextureError(f"cannot read scan {src}: it {e}") from None
     buf = oiio.ImageBuf(str(src))
     if buf.has_error or not buf.read(force=True):
         message = (buf.geterror() or oiio.geterror()).strip().splitlines()
@@ -68,6 +77,8 @@ def import_scan(src, dst, *, crop=None, centre=None, black: float = 0.0, white: 
         x, y, w, h = (int(round(v)) for v in crop)
         if w <= 0 or h <= 0:
             raise TextureError(f"crop width and height must be positive, got {w}x{h}")
+        if w > MAX_SCAN_SIDE or h > MAX_SCAN_SIDE:
+            raise TextureError(f"the crop is {w}x{h} pixels; at most {MAX_SCAN_SIDE} a side")
         luma = _cut_on_paper(luma, x, y, w, h)
     elif spec.width != spec.height:
         raise TextureError(f"scan {src} is {spec.width}x{spec.height}, not square: "

@@ -1,0 +1,3 @@
+# The recipe has no name: the file name gives one, and that one is not valid.
+base: {colour: titanium_white}
+layers: []
