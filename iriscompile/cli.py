@@ -64,9 +64,6 @@ def build_parser(only: Optional[str] = None) -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv: Optional[List[str]] = None) -> int:
-    import signal
-
 def _on_signal(signum, frame):
     """SIGTERM: the children are told too (a catalog build's items clean up and exit 143, povray is
     killed), then Terminated unwinds this process like KeyboardInterrupt. SIGINT: povray, which
@@ -83,9 +80,9 @@ def _on_signal(signum, frame):
     raise KeyboardInterrupt()
 
 
-    argv = list(sys.argv[1:] if argv is None else argv)
-    first = next((a for a in argv if not a.startswith("-")), None)
-    parser = build_parser(only=first if first in COMMANDS else None)
+def main(argv: Optional[List[str]] = None) -> int:
+    import signal
+
     from .diagnostics import (RecipeError, Terminated, UserError, format_diagnostic, format_error,
                               os_error_message)
 
@@ -94,6 +91,9 @@ def _on_signal(signum, frame):
         signal.signal(signal.SIGTERM, _on_signal)
     if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
         signal.signal(signal.SIGINT, _on_signal)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    first = next((a for a in argv if not a.startswith("-")), None)
+    parser = build_parser(only=first if first in COMMANDS else None)
     args = parser.parse_args(argv)
     if not args.command:
         parser.print_help()
@@ -113,13 +113,10 @@ def _on_signal(signum, frame):
     except KeyboardInterrupt:
         print("iriscompile: interrupted; nothing half-written was kept", file=sys.stderr)
         return 130
-    except BrokenPipeError:
-        return 1
-
     except Terminated:
         print("iriscompile: terminated; nothing half-written was kept", file=sys.stderr)
         return 143
-
+    except BrokenPipeError:
         _quiet_stdout()
         return 1
     except OSError as e:              # the environment: a disk, a folder, a device, standard output
@@ -131,8 +128,9 @@ def _on_signal(signum, frame):
         return 1
     except MemoryError:
         print(format_error("out of memory"), file=sys.stderr)
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+        return 1
+
+
 def _is_stdout_error() -> bool:
     try:
         sys.stdout.flush()
@@ -154,3 +152,5 @@ def _quiet_stdout() -> None:
         pass
 
 
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

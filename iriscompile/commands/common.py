@@ -97,15 +97,15 @@ def check_selection(recipe, options: Options) -> None:
     bad = sorted({w for w in wanted if not 1 <= w <= n})
     if bad:
         raise UserError(f"layer {bad[0]} does not exist: the recipe has {n} layers (1-{n}) over its base")
-
-
-def recipe_inputs(recipe) -> list:
     kept = ({sel.solo} if sel.solo is not None else set(sel.only) if sel.only is not None else None)
     if kept is not None and not kept - set(sel.without):
         both = sorted(kept & set(sel.without))
         raise UserError(f"--without removes every layer that --{'solo' if sel.solo is not None else 'only'} "
                         f"keeps ({', '.join(map(str, both))}): nothing would be left over the base",
                         "to see the base alone, use `progression` (its first frame) or disable the layers")
+
+
+def recipe_inputs(recipe) -> list:
     """The files a recipe names (itself and its `file:` textures): never an output (store.claim)."""
     import os
 
