@@ -142,6 +142,7 @@ def claim(inputs: Iterable[Optional[PathLike]], outputs: Iterable[Optional[PathL
 
 
 def _refuse_input(path: str) -> None:
+    _refuse_special(path)
     keys = [("path", os.path.realpath(path))]
     ident = _identity(path)
     if ident is not None:
@@ -150,6 +151,22 @@ def _refuse_input(path: str) -> None:
         if k in _claimed_inputs:
             raise UserError(f"{path} is an input ({_claimed_inputs[k]}): refusing to overwrite it",
                             "write the output somewhere else")
+
+
+def _refuse_special(path: str) -> None:
+    """An existing target that is not a regular file (a device such as /dev/full, a FIFO, a
+    socket, a folder) is never renamed over: as root that would replace /dev/full with a file."""
+    import stat
+
+    try:
+        mode = os.lstat(path).st_mode
+    except (OSError, ValueError):
+        return
+    if stat.S_ISREG(mode) or stat.S_ISLNK(mode):
+        return
+    kind = ("a folder" if stat.S_ISDIR(mode) else "a FIFO" if stat.S_ISFIFO(mode)
+            else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) else "not a regular file")
+    raise UserError(f"{path} is {kind}: refusing to replace it with an output", "write to a file")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -334,7 +351,9 @@ def write_bytes(path: PathLike, data: bytes, verify: Optional[Callable[[str], No
 
 def write_text(path: PathLike, text: str) -> str:
     """A text file (UTF-8), whole or not at all."""
-    return write_bytes(path, text.encode("utf-8"))
+    # surrogateescape: file names that are not UTF-8 (a .d file lists them) are written back as
+    # the bytes they were read from
+    return write_bytes(path, text.encode("utf-8", "surrogateescape"))
 
 
 def write_via(path: PathLike, write: Callable[[str], object], verify: Callable[[str], None] = verify_any) -> str:
