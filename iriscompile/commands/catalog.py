@@ -51,7 +51,10 @@ def run(args) -> int:
     if cmd in ("expand", "build"):
         claim([args.catalog], [args.output])
     elif cmd == "truth":
-        claim([args.recipe], [args.output, args.mask, args.label, args.deps])
+        from ..pipeline import load
+        from .common import recipe_inputs
+
+        claim(recipe_inputs(load(args.recipe)), [args.output, args.mask, args.label, args.deps])
     if cmd == "expand":
         return _expand(args)
     if cmd == "build":
