@@ -45,16 +45,17 @@ def _read(path: str):
     read error naming it, never a verdict on whatever pixels libpng made up."""
     import OpenImageIO as oiio
 
-    from .imagefiles import ImageProblem, check_image
+    from .imagefiles import ImageProblem, check_image, oiio_name
 
     try:
         check_image(path)
     except ImageProblem as e:
         raise UserError(f"cannot read image {path}: it {e}") from None
-    buf = oiio.ImageBuf(path)
-    if buf.has_error or not buf.initialized or not buf.read(force=True) or buf.has_error:
-        message = (buf.geterror() or oiio.geterror() or "unknown format").strip().splitlines()
-        raise UserError(f"cannot read image {path}: {message[0]}")
+    with oiio_name(path) as name:
+        buf = oiio.ImageBuf(name)
+        if buf.has_error or not buf.initialized or not buf.read(force=True) or buf.has_error:
+            message = (buf.geterror() or oiio.geterror() or "unknown format").strip().splitlines()
+            raise UserError(f"cannot read image {path}: {message[0]}")
     return buf
 
 

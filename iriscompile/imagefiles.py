@@ -9,11 +9,13 @@ The limits are in docs/limits.md.
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import stat
 import struct
 import zlib
 from dataclasses import dataclass
+from typing import Iterator
 
 MAX_IMAGE_BYTES = 256 * 1024 * 1024     # a file
 MAX_SIDE = 16384                        # any image read: width and height
@@ -152,16 +154,34 @@ def check_image(path: str, *, max_side: int = MAX_SIDE, max_pixels: int = MAX_PI
         return probe_png(path, max_side=max_side, max_pixels=max_pixels, verify=verify)
     import OpenImageIO as oiio
 
-    inp = oiio.ImageInput.open(path)
-    if inp is None:
-        oiio.geterror()
-        raise ImageProblem("is not an image OpenImageIO can read")
-    try:
-        spec = inp.spec()
-        fmt = inp.format_name()
-    finally:
-        inp.close()
+    with oiio_name(path) as name:
+        inp = oiio.ImageInput.open(name)
+        if inp is None:
+            oiio.geterror()
+            raise ImageProblem("is not an image OpenImageIO can read")
+        try:
+            spec = inp.spec()
+            fmt = inp.format_name()
+        finally:
+            inp.close()
     _check_size(spec.width, spec.height, max_side, max_pixels)
     if spec.depth > 1 or spec.nchannels > 16:
         raise ImageProblem(f"has {spec.depth} slices and {spec.nchannels} channels")
     return ImageInfo(spec.width, spec.height, spec.nchannels, 8 * spec.format.size(), fmt)
+
+
+@contextlib.contextmanager
+def oiio_name(path: str) -> Iterator[str]:
+    """A name OpenImageIO can open for `path`: the path itself, or, for a file name that is not
+    UTF-8 (bytes a C locale keeps as surrogates, which OpenImageIO cannot be given), the same
+    file opened here and named through /proc/self/fd. Decode while inside the `with`."""
+    try:
+        path.encode("utf-8")
+    except UnicodeEncodeError:
+        fd = os.open(path, os.O_RDONLY)
+        try:
+            yield f"/proc/self/fd/{fd}"
+        finally:
+            os.close(fd)
+        return
+    yield path

@@ -280,6 +280,14 @@ def _cannot(path: str, why: str, folder: str) -> UserError:
     return UserError(f"cannot write {path}: {why}", disk_hint(folder))
 
 
+def _utf8(text: str) -> bool:
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        return False
+    return True
+
+
 def temp_path(path: PathLike, suffix: str = ".tmp") -> str:
     """A new, empty, private temporary file beside `path` (same filesystem, so rename is atomic).
     Its name keeps the extension: OpenImageIO picks its writer from it."""
@@ -287,6 +295,11 @@ def temp_path(path: PathLike, suffix: str = ".tmp") -> str:
     folder = _folder_of(path)
     _refuse_input(path)
     base, ext = os.path.splitext(os.path.basename(path))
+    if ext.lower() in (".png", ".tif", ".tiff", ".exr", ".jpg", ".jpeg") and not _utf8(os.path.abspath(path)):
+        # OpenImageIO is given names as UTF-8 text: one that is not (bytes kept as surrogates under
+        # a C locale) cannot be written by it, so say so rather than fail inside it
+        raise UserError(f"cannot write the image {path}: its name is not UTF-8",
+                        "OpenImageIO writes images only to UTF-8 file names; choose another name")
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{base}.", suffix=suffix + ext, dir=folder)
     except OSError as e:

@@ -42,16 +42,17 @@ MAX_SCAN_SIDE = 16384          # a 600 dpi scan of a 25 mm square is 590 px; a w
 
 
 def _read_luma(src: Path) -> oiio.ImageBuf:
-    from ..imagefiles import MAX_PIXELS, ImageProblem, check_image
+    from ..imagefiles import MAX_PIXELS, ImageProblem, check_image, oiio_name
 
     try:       # a bounded declared size before anything is decoded; a truncated file is an error
         check_image(str(src), max_side=MAX_SCAN_SIDE, max_pixels=MAX_PIXELS)
     except ImageProblem as e:
         raise TextureError(f"cannot read scan {src}: it {e}") from None
-    buf = oiio.ImageBuf(str(src))
-    if buf.has_error or not buf.read(force=True):
-        message = (buf.geterror() or oiio.geterror()).strip().splitlines()
-        raise TextureError(f"cannot read scan {src}: {message[0] if message else 'unknown format'}")
+    with oiio_name(str(src)) as name:
+        buf = oiio.ImageBuf(name)
+        if buf.has_error or not buf.read(force=True):
+            message = (buf.geterror() or oiio.geterror()).strip().splitlines()
+            raise TextureError(f"cannot read scan {src}: {message[0] if message else 'unknown format'}")
     channels = buf.nchannels
     if channels >= 3:
         luma = oiio.ImageBufAlgo.channel_sum(buf, REC709_LUMA + (0.0,) * (channels - 3))
