@@ -169,7 +169,8 @@ def add_unreachable(plan: Plan, measured: Dict[str, np.ndarray], palette: Sequen
 
 
 def palette_with(palette: Sequence[Paint], extra: Dict[str, Tuple[float, float, float]]) -> Tuple[Paint, ...]:
-    return tuple(palette) + tuple(Paint(n, c, 0.5, "added by match") for n, c in extra.items())
+    names = {p.name for p in palette}
+    return tuple(palette) + tuple(Paint(n, c, 0.5, "added by match") for n, c in extra.items() if n not in names)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -183,7 +184,7 @@ def recipe_text(plan: Plan, header: Sequence[str], palette_source: Optional[str]
               f"description: Matched from a photograph; {plan.family} eye, {plan.style} style.",
               f"seed: {plan.seed}", f"style: {plan.style}"]
     if plan.extra_paints:
-        lines.append("palette:                 # colours no pair of paints reaches within dE00 5")
+        lines.append("palette:   # added to the default paints; match_*: a measured colour no pair reaches within dE00 5")
         for n, c in plan.extra_paints.items():
             lines.append(f'  {n}: "{mixing.srgb_hex(c)}"')
     lines += ["base:", f"  family: {plan.family}", f"  texture: {plan.base_texture}",
@@ -240,9 +241,8 @@ def features(annulus: np.ndarray, usable: np.ndarray, centres_lab: np.ndarray,
 class Workspace:
     """A private folder for the recipes and renders of the loop."""
 
-    def __init__(self, palette: Sequence[Paint]):
+    def __init__(self):
         self.folder = tempfile.mkdtemp(prefix="iriscompile-match-")
-        self.palette = tuple(palette)
         self.count = 0
 
     def close(self) -> None:
@@ -254,18 +254,8 @@ class Workspace:
         self.count += 1
         path = os.path.join(self.folder, f"fit-{self.count}.yaml")
         with open(path, "w", encoding="utf-8") as f:
-            f.write(recipe_text(plan, ["fit in progress"], None) if not self.palette_extra(plan)
-                    else self._with_palette(plan))
+            f.write(recipe_text(plan, ["fit in progress"]))
         return load(path)
-
-    def palette_extra(self, plan: Plan) -> bool:
-        return bool(plan.extra_paints) or self.palette != DEFAULT_PALETTE
-
-    def _with_palette(self, plan: Plan) -> str:
-        """The palette of --palette too: the recipe names its paints."""
-        extra = {p.name: p.srgb for p in self.palette if p not in DEFAULT_PALETTE}
-        extra.update(plan.extra_paints)
-        return recipe_text(replace(plan, extra_paints=extra), ["fit in progress"])
 
 
 def flat_scene(recipe):
@@ -293,7 +283,7 @@ def flat_annulus(scene, size: int = FLAT_SIZE) -> Tuple[np.ndarray, np.ndarray]:
     return annulus[..., :3] / np.maximum(annulus[..., 3:4], 1e-6), usable
 
 
-def render_reading(recipe, width: int, folder: str) -> match.Reading:
+def render_reading(recipe, width: int, folder: str) -> Tuple[match.Reading, np.ndarray]:
     """A povray preview of the recipe (front view, its lighting), read as a photo is."""
     from .model import Options
     from .pipeline import emit, render_scene, resolve
@@ -301,7 +291,8 @@ def render_reading(recipe, width: int, folder: str) -> match.Reading:
     scene = resolve(recipe, Options(width=width, height=width, quality="preview", view="front"))
     out = os.path.join(folder, "render.png")
     render_scene(scene, emit(scene), out)
-    return match.read_iris(match.read_photo(out), minimum=0.0)
+    image = match.read_photo(out)
+    return match.read_iris(image, minimum=0.0), image
 
 
 # ---------------------------------------------------------------------------------------------
@@ -331,9 +322,9 @@ def _solve_bounded(a: np.ndarray, b: np.ndarray, lo: float, hi: float, x0: np.nd
 
 @dataclass
 class Round:
-    plan_text: str
     plan: Plan
     reading: match.Reading
+    image: np.ndarray          # the render, linear
     zone_de: Dict[str, float]
     score: float
 
@@ -361,21 +352,24 @@ def fit(reading: match.Reading, palette: Sequence[Paint], name: str, seed: int,
     m = reading.measurement
     photo_ratio = reading.detection.pupil.r / reading.detection.iris.r
     plan = initial_plan(m, photo_ratio, name, seed)
+    # the paints of --palette that the default palette lacks are written into the recipe too
+    default = {p.name: tuple(p.srgb) for p in DEFAULT_PALETTE}
+    plan.extra_paints.update({p.name: tuple(p.srgb) for p in palette if default.get(p.name) != tuple(p.srgb)})
     plan.proposals = add_unreachable(plan, measured_colours(m), palette)
     quantise(plan, palette)
     centres = np.array([d.lab for d in m.dominant])
     target, _ = features(reading.annulus, reading.mask.usable, centres)
     width = int(np.clip(round(reading.detection.iris.r / 0.356), 120, 256))
     weights = 1.0 / (target + 0.01)
-    space = Workspace(palette)
+    space = Workspace()
     history: List[Round] = []
     try:
         for k in range(rounds):
             recipe = space.recipe(plan)
-            rendered = render_reading(recipe, width, space.folder)
+            rendered, image = render_reading(recipe, width, space.folder)
             errors = zone_errors(m, rendered.measurement)
             score = float(np.mean([errors[z] for z in errors]))
-            history.append(Round("", _copy(plan), rendered, errors, score))
+            history.append(Round(_copy(plan), rendered, image, errors, score))
             if progress:
                 progress(f"round {k + 1}: render vs photo, mean dE00 of the zones {score:.2f}")
             if k == rounds - 1:

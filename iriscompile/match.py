@@ -204,14 +204,28 @@ def grey_of(image_linear: np.ndarray) -> np.ndarray:
     return linear_to_srgb(y).astype(np.float64)
 
 
-def _profiles(grey, cx, cy, radii, angles):
-    """Mean grey on circles: (centres, radii), and the share of each circle inside the image."""
+def value_of(image_linear: np.ndarray) -> np.ndarray:
+    """sRGB-encoded max(R, G, B): the pupil is dark in every channel, a dark but coloured ring
+    round it (a red-brown sphincter) is not, so its edge shows here better than in luminance."""
+    return linear_to_srgb(image_linear.max(axis=2)).astype(np.float64)
+
+
+def _profiles(grey, cx, cy, radii, angles, robust=False):
+    """Grey on circles: (centres, radii), the mean over the angles (when `robust`, a mean without the
+    brightest 35% and the darkest 10% of the angles, which catch-lights, an eyelid over the top of
+    the pupil or a lash do not move), and the share of each circle inside the image."""
     ca, sa = np.cos(angles), np.sin(angles)
     x = cx[:, None, None] + radii[None, :, None] * ca[None, None, :]
     y = cy[:, None, None] - radii[None, :, None] * sa[None, None, :]
     v, inside = sample(grey, x, y)
     inside_n = inside.sum(axis=2)
-    mean = np.where(inside, v, 0).sum(axis=2) / np.maximum(inside_n, 1)
+    if robust:
+        n = len(angles)
+        ordered = np.sort(np.where(inside, v, np.nan), axis=2)   # NaN (outside) sorts last
+        mean = np.nanmean(ordered[..., int(n * 0.10):max(int(n * 0.10) + 1, int(n * 0.65))], axis=2)
+        mean = np.nan_to_num(mean, nan=0.0)
+    else:
+        mean = np.where(inside, v, 0).sum(axis=2) / np.maximum(inside_n, 1)
     return mean, inside_n / len(angles)
 
 
@@ -235,20 +249,32 @@ def _peak(values: np.ndarray, i: int) -> float:
     return float(i)
 
 
-def _search(grey, centres, radii, angles, gap, darkness_weight):
+def _search(grey, centres, radii, angles, gap, darkness_weight, robust=False, innermost=False):
+    """The best circle over centres x radii by the outward jump of the mean grey (minus
+    darkness_weight times the mean inside: a pupil is dark). With `innermost`, each centre's radius
+    is its innermost strong edge (at least half its strongest), so a dark ring round the pupil (a
+    sphincter, a collarette) is not taken for its edge. Returns x, y, r, jump, score."""
     cx, cy = centres
-    mean, share = _profiles(grey, cx, cy, radii, angles)
+    mean, share = _profiles(grey, cx, cy, radii, angles, robust)
     step = radii[1] - radii[0]
-    d = _edge(mean, step, gap)
+    jump = _edge(mean, step, gap)
+    d = jump.copy()
     if darkness_weight:
         inner = np.cumsum(mean, axis=1) / np.arange(1, len(radii) + 1)   # ~ the disc's mean inside r
         d = d - darkness_weight * inner
     d[share < 0.9] = -np.inf
-    k = int(np.argmax(d))
-    ci, ri = divmod(k, len(radii))
+    if innermost:
+        best_r = np.max(d, axis=1, keepdims=True)
+        padded = np.pad(d, ((0, 0), (1, 1)), constant_values=-np.inf)
+        peak = (d >= padded[:, :-2]) & (d >= padded[:, 2:]) & (d >= 0.5 * best_r) & np.isfinite(d)
+        first = np.where(peak.any(axis=1), np.argmax(peak, axis=1), np.argmax(d, axis=1))
+        rows = np.arange(len(d))
+        ci = int(np.argmax(d[rows, first]))
+        ri = int(first[ci])
+    else:
+        ci, ri = divmod(int(np.argmax(d)), len(radii))
     r = radii[0] + _peak(d[ci], ri) * step
-    jump = float(_edge(mean[ci:ci + 1], step, gap)[0, ri])
-    return cx[ci], cy[ci], r, jump, float(d[ci, ri])
+    return cx[ci], cy[ci], r, float(jump[ci, ri]), float(d[ci, ri])
 
 
 def _grid(x, y, half, step):
@@ -258,23 +284,28 @@ def _grid(x, y, half, step):
 
 
 def find_pupil(grey: np.ndarray) -> Tuple[Circle, float]:
-    """The dark disc with the strongest round edge, near the darkest blob; (circle, edge jump)."""
+    """The dark disc with the strongest round edge, near the darkest blob; (circle, edge jump).
+    The pupil's radius is searched from 4% to 30% of the photo's shorter side: a photo of an eye,
+    not of a face."""
     h, w = grey.shape
     m = min(h, w)
-    k = max(3, int(m * 0.025) | 1)
-    clean = clean_grey(grey, k)
-    blur = _box_blur(clean, max(3, int(m * 0.04) | 1))
+    clean = clean_grey(grey, max(3, int(m * 0.05) | 1))
+    blur = _box_blur(clean, max(3, int(m * 0.06) | 1))
     margin = int(m * 0.1)
     inner = blur[margin:h - margin, margin:w - margin]
     sy, sx = np.unravel_index(int(np.argmin(inner)), inner.shape)
     sx, sy = sx + margin + 0.5, sy + margin + 0.5
     coarse = max(1.0, m * 0.01)
-    radii = np.arange(m * 0.02, m * 0.3, coarse * 0.5)
+    radii = np.arange(m * 0.04, m * 0.3, coarse * 0.5)
     angles = np.linspace(0, 2 * np.pi, 48, endpoint=False)
-    x, y, r, _, _ = _search(clean, _grid(sx, sy, m * 0.1, coarse * 2), radii, angles, coarse, 0.5)
-    radii = np.arange(max(2.0, r - 2 * coarse), r + 2 * coarse, 0.25)
+    # 1. the strongest dark-inside circle gives the centre (a ring round the pupil shares it)
+    x, y, r, _, _ = _search(clean, _grid(sx, sy, m * 0.12, coarse * 2), radii, angles, coarse, 1.0, True)
+    # 2. at that centre, the innermost strong edge is the pupil's
+    _, _, r, _, _ = _search(clean, (np.array([x]), np.array([y])), radii, angles, coarse, 1.0, True, True)
+    # 3. centre and radius refined round it, the radius in a narrow window
+    radii = np.arange(max(2.0, r - 1.5 * coarse), r + 1.5 * coarse, 0.25)
     angles = np.linspace(0, 2 * np.pi, 96, endpoint=False)
-    x, y, r, jump, _ = _search(clean, _grid(x, y, 2 * coarse, 0.5), radii, angles, 1.0, 0.5)
+    x, y, r, jump, _ = _search(clean, _grid(x, y, 2 * coarse, 0.5), radii, angles, 1.0, 1.0, True)
     return Circle(float(x), float(y), float(r)), jump
 
 
@@ -315,7 +346,7 @@ def check_circles(pupil: Circle, iris: Circle, width: int, height: int) -> None:
         raise UserError(f"the iris is only {iris.r:.1f} px across its radius", "a photo needs at least 12 px")
 
 
-MIN_PUPIL_JUMP = 0.06      # sRGB grey: the pupil's edge must be at least this clear
+MIN_PUPIL_JUMP = 0.03      # sRGB grey: the pupil's edge must be at least this clear
 MIN_IRIS_JUMP = 0.03
 
 
@@ -324,10 +355,11 @@ def detect(image_linear: np.ndarray, pupil: Optional[Circle] = None, iris: Optio
     h, w = image_linear.shape[:2]
     f = max(1, int(math.ceil(max(h, w) / WORK_SIZE)))
     grey = _block_mean(grey_of(image_linear), f)
+    value = _block_mean(value_of(image_linear), f)
     given = tuple(n for n, c in (("pupil", pupil), ("iris", iris)) if c is not None)
     pj = ij = float("nan")
     if pupil is None:
-        p, pj = find_pupil(grey)
+        p, pj = find_pupil(value)
         pupil = p.scaled(f)
         if pj < MIN_PUPIL_JUMP:
             raise UserError("found no eye: no dark round pupil with a clear edge",
@@ -351,15 +383,22 @@ def rho_centres(bins: int = RHO_BINS) -> np.ndarray:
     return lo + (np.arange(bins) + 0.5) * (hi - lo) / bins
 
 
-def unwrap(image: np.ndarray, pupil: Circle, iris: Circle, bins: int = RHO_BINS,
-           angles: int = ANGLE_BINS) -> Tuple[np.ndarray, np.ndarray]:
-    """Rubber sheet: (bins x angles x C) samples from the pupil's edge (row 0) to the limbus, and
-    whether each lies inside the image. Angle 0 is to the right, counter-clockwise (up first)."""
+def unwrap_coordinates(pupil: Circle, iris: Circle, bins: int = RHO_BINS,
+                       angles: int = ANGLE_BINS) -> Tuple[np.ndarray, np.ndarray]:
+    """Pixel coordinates (x, y) of the rubber sheet's samples, bins x angles."""
     rho = rho_centres(bins)[:, None]
     theta = (np.arange(angles) + 0.5) * 2 * np.pi / angles
     ct, st = np.cos(theta)[None, :], np.sin(theta)[None, :]
     x = (1 - rho) * (pupil.x + pupil.r * ct) + rho * (iris.x + iris.r * ct)
     y = (1 - rho) * (pupil.y - pupil.r * st) + rho * (iris.y - iris.r * st)
+    return x, y
+
+
+def unwrap(image: np.ndarray, pupil: Circle, iris: Circle, bins: int = RHO_BINS,
+           angles: int = ANGLE_BINS) -> Tuple[np.ndarray, np.ndarray]:
+    """Rubber sheet: (bins x angles x C) samples from the pupil's edge (row 0) to the limbus, and
+    whether each lies inside the image. Angle 0 is to the right, counter-clockwise (up first)."""
+    x, y = unwrap_coordinates(pupil, iris, bins, angles)
     return sample(image, x, y)
 
 
@@ -413,7 +452,7 @@ def _safe_sectors(angles: int) -> np.ndarray:
     return off <= 30
 
 
-def iris_mask(lab: np.ndarray, inside: np.ndarray) -> MaskReport:
+def iris_mask(lab: np.ndarray, inside: np.ndarray, lidded: Optional[np.ndarray] = None) -> MaskReport:
     """Which unwrapped samples are iris (see the module docstring, step 5)."""
     bins, angles = inside.shape
     L = lab[..., 0]
@@ -425,18 +464,94 @@ def iris_mask(lab: np.ndarray, inside: np.ndarray) -> MaskReport:
         return MaskReport(np.zeros_like(ok), 0.0, 0.0, 0.0, 1.0)
     med = float(np.median(L[ref]))
     q25, q75 = np.percentile(L[ref], [25, 75])
-    highlight = ok & (L > med + max(20.0, 3.0 * (q75 - q25)))
-    highlight = _grow(highlight, 2)
+    lidded = np.zeros_like(ok) if lidded is None else lidded & ok
+    highlight = ok & ~lidded & (L > min(med + max(20.0, 3.0 * (q75 - q25)), 92.0))
+    highlight = _grow(highlight, 2) & ~lidded
     ref &= ~highlight
     centres, _ = kmeans(lab[ref].reshape(-1, 3), 6)
     near = np.sqrt(((lab[..., None, :] - centres) ** 2).sum(axis=-1)).min(axis=-1)
     limit = max(14.0, 1.5 * float(np.percentile(near[ref], 98)))
     unlike = ok & ~highlight & (near > limit)
-    eyelid = _lids(unlike, ok)
+    eyelid = _lids(unlike, ok) | lidded
     usable = ok & ~highlight & ~eyelid & ~_grow(unlike, 1)
     total = inside.size
     return MaskReport(usable, float((highlight & ok).sum() / total), float((eyelid & ~highlight).sum() / total),
                       float((unlike & ~eyelid).sum() / total), float((~inside).sum() / total))
+
+
+# Eyelids as curves: y = y0 -/+ c (x - cx)^2 / R over the iris (an upper lid rises to the sides,
+# a lower lid falls). Colours are taken as residuals from the iris at the sides (where lids rarely
+# reach) at the same distance from the pupil. The lid is the candidate whose far side (towards the
+# limbus) departs most from that, and from the band of iris just inside it; it is taken only if
+# both differences exceed LID_DE (CIELAB, on region means), and only where it is smoother than
+# the iris (skin has no crypts or fibres).
+LID_DE = 8.0
+LID_SMOOTH = 0.7           # a lid's lightness varies less than this share of the iris's
+LID_CURVES = (0.0, 0.3, 0.6, 0.9)
+
+
+@dataclass(frozen=True)
+class Lid:
+    upper: bool
+    y0: float
+    c: float
+    score: float
+
+    def covers(self, x: np.ndarray, y: np.ndarray, iris: Circle, margin: float) -> np.ndarray:
+        if self.upper:
+            return y < self.y0 - self.c * (x - iris.x) ** 2 / iris.r + margin
+        return y > self.y0 + self.c * (x - iris.x) ** 2 / iris.r - margin
+
+
+def find_lids(lab: np.ndarray, pupil: Circle, iris: Circle) -> Tuple[Lid, ...]:
+    """The upper and lower eyelids crossing the iris, if any (lab: the image in CIELAB)."""
+    h, w = lab.shape[:2]
+    x0, x1 = max(0, int(iris.x - iris.r)), min(w, int(iris.x + iris.r) + 1)
+    y0, y1 = max(0, int(iris.y - iris.r)), min(h, int(iris.y + iris.r) + 1)
+    if x1 - x0 < 8 or y1 - y0 < 8:
+        return ()
+    yy, xx = np.mgrid[y0:y1, x0:x1] + 0.5
+    box = lab[y0:y1, x0:x1]
+    d = np.hypot(xx - iris.x, yy - iris.y)
+    ring = (d < iris.r * 0.97) & (np.hypot(xx - pupil.x, yy - pupil.y) > pupil.r * 1.1)
+    angle = np.degrees(np.arctan2(-(yy - iris.y), xx - iris.x))
+    side = ring & ((np.abs(angle) < 20) | (np.abs(angle) > 160))
+    if side.sum() < 20:
+        return ()
+    # what the iris looks like at each distance from the pupil, from the sides: an iris is much the
+    # same all round, so a lid is what departs from it (the residual), not a ring of another colour
+    rho = np.clip((np.hypot(xx - pupil.x, yy - pupil.y) - pupil.r) / max(1.0, iris.r - pupil.r), 0, 0.999)
+    bins = (rho * 10).astype(int)
+    profile = np.zeros((10, 3))
+    for b in range(10):
+        sel = side & (bins == b)
+        profile[b] = box[sel].mean(axis=0) if sel.any() else box[side].mean(axis=0)
+    texture = float(box[side][:, 0].std())
+    raw_l = box[..., 0]
+    box = box - profile[bins]
+    band = 0.2 * iris.r
+    found = []
+    for upper in (True, False):
+        best = None
+        starts = np.arange(iris.y - 0.95 * iris.r, iris.y - 0.1 * iris.r, 1.0) if upper else \
+            np.arange(iris.y + 0.1 * iris.r, iris.y + 0.95 * iris.r, 1.0)
+        for c in LID_CURVES:
+            bend = c * (xx - iris.x) ** 2 / iris.r
+            for s0 in starts:
+                edge = s0 - bend if upper else s0 + bend
+                far = ring & ((yy < edge) if upper else (yy > edge))
+                near = ring & ((yy >= edge) & (yy < edge + band) if upper else (yy <= edge) & (yy > edge - band))
+                if far.sum() < 0.02 * ring.sum() or near.sum() < 0.02 * ring.sum():
+                    continue
+                if raw_l[far].std() > LID_SMOOTH * texture:
+                    continue                 # as textured as the iris: not skin
+                a = box[far].mean(axis=0)
+                score = min(float(np.linalg.norm(a - box[near].mean(axis=0))), float(np.linalg.norm(a)))
+                if best is None or score > best.score:
+                    best = Lid(upper, float(s0), c, score)
+        if best is not None and best.score >= LID_DE:
+            found.append(best)
+    return tuple(found)
 
 
 def _grow(m: np.ndarray, n: int) -> np.ndarray:
@@ -622,13 +737,27 @@ class Reading:
     annulus: np.ndarray         # bins x angles x 3, linear
 
 
+def _lids_on_work_copy(image_linear: np.ndarray, found: Detection) -> Tuple[Lid, ...]:
+    """find_lids on a copy at most WORK_SIZE px across, in the photo's coordinates."""
+    h, w = image_linear.shape[:2]
+    f = max(1, int(math.ceil(max(h, w) / WORK_SIZE)))
+    lab = linear_to_lab(_block_mean(image_linear, f))
+    lids = find_lids(lab, found.pupil.scaled(1 / f), found.iris.scaled(1 / f))
+    return tuple(Lid(l.upper, l.y0 * f, l.c, l.score) for l in lids)
+
+
 def read_iris(image_linear: np.ndarray, pupil: Optional[Circle] = None, iris: Optional[Circle] = None,
               minimum: float = MIN_USABLE) -> Reading:
     """Detect, unwrap, mask and measure; refuse when less than `minimum` of the iris is usable."""
     found = detect(image_linear, pupil, iris)
     annulus, inside = unwrap(image_linear, found.pupil, found.iris)
     lab = linear_to_lab(annulus)
-    mask = iris_mask(lab, inside)
+    lids = _lids_on_work_copy(image_linear, found)
+    x, y = unwrap_coordinates(found.pupil, found.iris)
+    lidded = np.zeros(inside.shape, bool)
+    for lid in lids:
+        lidded |= lid.covers(x, y, found.iris, 0.04 * found.iris.r)
+    mask = iris_mask(lab, inside, lidded)
     if mask.share < minimum:
         raise UserError(f"only {mask.share:.0%} of the iris can be measured (eyelids {mask.eyelid:.0%}, "
                         f"highlights {mask.highlight:.0%}, unlike the iris {mask.outlier:.0%}, outside the "

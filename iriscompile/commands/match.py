@@ -1,0 +1,175 @@
+"""`iriscompile match PHOTO -o RECIPE.yaml [--pupil X,Y,R --iris X,Y,R] [--white X,Y] [--sheet SHEET.png]`:
+a commented recipe that renders like the photographed eye (the fellow eye of a prosthesis).
+
+It says what it found (circles, the share of the iris it could use), what it measured (zone and
+dominant colours, each with the paints to mix and the CIEDE2000 error), and how close the recipe's
+render came. Without --white the photo's own white balance is trusted (a camera set to daylight or
+to a grey card); with it, the named pixel is taken as neutral grey or white.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import sys
+
+from .. import match
+
+
+def _circle(text: str):
+    try:
+        return match.parse_circle(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+
+
+def _point(text: str):
+    try:
+        x, y = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not X,Y (two numbers in pixels)") from None
+    return x, y
+
+
+def configure(p) -> None:
+    p.add_argument("photo", metavar="PHOTO", help="a photograph of the eye (JPEG, PNG, TIFF, 8 or 16 bit)")
+    p.add_argument("-o", "--output", metavar="RECIPE.yaml", required=True)
+    p.add_argument("--pupil", type=_circle, metavar="X,Y,R", help="the pupil's circle in pixels (default: found)")
+    p.add_argument("--iris", type=_circle, metavar="X,Y,R", help="the limbus circle in pixels (default: found)")
+    p.add_argument("--white", type=_point, metavar="X,Y",
+                   help="a pixel of a white or grey card to balance by (default: trust the photo's balance)")
+    p.add_argument("--sheet", metavar="SHEET.png", help="photo, render, unwrapped annuli and zone colours side by side")
+    p.add_argument("--palette", metavar="RECIPE", help="mix from this recipe's palette (default: the standard paints)")
+    p.add_argument("--json", metavar="REPORT.json", help="the figures of the report, machine-readable")
+    p.add_argument("--rounds", type=int, default=3, choices=range(1, 7), metavar="N",
+                   help="povray renders in the refinement (1-6, default 3)")
+    p.add_argument("--force", action="store_true", help="overwrite an existing recipe")
+
+
+def run(args) -> int:
+    from .. import fitting, mixing
+    from ..diagnostics import UserError
+    from ..store import write_text
+    from .mix import palette_from
+
+    if not args.output.lower().endswith((".yaml", ".yml")):
+        raise UserError(f"{args.output}: a recipe file ends in .yaml")
+    if args.sheet and not args.sheet.lower().endswith(".png"):
+        raise UserError(f"{args.sheet}: the sheet must be a .png file")
+    if os.path.exists(args.output) and not args.force:
+        raise UserError(f"{args.output} already exists", "pass --force to overwrite it, or choose another -o")
+    palette = palette_from(args.palette)
+    image = match.read_photo(args.photo)
+    h, w = image.shape[:2]
+    out = Report()
+    out.line(f"photo: {args.photo}, {w}x{h} px")
+    gains = None
+    if args.white:
+        reference = match.patch_colour(image, *args.white)
+        gains = match.white_gains(reference)
+        image = image * gains
+        out.line(f"white balance: the pixel {args.white[0]:g},{args.white[1]:g} made neutral "
+                 f"(gains R {gains[0]:.3f}, G {gains[1]:.3f}, B {gains[2]:.3f})")
+    else:
+        out.line("white balance: the photo's own (no --white reference given)")
+    reading = match.read_iris(image, args.pupil, args.iris)
+    d, mask, m = reading.detection, reading.mask, reading.measurement
+    for name, c in (("pupil", d.pupil), ("iris", d.iris)):
+        how = "given" if name in d.given else "found"
+        out.line(f"{name}: centre {c.x:.1f},{c.y:.1f} radius {c.r:.1f} px ({how})")
+    out.line(f"usable iris: {mask.share:.0%} (eyelids {mask.eyelid:.0%}, highlights {mask.highlight:.0%}, "
+             f"unlike the iris {mask.outlier:.0%}, outside the photo {mask.outside:.0%}; "
+             f"at least {match.MIN_USABLE:.0%} is needed)")
+    name = _recipe_name(args.output)
+    seed = sum((i + 1) * ord(ch) for i, ch in enumerate(name)) % 100000
+    progress = (lambda text: print(text, file=sys.stderr)) if sys.stderr.isatty() else None
+    plan, rounds = fitting.fit(reading, palette, name, seed, rounds=args.rounds, progress=progress)
+    kept = min(range(len(rounds)), key=lambda i: rounds[i].score)
+    best = rounds[kept]
+    out.line(f"texture: contrast {m.contrast:.1f} L*, fibre ratio {m.fibre_ratio:.2f}, grain {m.grain_deg:.1f} deg "
+             f"-> {plan.style} style, {plan.family} base")
+    out.line("")
+    out.line(f"{'colour':<16} {'measured':<9} {'cover':>5}  {'what to mix':<44} {'dE00':>5}")
+    colours = fitting.measured_colours(m)
+    covers = {f"dominant {i + 1}": d_.coverage for i, d_ in enumerate(m.dominant)}
+    paints_for = fitting.palette_with(palette, {})
+    table = []
+    for label, lin in colours.items():
+        mix = mixing.best_mix_linear(lin, paints_for)
+        hexc = mixing.srgb_hex(mixing.lab_to_srgb(mixing.linear_to_lab(lin)))
+        cover = f"{covers[label]:.0%}" if label in covers else ""
+        flag = "" if mix.reachable else "  out of reach: add a paint"
+        out.line(f"{label:<16} {hexc:<9} {cover:>5}  {mix.describe():<44} {mix.delta_e:5.1f}{flag}")
+        table.append({"colour": label, "measured": hexc, "coverage": covers.get(label), "paints": list(mix.paints),
+                      "ratio": mix.ratio, "delta_e": round(mix.delta_e, 2)})
+    for label, mix in plan.proposals:
+        paint_name = "match_" + label.replace(" ", "_")
+        out.line(f"no pair of paints reaches the {label} within dE00 {mixing.REACHABLE_DE:g} (best {mix.delta_e:.1f}): "
+                 f"add a paint {paint_name}: \"{mixing.srgb_hex(plan.extra_paints[paint_name])}\" to the palette "
+                 f"(the recipe does)")
+    out.line("")
+    scores = ", ".join(f"{r.score:.2f}" for r in rounds)
+    out.line(f"refinement: {len(rounds)} renders, mean dE00 over the zones {scores}; kept render "
+             f"{kept + 1}")
+    out.line("render of the recipe vs photo, dE00: " +
+             ", ".join(f"{z} {e:.1f}" for z, e in best.zone_de.items()))
+    header = _header(args, reading, plan, best, gains)
+    write_text(args.output, fitting.recipe_text(plan, header))
+    out.line(f"wrote {args.output} ({len(plan.layers)} layers over the base)")
+    if args.sheet:
+        from .. import matchsheet
+
+        matchsheet.write_sheet(args.sheet, image, reading, best, title=f"{os.path.basename(args.photo)} -> "
+                               f"{os.path.basename(args.output)}")
+        out.line(f"wrote {args.sheet}")
+    if args.json:
+        data = {"circles": {"pupil": [d.pupil.x, d.pupil.y, d.pupil.r], "iris": [d.iris.x, d.iris.y, d.iris.r],
+                            "given": list(d.given)},
+                "mask": {"usable": mask.share, "eyelids": mask.eyelid, "highlights": mask.highlight,
+                         "unlike": mask.outlier, "outside": mask.outside},
+                "white_gains": None if gains is None else [float(g) for g in gains],
+                "style": plan.style, "family": plan.family, "colours": table,
+                "rounds": [{"zone_delta_e": r.zone_de, "mean": r.score} for r in rounds],
+                "kept": kept + 1, "recipe": args.output}
+        write_text(args.json, json.dumps(data, indent=1) + "\n")
+    return 0
+
+
+class Report:
+    """The report goes to stdout as it is made."""
+
+    def line(self, text: str) -> None:
+        print(text, flush=True)
+
+
+def _recipe_name(path: str) -> str:
+    stem = os.path.splitext(os.path.basename(path))[0].lower()
+    name = re.sub(r"[^a-z0-9._-]+", "-", stem).strip("-._") or "matched"
+    return name[:80]
+
+
+def _header(args, reading, plan, best, gains) -> list:
+    d, m = reading.detection, reading.measurement
+    lines = [f"{plan.name}: matched by `iriscompile match {os.path.basename(args.photo)}` from the photograph.",
+             f"Pupil {d.pupil.text()} and iris {d.iris.text()} (x,y,radius in px); "
+             f"{reading.mask.share:.0%} of the iris was usable.",
+             "White balance: " + ("a grey/white reference in the photo." if gains is not None
+                                  else "the photo's own (no --white)."),
+             "Measured in linear light on the unwrapped iris, pupil to limbus (as sRGB hex):"]
+    for z, c in m.zones.items():
+        lines.append(f"  {z:<15} {mixing_hex(c)}")
+    for i, dom in enumerate(m.dominant):
+        lines.append(f"  dominant {i + 1}      {mixing_hex(dom.linear)}  {dom.coverage:.0%} of the iris, {dom.grain}")
+    lines += [f"Style {plan.style} (texture contrast {m.contrast:.1f} L*), base family {plan.family}.",
+              "Each layer's colour was solved so that the render matches those zones, then mixed from the",
+              "palette; the render of this recipe differs from the photo by dE00 " +
+              ", ".join(f"{z} {e:.1f}" for z, e in best.zone_de.items() if z in m.thirds) + ".",
+              "Check it: iriscompile render THIS.yaml -o eye.png; adjust a layer's opacity or paints freely.", ""]
+    return lines
+
+
+def mixing_hex(linear) -> str:
+    from .. import mixing
+
+    return mixing.srgb_hex(mixing.lab_to_srgb(mixing.linear_to_lab(linear)))

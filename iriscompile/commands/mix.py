@@ -1,0 +1,78 @@
+"""`iriscompile mix COLOUR [--palette RECIPE]`: the paint pairs and ratios an ocularist mixes for one
+colour, best first, with their CIEDE2000 error. COLOUR is `#rrggbb`, `rgb(R, G, B)` (0-255), or a
+pixel of a photo, `PHOTO@X,Y` (the median of the 7 x 7 pixels round it, in the photo's colours).
+"""
+from __future__ import annotations
+
+import os
+import re
+
+RGB_FORM = re.compile(r"^\s*rgb\(\s*([0-9.]+)\s*,\s*([0-9.]+)\s*,\s*([0-9.]+)\s*\)\s*$", re.IGNORECASE)
+
+
+def configure(p) -> None:
+    p.add_argument("colour", metavar="COLOUR", help="#rrggbb, rgb(R, G, B) with 0-255, or PHOTO@X,Y")
+    p.add_argument("--palette", metavar="RECIPE", help="mix from this recipe's palette (default: the standard paints)")
+    p.add_argument("--count", type=int, default=5, choices=range(1, 21), metavar="N",
+                   help="how many answers (1-20, default 5)")
+
+
+def palette_from(recipe_path):
+    """The paints of a recipe (its palette: the standard paints with its additions), or the standard."""
+    from ..paint import DEFAULT_PALETTE
+    from ..pipeline import load
+
+    return DEFAULT_PALETTE if recipe_path is None else load(recipe_path).palette
+
+
+def parse_colour(text: str):
+    """(sRGB 0..1, how it was given) for a COLOUR argument."""
+    from ..diagnostics import UserError
+    from ..paint import hex_to_srgb
+
+    t = text.strip()
+    if "@" in t and not t.startswith("#"):
+        return _pixel(t)
+    m = RGB_FORM.match(t)
+    if m:
+        values = [float(v) for v in m.groups()]
+        if any(v > 255 for v in values):
+            raise UserError(f"'{text}': rgb() values go from 0 to 255")
+        return tuple(v / 255 for v in values), "rgb"
+    try:
+        return hex_to_srgb(t if t.startswith("#") else "#" + t), "hex"
+    except ValueError:
+        raise UserError(f"'{text}' is not a colour", "write #rrggbb, rgb(R, G, B) with 0-255, or PHOTO@X,Y") from None
+
+
+def _pixel(text: str):
+    from .. import match
+    from ..diagnostics import UserError
+    from ..images import linear_to_srgb
+
+    path, _, where = text.rpartition("@")
+    try:
+        x, y = (float(v) for v in where.split(","))
+    except ValueError:
+        raise UserError(f"'{text}': a pixel is PHOTO@X,Y (X and Y in pixels)") from None
+    if not os.path.isfile(path):
+        raise UserError(f"{path}: no such file")
+    image = match.read_photo(path)
+    return tuple(float(c) for c in linear_to_srgb(match.patch_colour(image, x, y))), f"pixel {x:g},{y:g} of {path}"
+
+
+def run(args) -> int:
+    from .. import mixing
+
+    srgb, given = parse_colour(args.colour)
+    palette = palette_from(args.palette)
+    lab = mixing.srgb_to_lab(srgb)
+    print(f"{mixing.srgb_hex(srgb)}  CIELAB {lab[0]:.1f} {lab[1]:.1f} {lab[2]:.1f}"
+          + ("" if given in ("hex", "rgb") else f"  ({given})"))
+    answers = mixing.best_mixes(lab, palette, args.count)
+    for i, m in enumerate(answers, 1):
+        print(f"{i:2d}. {m.describe():<44} dE00 {m.delta_e:5.2f}  {mixing.srgb_hex(m.srgb)}  colour: {m.yaml()}")
+    if not answers[0].reachable:
+        print(f"no pair of the palette reaches it within dE00 {mixing.REACHABLE_DE:g}: add a paint to the "
+              f"recipe's palette, e.g.\n  palette:\n    my_paint: \"{mixing.srgb_hex(srgb)}\"")
+    return 0

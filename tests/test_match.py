@@ -1,0 +1,326 @@
+"""Matching the fellow eye (issue 16): photo -> recipe, and the paint-mix solver.
+
+The test photographs are made here, at run time: recipes the matcher has never seen (seeded colours
+drawn from the palette's gamut and beyond it) are rendered by povray, then degraded the way a clinic's
+photo is: a white-balance shift with a grey card in the picture, a catch-light, eyelids over the top
+third and bottom fifth of the iris with lashes, sensor noise, JPEG at quality 80. The ground-truth
+circles come from the label render (groundtruth.py), through the same cornea.
+"""
+from __future__ import annotations
+
+import json
+import random
+from itertools import combinations
+
+import numpy as np
+import pytest
+
+from conftest import run_cli
+from iriscompile import images, match, mixing, paint
+
+SIZE = 192              # test photographs, px
+
+
+# ---------------------------------------------------------------------------------------------
+# Unseen recipes
+
+STYLES = {
+    "smeared": ("stroma-smear-smeared-3", "stroma-dots-smeared-2", "collarette-dots-smeared-1",
+                "sphincter-ring-smeared-2", "limbus-ring-smeared-2"),
+    "dit-dot": ("stroma-dots-dit-dot-4", "stroma-dots-dit-dot-2", "collarette-spokes-dit-dot-1",
+                "sphincter-ring-dit-dot-2", "limbus-ring-dit-dot-1"),
+    "detail": ("stroma-radial-detail-3", "stroma-crypts-detail-1", "collarette-dots-detail-1",
+               "sphincter-ring-detail-2", "limbus-ring-detail-2"),
+}
+
+
+def random_colour(rng: random.Random, names) -> str:
+    a, b = rng.sample(names, 2)
+    return f"{{mix: [{a}, {b}], ratio: {rng.uniform(0.15, 0.85):.2f}}}"
+
+
+def unseen_recipe(seed: int, family: str, style: str, beyond: bool) -> str:
+    """A recipe with seeded colours; `beyond` adds a paint outside what the palette mixes."""
+    rng = random.Random(seed)
+    warm = ["raw_sienna", "burnt_umber", "yellow_ochre", "raw_umber", "burnt_sienna"]
+    cool = {"blue": ["cobalt_blue", "cerulean_blue", "titanium_white", "payne_grey"],
+            "green": ["viridian", "yellow_ochre", "raw_sienna", "titanium_white"],
+            "brown": warm}[family]
+    stroma, accent, coll, sph, limbus = STYLES[style]
+    palette = ""
+    accent_colour = random_colour(rng, warm)
+    if beyond:
+        palette = f'palette:\n  odd_paint: "#{rng.randrange(0x30, 0x90):02x}{rng.randrange(0xa0, 0xf0):02x}{rng.randrange(0x20, 0x60):02x}"\n'
+        accent_colour = "odd_paint"
+    return f"""iriscompile: 1
+name: unseen-{seed}
+seed: {seed}
+style: {style}
+{palette}base:
+  family: {family}
+  colour: {random_colour(rng, cool)}
+layers:
+  - component: {{texture: {stroma}}}
+    colour: {random_colour(rng, cool)}
+    opacity: {rng.uniform(0.35, 0.6):.2f}
+  - component: {{texture: {accent}}}
+    colour: {accent_colour}
+    opacity: {rng.uniform(0.4, 0.7):.2f}
+  - component: {{texture: {coll}}}
+    colour: {random_colour(rng, warm)}
+    opacity: {rng.uniform(0.4, 0.7):.2f}
+  - component: {{texture: {sph}}}
+    colour: {random_colour(rng, warm + ["titanium_white", "yellow_ochre"])}
+    opacity: 0.5
+  - component: {{texture: {limbus}}}
+    colour: {{mix: [{rng.choice(cool)}, ivory_black], ratio: {rng.uniform(0.3, 0.6):.2f}}}
+    opacity: 0.6
+geometry:
+  pupil_diameter: {rng.uniform(3.2, 5.0):.2f}
+"""
+
+
+def render(recipe_path, out, size=SIZE):
+    from iriscompile.model import Options
+    from iriscompile.pipeline import emit, load, render_scene, resolve
+
+    scene = resolve(load(str(recipe_path)), Options(width=size, height=size, quality="preview"))
+    render_scene(scene, emit(scene), str(out))
+    return out
+
+
+def truth(recipe_path, tmp_path, size=SIZE):
+    """The pupil and iris circles seen through the cornea, from the label render."""
+    from iriscompile import groundtruth as gt
+    from iriscompile.model import Options
+    from iriscompile.pipeline import emit, load, render_scene
+
+    scene = gt.label_scene(load(str(recipe_path)), Options(width=size, height=size, quality="preview"))
+    label = tmp_path / "label.png"
+    render_scene(scene, emit(scene), str(label))
+    fit = gt.truth_from_label(gt.classify(gt.read_rgb(str(label))))
+    return tuple(match.Circle(*fit[k]["center"], fit[k]["radius"]) for k in ("pupil", "iris"))
+
+
+# ---------------------------------------------------------------------------------------------
+# Degradations, on linear light
+
+
+GREY_CARD = (slice(8, 30), slice(8, 30))
+WB_GAINS = np.array([1.22, 1.0, 0.74])
+
+
+def degrade(clean: np.ndarray, iris: match.Circle, seed: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    img = clean.copy()
+    h, w = img.shape[:2]
+    yy, xx = np.mgrid[0:h, 0:w] + 0.5
+    cx, cy, R = iris.x, iris.y, iris.r
+    # eyelids: skin down to the top third of the iris at its middle, up to the bottom fifth
+    top = cy - R / 3 - 0.6 * (xx - cx) ** 2 / R
+    bottom = cy + 0.6 * R + 0.5 * (xx - cx) ** 2 / R
+    skin = np.array([0.52, 0.30, 0.21]) * (0.85 + 0.15 * np.sin(xx / 9.0))[..., None]
+    lid = (yy < top) | (yy > bottom)
+    img[lid] = skin[lid]
+    # lashes: dark thin curves hanging from the upper lid
+    for k in range(14):
+        x0 = cx + (k - 6.5) * R / 8
+        t = np.linspace(0, 1, 60)
+        lx = x0 + 0.15 * R * t * np.sign(x0 - cx)
+        ly = cy - R / 3 - 0.6 * (x0 - cx) ** 2 / R + 0.3 * R * t
+        for x, y in zip(lx, ly):
+            i, j = int(x), int(y)
+            if 0 <= i < w and 0 <= j < h:
+                img[j, i] = 0.015
+    # a catch-light on the iris, up and left of the pupil
+    d = np.hypot(xx - (cx - 0.45 * R), yy - (cy - 0.2 * R))
+    img += np.clip(1.5 - d / (0.05 * R), 0, 1)[..., None] * 3.0
+    img[GREY_CARD] = 0.18                                    # a grey card held by the eye
+    img = img * WB_GAINS                                     # the camera's colour cast
+    srgb = images.linear_to_srgb(np.clip(img, 0, 1))
+    srgb = srgb + rng.normal(0.0, 0.015, srgb.shape)         # sensor noise
+    return np.clip(srgb, 0, 1).astype(np.float32)
+
+
+def write_jpeg(path, srgb: np.ndarray, quality: int = 80) -> None:
+    import OpenImageIO as oiio
+
+    h, w = srgb.shape[:2]
+    spec = oiio.ImageSpec(w, h, 3, oiio.UINT8)
+    spec.attribute("compression", f"jpeg:{quality}")
+    buf = oiio.ImageBuf(spec)
+    buf.set_pixels(oiio.ROI(0, w, 0, h, 0, 1, 0, 3), np.rint(srgb * 255).astype(np.uint8))
+    assert buf.write(str(path)), buf.geterror()
+
+
+# ---------------------------------------------------------------------------------------------
+# The photo cases
+
+CASES = [
+    (161, "blue", "detail", False),
+    (262, "green", "dit-dot", False),
+    (363, "brown", "smeared", True),
+]
+
+
+@pytest.fixture(scope="module", params=CASES, ids=lambda c: f"{c[1]}-{c[2]}{'-beyond' if c[3] else ''}")
+def photo_case(request, tmp_path_factory):
+    seed, family, style, beyond = request.param
+    folder = tmp_path_factory.mktemp(f"photo-{seed}")
+    recipe = folder / "original.yaml"
+    recipe.write_text(unseen_recipe(seed, family, style, beyond))
+    clean_png = render(recipe, folder / "clean.png")
+    pupil, iris = truth(recipe, folder)
+    clean = match.read_photo(str(clean_png))
+    photo = folder / "photo.jpg"
+    write_jpeg(photo, degrade(clean, iris, seed))
+    fitted = folder / "fitted.yaml"
+    card = f"{(GREY_CARD[1].start + GREY_CARD[1].stop) / 2:g},{(GREY_CARD[0].start + GREY_CARD[0].stop) / 2:g}"
+    done = run_cli("match", photo, "-o", fitted, "--white", card, "--json", folder / "match.json",
+                   timeout=300)
+    assert done.returncode == 0, done.stderr
+    fitted_png = render(fitted, folder / "fitted.png")
+    return dict(folder=folder, clean=clean, pupil=pupil, iris=iris, report=json.loads((folder / "match.json").read_text()),
+                fitted=match.read_photo(str(fitted_png)), stderr=done.stderr, stdout=done.stdout)
+
+
+def test_circles_found_within_2_percent_of_the_iris_radius(photo_case):
+    found = photo_case["report"]["circles"]
+    for name in ("pupil", "iris"):
+        want = photo_case[name]
+        x, y, r = found[name]
+        tolerance = 0.02 * photo_case["iris"].r
+        assert abs(x - want.x) <= tolerance and abs(y - want.y) <= tolerance, (name, found[name], want)
+        assert abs(r - want.r) <= tolerance, (name, found[name], want)
+
+
+def test_eyelids_and_catch_light_are_masked(photo_case):
+    mask = photo_case["report"]["mask"]
+    assert 0.2 <= mask["eyelids"] <= 0.5, mask
+    assert mask["highlights"] > 0.002, mask
+    assert mask["usable"] >= match.MIN_USABLE
+
+
+def zone_lab(image, pupil=None, iris=None):
+    reading = match.read_iris(image, pupil, iris, minimum=0.0)
+    m = reading.measurement
+    return {z: mixing.linear_to_lab(c) for z, c in m.thirds.items()}, m
+
+
+def test_fitted_render_matches_the_clean_render_per_zone(photo_case):
+    want, _ = zone_lab(photo_case["clean"], photo_case["pupil"], photo_case["iris"])
+    got, _ = zone_lab(photo_case["fitted"])
+    errors = {z: float(mixing.delta_e(want[z], got[z])) for z in want}
+    print("zone dE00", errors)
+    assert max(errors.values()) <= 3.0, errors
+
+
+def test_fitted_render_matches_the_dominant_colours(photo_case):
+    _, want = zone_lab(photo_case["clean"], photo_case["pupil"], photo_case["iris"])
+    _, got = zone_lab(photo_case["fitted"])
+    errors = []
+    for d in want.dominant:
+        if d.coverage >= 0.1:
+            errors.append(min(float(mixing.delta_e(d.lab, g.lab)) for g in got.dominant))
+    print("dominant dE00", errors)
+    assert errors and max(errors) <= 5.0, errors
+
+
+def test_the_recipe_is_commented_and_every_layer_says_what_it_matches(photo_case):
+    text = (photo_case["folder"] / "fitted.yaml").read_text()
+    assert text.startswith("#")
+    from iriscompile.pipeline import load
+
+    recipe = load(str(photo_case["folder"] / "fitted.yaml"))
+    assert recipe.layers and all(layer.note.startswith("matches") for layer in recipe.layers)
+    assert "ΔE00" in photo_case["stdout"] or "dE00" in photo_case["stdout"]
+
+
+# ---------------------------------------------------------------------------------------------
+# The mix solver
+
+
+def test_mix_solver_recovers_every_palette_pair_within_1():
+    rng = random.Random(16)
+    worst = 0.0
+    for a, b in combinations(paint.DEFAULT_PALETTE, 2):
+        for _ in range(2):
+            ratio = rng.uniform(0.02, 0.98)
+            target = mixing.srgb_to_lab(paint.mix_hsl(a.srgb, b.srgb, ratio))
+            found = mixing.best_mix(target, paint.DEFAULT_PALETTE)
+            mixed = mixing.srgb_to_lab(found.srgb)
+            de = float(mixing.delta_e(target, mixed))
+            assert abs(de - found.delta_e) < 1e-6
+            worst = max(worst, de)
+    assert worst <= 1.0, worst
+
+
+def test_an_unreachable_colour_proposes_a_paint():
+    done = run_cli("mix", "#00ff00")
+    assert done.returncode == 0, done.stderr
+    assert "add a paint" in done.stdout
+
+
+def test_mix_command_reads_hex_rgb_and_a_pixel(tmp_path):
+    done = run_cli("mix", "#8a5a3c")
+    assert done.returncode == 0 and "parts" in done.stdout, done.stderr
+    assert run_cli("mix", "rgb(138, 90, 60)").stdout == done.stdout
+    png = tmp_path / "p.png"
+    images.write_png(png, np.full((20, 20, 3), [138 / 255, 90 / 255, 60 / 255], np.float32))
+    pixel = run_cli("mix", f"{png}@5,5")
+    assert pixel.returncode == 0 and pixel.stdout.splitlines()[1:] == done.stdout.splitlines()[1:], pixel.stderr
+
+
+def test_palette_chart(tmp_path):
+    chart = tmp_path / "chart.png"
+    done = run_cli("palette", "--sheet", chart)
+    assert done.returncode == 0, done.stderr
+    px, _ = images.read_image(chart)
+    assert px.shape[0] > 200 and px.shape[1] > 400
+
+
+# ---------------------------------------------------------------------------------------------
+# Bad input: exit 1 and one clear line
+
+
+def test_not_an_image(tmp_path):
+    bad = tmp_path / "notes.jpg"
+    bad.write_text("not a picture")
+    done = run_cli("match", bad, "-o", tmp_path / "r.yaml")
+    assert done.returncode == 1 and "cannot read" in done.stderr and "Traceback" not in done.stderr
+
+
+def test_an_image_with_no_eye(tmp_path):
+    flat = tmp_path / "grey.png"
+    rng = np.random.default_rng(1)
+    images.write_png(flat, np.clip(0.6 + rng.normal(0, 0.01, (160, 160, 3)), 0, 1).astype(np.float32))
+    done = run_cli("match", flat, "-o", tmp_path / "r.yaml")
+    assert done.returncode == 1 and "no eye" in done.stderr, done.stderr
+    assert not (tmp_path / "r.yaml").exists()
+
+
+def test_circles_outside_the_image(tmp_path):
+    flat = tmp_path / "grey.png"
+    images.write_png(flat, np.full((100, 100, 3), 0.5, np.float32))
+    done = run_cli("match", flat, "-o", tmp_path / "r.yaml", "--pupil", "300,50,10", "--iris", "300,50,40")
+    assert done.returncode == 1 and "outside" in done.stderr, done.stderr
+
+
+def test_an_iris_under_the_usable_minimum(tmp_path):
+    folder = tmp_path
+    recipe = folder / "eye.yaml"
+    recipe.write_text(unseen_recipe(7, "blue", "detail", False))
+    clean = match.read_photo(str(render(recipe, folder / "clean.png", 160)))
+    h, w = clean.shape[:2]
+    closed = clean.copy()
+    closed[: int(h * 0.47)] = [0.5, 0.3, 0.2]        # an eye nearly closed: a slit of iris is left
+    closed[int(h * 0.56):] = [0.5, 0.3, 0.2]
+    photo = folder / "slit.png"
+    images.write_png(photo, images.linear_to_srgb(closed))
+    done = run_cli("match", photo, "-o", folder / "r.yaml", "--pupil", "80,80,20", "--iris", "80,80,57")
+    assert done.returncode == 1 and "can be measured" in done.stderr, done.stderr
+
+
+def test_usage_errors_exit_2(tmp_path):
+    assert run_cli("match", "x.png").returncode == 2
+    assert run_cli("match", "x.png", "-o", "r.yaml", "--pupil", "1,2").returncode == 2
