@@ -67,9 +67,33 @@ def build_parser(only: Optional[str] = None) -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv: Optional[List[str]] = None) -> int:
-    from .diagnostics import RecipeError, UserError, format_diagnostic
+def _on_signal(signum, frame):
+    """SIGTERM: the children are told too (a catalog build's items clean up and exit 143, povray is
+    killed), then Terminated unwinds this process like KeyboardInterrupt. SIGINT: povray, which
+    runs in its own session and so never sees a Ctrl-C, is killed; the rest got the Ctrl-C too."""
+    import signal
 
+    from . import children
+    from .diagnostics import Terminated
+
+    if signum == signal.SIGTERM:
+        children.stop_all(signal.SIGTERM)
+        raise Terminated()
+    children.stop_all(signal.SIGINT, groups_only=True)
+    raise KeyboardInterrupt()
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    import signal
+
+    from .diagnostics import (RecipeError, Terminated, UserError, format_diagnostic, format_error,
+                              os_error_message)
+
+    # SIGTERM (kill, systemd, a cluster pre-empting a node) cleans up like Ctrl-C does, then exits 143.
+    if signal.getsignal(signal.SIGTERM) == signal.SIG_DFL:
+        signal.signal(signal.SIGTERM, _on_signal)
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        signal.signal(signal.SIGINT, _on_signal)
     argv = list(sys.argv[1:] if argv is None else argv)
     first = next((a for a in argv if not a.startswith("-")), None)
     parser = build_parser(only=first if first in COMMANDS else None)
@@ -79,19 +103,56 @@ def main(argv: Optional[List[str]] = None) -> int:
         return 2
     module = importlib.import_module(f"iriscompile.commands.{COMMANDS[args.command][0]}")
     try:
-        return int(module.run(args) or 0)
+        status = int(module.run(args) or 0)
+        sys.stdout.flush()               # a full or closed stdout is an error here, not at exit
+        return status
     except RecipeError as e:
         for d in e.diagnostics:
             print(format_diagnostic(d), file=sys.stderr)
         return 1
     except UserError as e:
-        print(f"iriscompile: error: {e}", file=sys.stderr)
+        print(format_error(e.message, e.hint), file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print("iriscompile: interrupted; nothing half-written was kept", file=sys.stderr)
         return 130
+    except Terminated:
+        print("iriscompile: terminated; nothing half-written was kept", file=sys.stderr)
+        return 143
     except BrokenPipeError:
+        _quiet_stdout()
         return 1
+    except OSError as e:              # the environment: a disk, a folder, a device, standard output
+        if getattr(e, "filename", None) is None and e.errno is not None and _is_stdout_error():
+            _quiet_stdout()
+            print(format_error(f"cannot write to standard output: {e.strerror}"), file=sys.stderr)
+        else:
+            print(format_error(os_error_message(e)), file=sys.stderr)
+        return 1
+    except MemoryError:
+        print(format_error("out of memory"), file=sys.stderr)
+        return 1
+
+
+def _is_stdout_error() -> bool:
+    try:
+        sys.stdout.flush()
+    except OSError:
+        return True
+    return False
+
+
+def _quiet_stdout() -> None:
+    """Whatever is still buffered for a closed or full stdout is dropped, so that Python's own
+    flush at exit does not print a second error."""
+    import os
+
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError):
+        pass
 
 
 if __name__ == "__main__":  # pragma: no cover
