@@ -352,3 +352,26 @@ def test_a_bundle_renames_files_from_allowed_folders(tmp_path):
     assert f'"{allowed}/fibres.png"' in pipeline.emit(pipeline.resolve(
         pipeline.load(str(recipe_dir / "r.yaml"), [str(allowed)]),
         pipeline.Options(exact=True, width=1024, height=1024)))          # what the bundle renamed
+
+
+# ---------------------------------------------------------------------------------------------
+# One cache, several processes
+
+
+def test_several_processes_fill_one_empty_cache(tmp_path):
+    """Three builds at once into an empty cache: each generates what it needs, every file appears
+    whole by rename, and all three agree byte for byte."""
+    env = {"IRISCOMPILE_CACHE": str(tmp_path / "cache")}
+    e = dict(os.environ, PYTHONPATH=str(ROOT), **env)
+    e.pop("IRISCOMPILE_TEXTURES", None)
+    procs = [subprocess.Popen([sys.executable, "-m", "iriscompile", "flatten", str(MINIMAL), "-o",
+                               str(tmp_path / f"f{k}.png"), "--size", "64"], env=e, cwd=tmp_path,
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for k in range(3)]
+    for p in procs:
+        _out, err = p.communicate(timeout=600)
+        assert p.returncode == 0, err
+    assert (tmp_path / "f0.png").read_bytes() == (tmp_path / "f1.png").read_bytes() == (tmp_path / "f2.png").read_bytes()
+    cache = tmp_path / "cache"
+    assert not [p for p in cache.rglob(".*") if p.is_file()], "a temporary file was left in the cache"
+    for png in cache.rglob("*.png"):
+        store.verify_png(png)
