@@ -51,9 +51,14 @@ _escape = make_escape
 
 
 def write_deps(deps_file: str, target: str, recipe: Recipe, scene: Scene) -> None:
+    write_dep_file(deps_file, target, dependencies(recipe, scene))
+
+
+def write_dep_file(deps_file: str, target: str, deps: List[str]) -> None:
+    """`target: deps...` as make reads it (also used by a cluster build, whose worker sends the list)."""
     from .store import write_text
 
-    deps = dependencies(recipe, scene)
+    deps = sorted(deps)
     lines = [f"{_escape(target)}: \\"] + [f"  {_escape(d)} \\" for d in deps[:-1]] + [f"  {_escape(deps[-1])}", ""]
     # Empty rules for each prerequisite: a deleted texture or recipe must not break make.
     lines += [f"{_escape(d)}:" for d in deps] + [""]

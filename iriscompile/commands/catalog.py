@@ -2,6 +2,7 @@
 
     catalog expand CATALOG.yaml -o DIR     one standalone recipe per item + DIR/build.mk (make -C DIR -f build.mk -j2)
     catalog build  CATALOG.yaml -o DIR     the same, rendered here: parallel, resumable, with progress
+         ... --scheduler tcp://HOST:8786     or every item a task on a Dask cluster (docs/cluster.md)
     catalog truth  RECIPE -o SIDECAR.json --mask MASK.png   one item's ground truth (a build step)
     catalog index  DIR                     contact sheet + index.html of a built catalog
 """
@@ -9,8 +10,8 @@ from __future__ import annotations
 
 import math
 import os
-import sys
 import shlex
+import sys
 import time
 
 from .common import positive_int, ranged
@@ -30,6 +31,10 @@ def configure(p) -> None:
     b.add_argument("--jobs", "-j", type=ranged(1, 256), default=os.cpu_count() or 2,
                    help="items rendered at once, each povray on one thread (default: the cores)")
     b.add_argument("--no-index", action="store_true", help="skip the contact sheet and index.html")
+    where = b.add_mutually_exclusive_group()
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="render on a Dask cluster: its scheduler, e.g. tcp://10.0.0.5:8786 (docs/cluster.md)")
+    where.add_argument("--scheduler-file", metavar="FILE", help="the same, from a Dask scheduler file")
     t = sub.add_parser("truth", help="label render -> sidecar JSON + mask PNG for one recipe")
     t.add_argument("recipe", metavar="RECIPE")
     t.add_argument("-o", "--output", metavar="SIDECAR.json", required=True)
@@ -90,9 +95,27 @@ def _expand(args) -> int:
 def _build(args) -> int:
     from ..runner import LocalRunner, build, ensure_library
 
+    if args.scheduler or args.scheduler_file:
+        return _build_on_cluster(args)
     ex = _prepare(args)
     ensure_library()
     res = build(ex.jobs, args.output, LocalRunner(args.jobs), progress=_progress_bar())
+    return _report(args, res)
+
+
+def _build_on_cluster(args) -> int:
+    """The same build, every item a task on a Dask cluster (iriscompile/cluster.py)."""
+    from ..cluster import DaskRunner, connect, describe
+    from ..runner import build, ensure_library
+
+    client = connect(args.scheduler, args.scheduler_file)   # first: an unreachable scheduler fails fast
+    try:
+        ex = _prepare(args)
+        ensure_library()       # here too: the dependency files name this machine's textures
+        print(f"iriscompile: {describe(client)}", file=sys.stderr)
+        res = build(ex.jobs, args.output, DaskRunner(client), progress=_progress_bar())
+    finally:
+        client.close(timeout=2)
     return _report(args, res)
 
 
