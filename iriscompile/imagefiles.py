@@ -130,7 +130,7 @@ def probe_png(path: str, *, max_side: int = MAX_SIDE, max_pixels: int = MAX_PIXE
                     raise ImageProblem("is corrupt (its compressed image data is damaged)") from None
             else:
                 if f.seek(length + 4, 1) > size:
-                    raise ImageProblem(f"is truncated (it ends after {size} bytes, inside a "
+                    raise ImageProblem(f"is truncated (it ends after {size} bytes, inside its "
                                        f"{kind.decode('ascii')} chunk)")
             if kind == b"IDAT":
                 seen_idat = True

@@ -91,6 +91,32 @@ def summarise_error(stderr: str) -> str:
     return "\n".join(out[:6])
 
 
+_SCENE_IMAGE = re.compile(r'"([^"\n]+\.png)"')
+
+
+def check_scene_images(job: RenderJob) -> None:
+    """Every PNG the scene names, found on its library path and checked (imagefiles) before
+    povray runs: povray's own message for a bad image points at the template's image_pattern
+    line and never names the file."""
+    from .imagefiles import ImageProblem, probe_png
+
+    try:
+        with open(job.scene_file, encoding="utf-8", errors="replace") as f:
+            text = f.read()
+    except OSError:
+        return
+    names = set(_SCENE_IMAGE.findall(text))
+    for name in sorted(names):
+        candidates = [name] if os.path.isabs(name) else [os.path.join(d, name) for d in job.search_path]
+        path = next((c for c in candidates if os.path.isfile(c)), None)
+        if path is None:
+            raise UserError(f"the scene needs the image {name}, which is in none of: {', '.join(job.search_path)}")
+        try:
+            probe_png(path)
+        except ImageProblem as e:
+            raise UserError(f"the texture {path} {e}", "povray cannot read it; restore or regenerate it") from None
+
+
 def check_povray() -> str:
     exe = shutil.which(POVRAY)
     if exe is None:
@@ -110,6 +136,7 @@ def run(job: RenderJob, *, progress: Optional[Callable[[int, int], None]] = None
     """Run povray; returns its stderr text. Raises UserError with povray's own message on failure.
     On Ctrl-C or a timeout povray's whole process group is killed and nothing is left behind."""
     check_povray()
+    check_scene_images(job)
     args = povray_args(job)
     if progress is not None:
         args = [a for a in args if a != "-V"] + ["+V"]
@@ -149,6 +176,9 @@ def run(job: RenderJob, *, progress: Optional[Callable[[int, int], None]] = None
     finally:
         children.unregister(proc)
     text = err.decode("utf-8", "replace")
+    if rc != 0 and not text.strip():
+        raise UserError(f"povray ({POVRAY}) failed with exit status {rc} and printed nothing",
+                        "is IRISCOMPILE_POVRAY a POV-Ray 3.7? `povray --version` should name it")
     if rc != 0:
         if rc < 0 or rc >= 128:
             sig = -rc if rc < 0 else rc - 128

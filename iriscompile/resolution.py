@@ -37,6 +37,14 @@ def _matched(name: str, span_mm: float, scene: Scene, folder: Path, done: Dict[s
     from OpenImageIO import ImageBufAlgo
 
     src = composite.find_file(name, scene.search_path)
+    from .diagnostics import UserError
+    from .imagefiles import MAX_TEXTURE_SIDE, ImageProblem, probe_png
+
+    try:       # a truncated map would send OpenImageIO's resize into megabytes of libpng errors
+        probe_png(str(src), max_side=MAX_TEXTURE_SIDE, max_pixels=MAX_TEXTURE_SIDE ** 2, verify=True)
+    except ImageProblem as e:
+        raise UserError(f"the texture {src} {e}", "restore it, or regenerate the library: "
+                        "`iriscompile textures --force`") from None
     spec = oiio.ImageInput.open(str(src))
     if spec is None:
         done[key] = name
