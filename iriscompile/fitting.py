@@ -38,9 +38,16 @@ from .paint import DEFAULT_PALETTE, linear_to_srgb as channel_to_srgb, to_linear
 
 FLAT_SIZE = 112            # px of the flattened disc in the loop
 ROUNDS = 3                 # povray renders (calibrations) at most
-STEPS_PER_ROUND = 2        # Gauss-Newton steps in flatten space per calibration
+STEPS_PER_ROUND = 4        # Gauss-Newton steps in flatten space per calibration
 IRIS_DIAMETER_MM = 12.0
-REGULARISE = 0.5           # damping of a step (relative feature errors against linear colour)
+DAMPING = 0.1              # Levenberg-Marquardt damping of a step
+MAX_STEP = 0.25            # at most this change of a linear colour channel per step
+QUANTISE_CHOICES = 20      # mixes tried for each layer when its paints are chosen
+RING_WEIGHT = 3.0          # the rings (zone colours) count this much more than the dominant colours
+
+# How thick each layer is painted. Thin: under equation (2) every layer dims the light reaching the
+# layers below by its colour, so a stack of thick layers cannot be light whatever its paints.
+OPACITY = {"stroma": 0.35, "accent": 0.35, "collarette": 0.4, "sphincter": 0.4, "limbus": 0.5}
 
 # textures per style: (stroma, accent 1, accent 2, collarette, sphincter, limbus)
 TEXTURES = {
@@ -110,17 +117,17 @@ def initial_plan(m: match.Measurement, pupil_ratio: float, name: str, seed: int)
     stroma_t, accent1_t, accent2_t, coll_t, sph_t, limbus_t = TEXTURES[style]
     dom = list(m.dominant) or [match.Dominant(tuple(linear_to_lab(m.base)), m.base, 1.0, 0.5, "fine")]
     zones = m.zones
-    layers = [LayerPlan("stroma", "stroma", stroma_t, 0.5,
+    layers = [LayerPlan("stroma", "stroma", stroma_t, OPACITY["stroma"],
                         f"the dominant colour, {dom[0].coverage:.0%} of the iris", np.array(dom[0].linear))]
     for i, (d, tex) in enumerate(zip(dom[1:3], (accent1_t, accent2_t))):
-        layers.append(LayerPlan("accent", f"accent {i + 1}", tex, round(min(0.6, 0.25 + d.coverage), 2),
+        layers.append(LayerPlan("accent", f"accent {i + 1}", tex, round(min(OPACITY["accent"], 0.15 + d.coverage), 2),
                                 f"dominant colour {i + 2}: {d.coverage:.0%} of the iris, {d.grain}, "
                                 f"mostly at {_where(d.rho)}", np.array(d.linear)))
     layers += [
-        LayerPlan("collarette", "collarette", coll_t, 0.55, "the collarette's colour", np.array(zones["collarette"])),
-        LayerPlan("sphincter", "sphincter", sph_t, 0.5, "the pupillary zone's colour",
+        LayerPlan("collarette", "collarette", coll_t, OPACITY["collarette"], "the collarette's colour", np.array(zones["collarette"])),
+        LayerPlan("sphincter", "sphincter", sph_t, OPACITY["sphincter"], "the pupillary zone's colour",
                   np.array(zones["pupillary zone"])),
-        LayerPlan("limbus", "limbal ring", limbus_t, 0.6, "the limbal ring's colour", np.array(zones["limbal ring"])),
+        LayerPlan("limbus", "limbal ring", limbus_t, OPACITY["limbus"], "the limbal ring's colour", np.array(zones["limbal ring"])),
     ]
     pupil = float(np.clip(IRIS_DIAMETER_MM * pupil_ratio / 1.14, 1.0, 9.0))
     return Plan(name, seed, family, style, f"base-{family}-1", np.array(zones["ciliary zone"]), None, layers,
@@ -283,7 +290,8 @@ def flat_annulus(scene, size: int = FLAT_SIZE) -> Tuple[np.ndarray, np.ndarray]:
     return annulus[..., :3] / np.maximum(annulus[..., 3:4], 1e-6), usable
 
 
-def render_reading(recipe, width: int, folder: str) -> Tuple[match.Reading, np.ndarray]:
+def render_reading(recipe, width: int, folder: str, circles: Optional[match.Detection] = None
+                   ) -> Tuple[match.Reading, np.ndarray]:
     """A povray preview of the recipe (front view, its lighting), read as a photo is."""
     from .model import Options
     from .pipeline import emit, render_scene, resolve
@@ -292,6 +300,8 @@ def render_reading(recipe, width: int, folder: str) -> Tuple[match.Reading, np.n
     out = os.path.join(folder, "render.png")
     render_scene(scene, emit(scene), out)
     image = match.read_photo(out)
+    if circles is not None:        # a black iris has no pupil edge to find: the circles of another render
+        return match.read_iris(image, circles.pupil, circles.iris, minimum=0.0), image
     return match.read_iris(image, minimum=0.0), image
 
 
@@ -299,25 +309,16 @@ def render_reading(recipe, width: int, folder: str) -> Tuple[match.Reading, np.n
 # The loop
 
 
-def _solve_bounded(a: np.ndarray, b: np.ndarray, lo: float, hi: float, x0: np.ndarray, reg: float) -> np.ndarray:
-    """min |a x - b|^2 + reg |x - x0|^2 with lo <= x <= hi (variables at a bound are fixed and the
-    rest solved again, a few times)."""
-    n = a.shape[1]
-    free = np.ones(n, bool)
-    x = x0.copy()
-    for _ in range(n + 1):
-        af = a[:, free]
-        rhs = b - a[:, ~free] @ x[~free]
-        lhs = af.T @ af + reg * np.eye(free.sum())
-        x[free] = np.linalg.solve(lhs, af.T @ rhs + reg * x0[free])
-        out = free & ((x < lo) | (x > hi))
-        x = np.clip(x, lo, hi)
-        if not out.any():
-            break
-        free &= ~out
-        if not free.any():
-            break
-    return x
+def _solve_bounded(a: np.ndarray, b: np.ndarray, lo: float, hi: float, x0: np.ndarray, damping: float,
+                   most: float) -> np.ndarray:
+    """A damped least-squares step (Levenberg-Marquardt): min |a x - b|^2 + damping * sum_i
+    (a^T a)_ii (x_i - x0_i)^2, each x_i at most `most` from x0_i and within [lo, hi]. The damping
+    keeps layers that look alike (the base and a wide stroma) from trading colours wildly."""
+    ata = a.T @ a
+    lhs = ata + damping * np.diag(np.diag(ata) + 1e-9)
+    x = x0 + np.linalg.solve(lhs, a.T @ (b - a @ x0))
+    x = np.clip(x, x0 - most, x0 + most)
+    return np.clip(x, lo, hi)
 
 
 @dataclass
@@ -360,14 +361,24 @@ def fit(reading: match.Reading, palette: Sequence[Paint], name: str, seed: int,
     centres = np.array([d.lab for d in m.dominant])
     target, _ = features(reading.annulus, reading.mask.usable, centres)
     width = int(np.clip(round(reading.detection.iris.r / 0.356), 120, 256))
-    weights = 1.0 / (target + 0.01)
+    weights = np.ones(len(target))
+    weights[:len(match.profile_zones())] = RING_WEIGHT
     space = Workspace()
     history: List[Round] = []
     try:
+        n_rings = len(match.profile_zones())
         for k in range(rounds):
             recipe = space.recipe(plan)
             rendered, image = render_reading(recipe, width, space.folder)
+            if k == 0 and rounds > 1:
+                # what the render shows of an iris painted black: the cornea's reflections and the
+                # limbus blending into the sclera, which no paint changes (the calibration's offset)
+                black, _ = render_reading(space.recipe(_black(plan)), width, space.folder, rendered.detection)
+                black_rings, _ = features(black.annulus, black.mask.usable, np.zeros((0, 3)))
             errors = zone_errors(m, rendered.measurement)
+            if os.environ.get("IRISCOMPILE_MATCH_DEBUG"):
+                rf, _ = features(rendered.annulus, rendered.mask.usable, centres)
+                print("rendered rings", np.round(linear_to_lab(np.clip(rf[:n_rings], 0, 1)), 1).tolist())
             score = float(np.mean([errors[z] for z in errors]))
             history.append(Round(_copy(plan), rendered, image, errors, score))
             if progress:
@@ -383,36 +394,52 @@ def fit(reading: match.Reading, palette: Sequence[Paint], name: str, seed: int,
             # calibration: ring by ring, then per dominant colour on the predicted render
             r_feat, _ = features(rendered.annulus, rendered.mask.usable, centres)
             f_feat, _ = features(flat, usable, centres)
-            n_rings = len(match.profile_zones())
-            ring_k = _ring_gain(r_feat[:n_rings], f_feat[:n_rings], flat.shape[0])
-            pred_feat, assign = features(flat * ring_k, usable, centres)
+            ring_b = _spread(black_rings, flat.shape[0])
+            ring_k = _spread(np.clip((r_feat[:n_rings] - black_rings) / np.maximum(f_feat[:n_rings], 1e-4), 0.05, 10.0),
+                             flat.shape[0])
+            pred_feat, assign = features(flat * ring_k + ring_b, usable, centres)
             cluster_k = np.nan_to_num(r_feat[n_rings:] / np.maximum(pred_feat[n_rings:], 1e-4), nan=1.0)
             cluster_k = np.clip(cluster_k, 0.5, 2.0)
             for _ in range(STEPS_PER_ROUND):
-                plan = _step(plan, scene, ring_k, cluster_k, centres, target, weights, palette, n_rings)
+                plan = _step(plan, scene, (ring_k, ring_b), cluster_k, centres, target, weights, palette, n_rings)
                 scene = with_colours(scene, plan.base_colour, [l.colour for l in plan.layers])
+            if os.environ.get("IRISCOMPILE_MATCH_DEBUG"):
+                flat, usable = flat_annulus(scene)
+                pf, _ = features(flat * ring_k + ring_b, usable, centres)
+                print("predicted rings", np.round(linear_to_lab(np.clip(pf[:n_rings], 0, 1)), 1).tolist())
+                print("target rings", np.round(linear_to_lab(np.clip(target[:n_rings], 0, 1)), 1).tolist())
         best = min(history, key=lambda r: r.score)
         return best.plan, history
     finally:
         space.close()
 
 
-def _ring_gain(render_rings: np.ndarray, flat_rings: np.ndarray, rows: int) -> np.ndarray:
-    """rows x 1 x 3: the render/flatten ratio of each ring, spread over the unwrapped rows."""
-    gain = np.clip(render_rings / np.maximum(flat_rings, 1e-4), 0.1, 10.0)
+def _spread(per_ring: np.ndarray, rows: int) -> np.ndarray:
+    """rows x 1 x 3: a value per ring (PROFILE_BINS x 3) spread over the unwrapped rows."""
     rho = match.rho_centres(rows)
-    ring = np.minimum((rho * len(gain)).astype(int), len(gain) - 1)
-    return gain[ring][:, None, :]
+    ring = np.minimum((rho * len(per_ring)).astype(int), len(per_ring) - 1)
+    return per_ring[ring][:, None, :]
 
 
-def _step(plan: Plan, scene, ring_k, cluster_k, centres, target, weights, palette, n_rings) -> Plan:
+def _black(plan: Plan) -> Plan:
+    """The plan with every paint black, for the calibration's offset."""
+    out = _copy(plan)
+    out.extra_paints["match_black_calibration"] = (0.0, 0.0, 0.0)
+    black = Mix(("match_black_calibration",), 0.0, (0.0, 0.0, 0.0), 0.0)
+    out.base_mix = black
+    for layer in out.layers:
+        layer.mix = black
+    return out
+
+
+def _step(plan: Plan, scene, ring, cluster_k, centres, target, weights, palette, n_rings) -> Plan:
     """One Gauss-Newton step on the layer colours in flatten space, then the nearest paints."""
     colours = [plan.base_colour] + [l.colour for l in plan.layers]
 
-    def predicted(cols, assign=None):
-        s = with_colours(scene, cols[0], cols[1:])
+    def predicted(cols, assign=None, base_scene=None):
+        s = with_colours(base_scene or scene, cols[0], cols[1:])
         flat, usable = flat_annulus(s)
-        f, assign = features(flat * ring_k, usable, centres, assign)
+        f, assign = features(flat * ring[0] + ring[1], usable, centres, assign)
         f[n_rings:] *= cluster_k
         return f, assign
 
@@ -426,18 +453,112 @@ def _step(plan: Plan, scene, ring_k, cluster_k, centres, target, weights, palett
         fi, _ = predicted(cols, assign)
         jac[i] = (fi - f0) / np.where(step == 0, 1, step)
     ok = np.isfinite(target).all(axis=1) & np.isfinite(f0).all(axis=1)
-    new = np.zeros((len(colours), 3))
-    for c in range(3):
-        a = jac[:, ok, c].T * weights[ok, c][:, None]
-        x0 = np.array([col[c] for col in colours])
-        b = (target[ok, c] - f0[ok, c] + jac[:, ok, c].T @ x0) * weights[ok, c]
-        new[:, c] = _solve_bounded(a, b, 0.001, 1.0, x0, REGULARISE)
+    x0 = np.array(colours)                                   # layers x 3
+    system = _lab_system(jac[:, ok], f0[ok], target[ok], weights[ok], x0)
+    new, cost = _solve_with(system, x0, {})
     out = _copy(plan)
-    out.base_colour = new[0]
-    for layer, colour in zip(out.layers, new[1:]):
-        layer.colour = colour
-    quantise(out, palette)
+    _quantise_in_turn(out, system, x0, new, palette, jac)
+    _opacity_step(out, scene, predicted, target, weights, ok)
+    if os.environ.get("IRISCOMPILE_MATCH_DEBUG"):
+        fixed = {0: out.base_colour, **{k: l.colour for k, l in enumerate(out.layers, 1)}}
+        _, painted = _solve_with(system, x0, fixed)
+        _, before = _solve_with(system, x0, {i: x0[i] for i in range(len(x0))})
+        print(f"step cost: before {before:.3f}, solved {cost:.3f}, painted {painted:.3f}")
     return out
+
+
+def lab_jacobian(linear: np.ndarray, h: float = 1e-4) -> np.ndarray:
+    """(n x 3 x 3): d CIELAB / d linear RGB at each colour, by central differences."""
+    base = np.clip(linear, 2 * h, 1.0)
+    out = np.zeros(base.shape[:1] + (3, 3))
+    for c in range(3):
+        up, down = base.copy(), base.copy()
+        up[:, c] += h
+        down[:, c] -= h
+        out[:, :, c] = (linear_to_lab(up) - linear_to_lab(down)) / (2 * h)
+    return out
+
+
+def _lab_system(jac: np.ndarray, f0: np.ndarray, target: np.ndarray, weights: np.ndarray, x0: np.ndarray):
+    """The linearised problem in CIELAB: min |A x - b|^2 over every layer's linear colour x
+    (layers x 3, flattened). A feature's residual f0 + J (x - x0) - target, channel by channel in
+    linear light (the paint model keeps channels apart), is measured through the CIELAB Jacobian
+    at the target, so that the error is perceptual (a hue shift counts as much as a change of
+    lightness), and scaled by the feature's weight."""
+    n, features = jac.shape[:2]
+    lab = lab_jacobian(target)
+    a = np.zeros((features * 3, n * 3))
+    for f in range(features):
+        for i in range(n):
+            a[f * 3:f * 3 + 3, i * 3:i * 3 + 3] = weights[f] * lab[f] @ np.diag(jac[i, f])
+    offset = target - f0 + np.einsum("ifc,ic->fc", jac, x0)
+    b = np.concatenate([weights[f] * lab[f] @ offset[f] for f in range(features)])
+    return a, b
+
+
+def _opacity_step(plan: Plan, scene, predicted, target, weights, ok) -> None:
+    """With the paints chosen, the layers' opacities (continuous, unlike the paints) make up for
+    what rounding to paint mixes lost: one damped least-squares step over all three channels."""
+    scene = with_colours(scene, plan.base_colour, [l.colour for l in plan.layers])
+    cols = [plan.base_colour] + [l.colour for l in plan.layers]
+    base = [l.opacity for l in plan.layers]
+
+    def at(opacities):
+        s = replace(scene, layers=tuple(replace(l, opacity=float(o)) for l, o in zip(scene.layers, opacities)))
+        return predicted(cols, None, s)
+
+    f0, assign = at(base)
+    delta = 0.05
+    jac = []
+    for i in range(len(base)):
+        o = list(base)
+        o[i] = min(1.0, o[i] + delta) if o[i] + delta <= 1.0 else o[i] - delta
+        fi, _ = at(o)
+        jac.append((fi - f0) / (o[i] - base[i]))
+    lab = lab_jacobian(target[ok])
+    w = weights[ok]
+    a = np.array([np.concatenate([w[f] * lab[f] @ j[ok][f] for f in range(len(w))]) for j in jac]).T
+    x0 = np.array(base)
+    b = np.concatenate([w[f] * lab[f] @ (target[ok][f] - f0[ok][f]) for f in range(len(w))]) + a @ x0
+    x = _solve_bounded(a, b, 0.05, 1.0, x0, DAMPING, MAX_STEP)
+    for layer, o in zip(plan.layers, x):
+        layer.opacity = round(float(o), 2)
+
+
+def _solve_with(system, x0: np.ndarray, fixed: Dict[int, np.ndarray]) -> Tuple[np.ndarray, float]:
+    """The damped step for the layers not in `fixed` (layer -> linear colour), and its cost."""
+    a, b = system
+    x = x0.copy()
+    for i, v in fixed.items():
+        x[i] = v
+    free = np.repeat([i not in fixed for i in range(len(x0))], 3)
+    flat = x.ravel()
+    if free.any():
+        rhs = b - a[:, ~free] @ flat[~free]
+        flat[free] = _solve_bounded(a[:, free], rhs, 0.001, 1.0, x0.ravel()[free], DAMPING, MAX_STEP)
+    return flat.reshape(x0.shape), float(np.sum((a @ flat - b) ** 2))
+
+
+def _quantise_in_turn(plan: Plan, system, x0, wanted: np.ndarray, palette, jac) -> None:
+    """Paints for the solved colours one layer at a time, the most influential first: for each, of
+    the few mixes nearest its wanted colour, the one that leaves the least error once the layers
+    not yet painted are solved again around it. Rounding every layer to its nearest mix alone
+    would add up the rounding errors; this way the later layers make up for the earlier ones."""
+    paints = palette_with(palette, plan.extra_paints)
+    order = np.argsort(-np.abs(jac).sum(axis=(1, 2)), kind="stable")
+    fixed: Dict[int, np.ndarray] = {}
+    mixes: Dict[int, Mix] = {}
+    for i in order:
+        best = None
+        for m in mixing.best_mixes(linear_to_lab(np.clip(wanted[i], 0.0005, 1.0)), paints, QUANTISE_CHOICES):
+            colour = np.array(to_linear(m.srgb))
+            x, cost = _solve_with(system, x0, {**fixed, int(i): colour})
+            if best is None or cost < best[0]:
+                best = (cost, m, colour, x)
+        _, mixes[int(i)], fixed[int(i)], wanted = best
+    plan.base_colour, plan.base_mix = fixed[0], mixes[0]
+    for k, layer in enumerate(plan.layers, start=1):
+        layer.colour, layer.mix = fixed[k], mixes[k]
 
 
 def _copy(plan: Plan) -> Plan:

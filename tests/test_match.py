@@ -185,13 +185,20 @@ def photo_case(request, tmp_path_factory):
 
 
 def test_circles_found_within_2_percent_of_the_iris_radius(photo_case):
+    """Centres and the limbus within 2% of the iris radius of the label render's circles. The
+    pupil's radius: the label's pupil is the hole in the iris cones; a photo (and so the matcher)
+    sees the dark painted pupillary margin round it too (README, 3.3: 0.15 mm from opaque black to
+    clear), so its edge may lie up to that margin further out."""
     found = photo_case["report"]["circles"]
+    iris = photo_case["iris"]
+    tolerance = 0.02 * iris.r
+    margin_px = 0.15 * iris.r / 6.0          # 0.15 mm on an iris of 6 mm radius
     for name in ("pupil", "iris"):
         want = photo_case[name]
         x, y, r = found[name]
-        tolerance = 0.02 * photo_case["iris"].r
         assert abs(x - want.x) <= tolerance and abs(y - want.y) <= tolerance, (name, found[name], want)
-        assert abs(r - want.r) <= tolerance, (name, found[name], want)
+        extra = margin_px if name == "pupil" else 0.0
+        assert -tolerance <= r - want.r <= tolerance + extra, (name, found[name], want)
 
 
 def test_eyelids_and_catch_light_are_masked(photo_case):
