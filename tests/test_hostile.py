@@ -368,3 +368,165 @@ def test_texture_in_recipe_folder_is_fine(tmp_path, outside_texture):
     p = _recipe_with_file(folder, "sub/mine.png")
     assert check_one(p).returncode == 0
     assert_sdl_clean(compile_text(p, "--exact"))
+
+
+# --- files from elsewhere: texture files, images to compare, catalog folders (issue 12) -----------
+
+BAD_TEXTURES = sorted(p.name for p in (CASES / "files").glob("*.png"))
+
+
+def test_every_bad_texture_file_has_a_case():
+    cases = {p.name for p in CASES.glob("texture-*.yaml")}
+    assert {f"texture-{n[:-4]}.yaml" for n in BAD_TEXTURES} <= cases
+
+
+@pytest.mark.parametrize("name", BAD_TEXTURES)
+def test_bad_texture_file_refused_alike_by_every_command(name, tmp_path):
+    """What check refuses, compile, render and flatten refuse with the same positioned message
+    (naming the texture, not the output), quickly, before anything is decoded or written."""
+    recipe = f"texture-{name[:-4]}.yaml"
+    expected = (CASES / (recipe[:-5] + ".expected")).read_text()
+    for cmd in (["compile", recipe, "-o", tmp_path / "x.pov"], ["compile", recipe, "--exact"],
+                ["render", recipe, "-o", tmp_path / "x.png", "--width", 16, "--height", 16, "--quality", "draft"],
+                ["flatten", recipe, "-o", tmp_path / "f.png", "--size", 64]):
+        proc = cli(*cmd, cwd=CASES, timeout=60)
+        assert "Traceback" not in proc.stderr and proc.returncode == 1, (cmd, proc.stderr)
+        assert normalise(proc.stderr, recipe, CASES) == expected, cmd
+    assert list(tmp_path.iterdir()) == []
+
+
+VALID_PROFILE = """\
+base: {colour: titanium_white}
+layers: [{component: stroma, colour: cobalt_blue, repeat: 3}]
+geometry:
+  profile:
+    sclera: [[2.4, 5.65], [12.5, 11.5], [24, 0.5]]
+    cornea_front: [[0, 0], [1.2, 4.2], [2.5, 5.8]]
+    cornea_back: [[0.55, 0], [1.5, 4.0], [2.6, 5.7]]
+    iris: [[2.9, 2.0], [3.1, 4.0], [3.3, 6.0]]
+"""
+
+
+def test_what_check_accepts_compile_and_povray_accept(tmp_path):
+    """A custom profile check accepts compiles (both scenes) and renders; the refused ones are
+    tests/cases/invalid/profile-*.yaml and geometry-stack-reaches-cornea.yaml."""
+    p = tmp_path / "profile.yaml"
+    p.write_text(VALID_PROFILE)
+    assert check_one(p).returncode == 0
+    assert_sdl_clean(compile_text(p))
+    assert_sdl_clean(compile_text(p, "--exact"))
+    proc = cli("render", p, "-o", tmp_path / "eye.png", "--width", 16, "--height", 16, "--quality", "draft",
+               timeout=300)
+    assert proc.returncode == 0, proc.stderr
+
+
+USAGE_ERRORS = [
+    ["render", "R", "-o", "x.png", "--timeout", "-1"], ["render", "R", "-o", "x.png", "--timeout", "nan"],
+    ["render", "R", "-o", "x.png", "--solo", "0"], ["render", "R", "-o", "x.png", "--threads", "-2"],
+    ["render", "R", "-o", "x.png", "--only", ""], ["render", "R", "-o", "x.png", "--only", ","],
+    ["render", "R", "-o", "x.png", "--without", "1,,2"], ["render", "R", "-o", "x.png", "--only", "0-3"],
+    ["render", "R", "-o", "x.png", "--width", "9" * 5000],
+    ["compare", "a.png", "b.png", "--rms", "nan"], ["compare", "a.png", "b.png", "--pixel", "-0.1"],
+    ["compare", "a.png", "b.png", "--fail-fraction", "inf"],
+    ["import-scan", "s.png", "-o", "o.png", "--size", "0"], ["import-scan", "s.png", "-o", "o.png", "--size", "-5"],
+    ["import-scan", "s.png", "-o", "o.png", "--crop", "nan,0,10,10"],
+    ["import-scan", "s.png", "-o", "o.png", "--centre", "1,1,inf"],
+    ["import-scan", "s.png", "-o", "o.png", "--black", "2"],
+    ["new", "x", "--seed", "-1"], ["new", "x", "--seed", "99999999999"],
+    ["texture-sheet", "--thumb", "0"], ["texture-sheet", "--columns", "0"],
+    ["textures", "--size", "100000"], ["textures", "--jobs", "0"],
+    ["progression", "R", "-o", "x.png", "--every", "0"], ["progression", "R", "-o", "x.png", "--jobs", "0"],
+    ["watch", "R", "--interval", "0"], ["flatten", "R", "-o", "x.png", "--dpi", "nan"],
+    ["catalog", "build", "C.yaml", "-o", "d", "--jobs", "0"],
+]
+
+
+@pytest.mark.parametrize("argv", USAGE_ERRORS, ids=lambda a: " ".join(a)[:60])
+def test_usage_errors_exit_2(argv, tmp_path):
+    recipe = str(ROOT / "recipes" / "minimal.yaml")
+    argv = [recipe if a == "R" else a for a in argv]
+    proc = cli(*argv, cwd=tmp_path, timeout=60)
+    assert proc.returncode == 2, (proc.returncode, proc.stderr)
+    assert "Traceback" not in proc.stderr
+    assert proc.stderr.splitlines()[-1].startswith(f"iriscompile {argv[0]}") or "error: argument" in proc.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["--only", "1", "--without", "1"], "--without removes every layer that --only keeps (1)"),
+    (["--only", "1-2", "--without", "1,2"], "--without removes every layer that --only keeps (1, 2)"),
+    (["--solo", "2", "--without", "2"], "--without removes every layer that --solo keeps (2)"),
+    (["--only", "3"], "layer 3 does not exist: the recipe has 2 layers"),
+])
+def test_selections_that_leave_nothing_are_errors(argv, message, tmp_path):
+    proc = cli("render", ROOT / "recipes" / "minimal.yaml", "-o", tmp_path / "x.png", *argv, timeout=60)
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr
+    assert proc.stderr.startswith("iriscompile: error: " + message), proc.stderr
+    assert not (tmp_path / "x.png").exists()
+
+
+# --- compare: the verdict is about every channel of both whole images ----------------------------
+
+def _write(path: Path, pixels):
+    import numpy as np
+    import OpenImageIO as oiio
+
+    px = np.asarray(pixels, np.float32)
+    buf = oiio.ImageBuf(oiio.ImageSpec(px.shape[1], px.shape[0], px.shape[2], oiio.UINT8))
+    buf.set_pixels(oiio.ROI(0, px.shape[1], 0, px.shape[0], 0, 1, 0, px.shape[2]), px)
+    assert buf.write(str(path))
+    return path
+
+
+@pytest.fixture
+def images(tmp_path):
+    import numpy as np
+
+    grey = _write(tmp_path / "grey.png", np.full((32, 32, 1), 0.5))
+    red = np.zeros((32, 32, 3))
+    red[..., 0] = 0.5
+    return {"grey": grey, "red": _write(tmp_path / "red.png", red),
+            "rgb": _write(tmp_path / "rgb.png", np.full((32, 32, 3), 0.5)),
+            "rgb2": _write(tmp_path / "rgb2.png", np.full((32, 32, 3), 0.52)),
+            "small": _write(tmp_path / "small.png", np.full((16, 32, 3), 0.5)),
+            "rgba": _write(tmp_path / "rgba.png", np.full((32, 32, 4), 0.5))}
+
+
+@pytest.mark.parametrize("a,b,message", [
+    ("red", "grey", "red.png has 3 channels (RGB) but <dir>/grey.png has 1 channel (Y)"),
+    ("rgba", "rgb", "rgba.png has 4 channels (RGBA) but <dir>/rgb.png has 3 channels (RGB)"),
+    ("small", "rgb", "small.png is 32x16 but <dir>/rgb.png is 32x32"),
+])
+def test_compare_refuses_images_of_another_kind(images, a, b, message, tmp_path):
+    """Only channel 0 was compared before: an RGB render painted in red alone passed a grey golden."""
+    proc = cli("compare", images[a], images[b], "--diff", "none")
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr
+    got = proc.stderr.replace(str(tmp_path), "<dir>")
+    assert got.startswith("iriscompile: error: <dir>/" + message), got
+
+
+def test_compare_shows_the_limits_it_used(images):
+    proc = cli("compare", images["rgb2"], images["rgb"], "--diff", "none", "--rms", "0.9", "--pixel", "0.25",
+               "--fail-fraction", "0.1")
+    assert proc.returncode == 0, proc.stderr
+    assert "(limit 0.9)" in proc.stdout and "more than 0.25" in proc.stdout and "(limit 10.00%)" in proc.stdout
+    proc = cli("compare", images["rgb2"], images["rgb"], "--diff", "none", "--rms", "0.001")
+    assert proc.returncode == 1 and proc.stdout.startswith("FAIL: rms 0.0") and "(limit 0.001)" in proc.stdout
+
+
+@pytest.mark.parametrize("name", BAD_TEXTURES)
+def test_compare_bad_image_is_a_read_error(images, name, tmp_path):
+    proc = cli("compare", CASES / "files" / name, images["rgb"], "--diff", tmp_path / "d.png")
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr
+    assert proc.stderr.startswith(f"iriscompile: error: cannot read image {CASES / 'files' / name}: it "), proc.stderr
+    assert len(proc.stderr.splitlines()) == 1, "libpng's noise reached the terminal"
+    assert "PASS" not in proc.stdout and "FAIL" not in proc.stdout
+    assert not (tmp_path / "d.png").exists()
+
+
+@pytest.mark.parametrize("name", ["truncated.png", "declares-100000.png", "not-a-png.png"])
+def test_import_scan_bad_scan_is_a_read_error(name, tmp_path):
+    proc = cli("import-scan", CASES / "files" / name, "-o", tmp_path / "out.png", timeout=60)
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr
+    assert f"cannot read scan {CASES / 'files' / name}: it " in proc.stderr
+    assert not (tmp_path / "out.png").exists()

@@ -1,0 +1,4 @@
+# A texture file: that is a 200-byte PNG declaring 100000 x 100000 pixels: check refuses it, naming the file, before compile or povray.
+base: {colour: titanium_white}
+layers:
+  - {component: {file: files/declares-100000.png}, colour: cobalt_blue}
