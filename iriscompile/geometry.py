@@ -9,7 +9,7 @@ profile moved forward by its number times the layer spacing.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import List, Sequence, Tuple
 
 from .model import Cone, GeometrySpec, Profile
@@ -43,11 +43,32 @@ def sphere_arc(centre_z: float, radius: float, z_from: float, z_to: float, segme
 
 @dataclass(frozen=True)
 class EyeProfile:
-    """The resolved cross section, plus the derived landmarks other stages need."""
+    """The resolved cross section, plus the derived landmarks other stages need.
+    `profile.iris` is the iris surface cut where the rendered pupil's hole begins (`inner_radius`,
+    the nearest its boundary comes to the axis); `pupil_radius` is the painting's own margin there
+    when nothing is dilated."""
     profile: Profile
     junction: Point              # where cornea meets sclera (the limbus)
     pupil_radius: float
     iris_radius: float
+    inner_radius: float = 0.0    # where the iris cones begin (the pupil hole's nearest point)
+    outer_pupil: float = 0.0     # the farthest the pupil's boundary reaches from the axis
+
+
+def cut_iris(points: Sequence[Point], inner: float) -> Tuple[Point, ...]:
+    """The iris surface from radius `inner` out to the root: the margin moves with the pupil, the
+    surface itself stays (extended along its first segment when the pupil is smaller than painted)."""
+    pts = sorted(points, key=lambda p: p[1])
+    out = [(round(iris_z_at(pts, inner), 6), round(inner, 6))]
+    out += [p for p in pts if p[1] > inner + 1e-6]
+    return tuple(out)
+
+
+def with_pupil(eye: EyeProfile, inner: float, outer: float) -> EyeProfile:
+    """The eye with the iris cut at the rendered pupil (dilation.edge_extent)."""
+    iris = cut_iris(eye.profile.iris, inner)
+    return EyeProfile(replace(eye.profile, iris=iris), eye.junction, eye.pupil_radius, eye.iris_radius,
+                      inner, outer)
 
 
 def default_profile(g: GeometrySpec) -> EyeProfile:
@@ -74,7 +95,8 @@ def default_profile(g: GeometrySpec) -> EyeProfile:
 
     iris_root_z = zj + 0.75
     r_iris = g.iris_diameter / 2
-    r_pupil = g.pupil_diameter / 2
+    # the iris surface as painted, at the reference pupil; the rendered pupil cuts it (with_pupil)
+    r_pupil = g.reference_pupil_diameter / 2
     iris = ((round(iris_root_z - g.iris_rise, 6), r_pupil), (round(iris_root_z, 6), r_iris))
     prof = Profile(sclera=tuple(sclera), cornea_front=tuple(cornea_front), cornea_back=tuple(cornea_back),
                    iris=iris)
@@ -114,23 +136,72 @@ def sclera_radius_at(eye: EyeProfile, z: float) -> float:
     return pts[0][1]
 
 
-def limbus_cone(eye: EyeProfile, top_points: Sequence[Point], width: float, spacing: float) -> Cone:
-    """A small cone just in front of the top-most layer, from inside the limbus out to the sclera
-    (paper 3.3): its opacity ramps from transparent (inner edge) to opaque (where it meets the sclera)."""
+def limbus_cones(eye: EyeProfile, top_points: Sequence[Point], width: float, spacing: float) -> Tuple[Cone, ...]:
+    """The limbus (paper 3.3): just in front of the top-most layer, from inside the limbus out to the
+    sclera; its opacity ramps from transparent (inner edge) to opaque (where it meets the sclera).
+    Two cones: inside the anterior chamber's rim it lies parallel to the layers (the chamber's back
+    face follows it: a steeper face there would turn oblique camera rays back by total internal
+    reflection, a black band along the limbus); beyond the rim, under the sclera, it rises to meet
+    the sclera's inside."""
     zj, rj = eye.junction
-    r_in = max(rj - width, eye.pupil_radius + 0.5)
+    r_in = max(rj - width, max(eye.pupil_radius, eye.outer_pupil) + 0.5)
     z_in = iris_z_at(top_points, r_in) - spacing
     z_out = zj + 0.15
     r_out = sclera_radius_at(eye, z_out) + 0.02
-    return Cone(round(z_in, 6), round(r_in, 6), round(z_out, 6), round(r_out, 6))
+    if r_in >= rj - 0.05:
+        return (Cone(round(z_in, 6), round(r_in, 6), round(z_out, 6), round(r_out, 6)),)
+    z_rim = iris_z_at(top_points, rj) - spacing
+    return (Cone(round(z_in, 6), round(r_in, 6), round(z_rim, 6), round(rj, 6)),
+            Cone(round(z_rim, 6), round(rj, 6), round(z_out, 6), round(r_out, 6)))
 
 
-def pupil_margin_cone(eye: EyeProfile, top_points: Sequence[Point], spacing: float, width: float = 0.15) -> Cone:
-    """A narrow cone over the pupillary margin that softens its hard edge (paper 3.3)."""
-    r0 = eye.pupil_radius
-    r1 = r0 + width
+PUPIL_MARGIN_MM = 0.15   # how wide the softened pupillary margin is
+
+
+def pupil_margin_cone(eye: EyeProfile, top_points: Sequence[Point], spacing: float,
+                      width: float = PUPIL_MARGIN_MM) -> Cone:
+    """A narrow cone over the pupillary margin that softens its hard edge (paper 3.3); it spans the
+    whole margin of an off-centre or elliptical pupil, whose map says where the ramp lies."""
+    r0 = eye.inner_radius
+    r1 = max(eye.outer_pupil, r0) + width
     return Cone(round(iris_z_at(top_points, r0) - spacing, 6), r0,
                 round(iris_z_at(top_points, r1) - spacing, 6), round(r1, 6))
+
+
+def chamber_back(eye: EyeProfile, top_points: Sequence[Point], limbus: Sequence[Cone], spacing: float,
+                 gap: float) -> Tuple[Point, ...]:
+    """The anterior chamber's back face, from the axis out to the limbus: `gap` in front of the
+    frontmost paint (the pupil margin and limbus cones lie one layer above `top_points`), so camera
+    rays leave the dielectric in the thin gap just before they reach the paint.
+
+    Over the pupil it closes towards the axis (slightly convex: a flat disc would be a degenerate
+    cone); across the iris it follows the layer stack; from the limbus cone's inner edge it follows
+    that cone out to the junction, where the rim meets the corneal front."""
+    zj, rj = eye.junction
+    first = limbus[0]
+    front = [(z - spacing - gap, r) for z, r in top_points if r < first.r0 - 1e-6]
+    z_at_inner = iris_z_at(top_points, eye.inner_radius) - spacing - gap
+    pts = [(round(z_at_inner - 0.002, 6), AXIS_EPSILON)]
+    pts += [(round(z, 6), r) for z, r in front]
+    t = (rj - first.r0) / (first.r1 - first.r0)
+    pts.append((round(first.z0 - gap, 6), first.r0))
+    pts.append((round(first.z0 + t * (first.z1 - first.z0) - gap, 6), rj))
+    return tuple(pts)
+
+
+def aqueous_back(back: Sequence[Point], inset: float) -> Tuple[Point, ...]:
+    """The aqueous humour's back face when its ior differs from the cornea's: `inset` in front of
+    the chamber's, so the two surfaces never coincide (POV-Ray skips a second hit that close)."""
+    return tuple((round(z - inset, 6), r) for z, r in back)
+
+
+def pupil_backstop(eye: EyeProfile, gap: float) -> Tuple[Point, ...]:
+    """The posterior pigment epithelium (paper 2.2: it "appears black macroscopically"): the base
+    layer's surface moved `gap` back, closed across the pupil, so whatever a ray sees through the
+    pupil is black in every view and every light."""
+    base = [(z + gap, r) for z, r in eye.profile.iris]
+    z0 = base[0][0]
+    return tuple([(round(z0 + 0.002, 6), AXIS_EPSILON)] + [(round(z, 6), r) for z, r in base])
 
 
 def stack_clearance(eye: EyeProfile, layers: int, spacing: float) -> float:

@@ -21,7 +21,7 @@
  */
 #include <math.h>
 
-#define IC_ABI 1
+#define IC_ABI 2
 
 typedef struct {
     const float *values;        /* (h + 4) x (w + 4): the map, row 0 at the top (image order),
@@ -40,15 +40,17 @@ typedef struct {
 typedef struct {
     int size;                   /* the grid: size x size pixels spanning the iris disc */
     double radius;              /* the disc's radius, mm */
-    double pupil_radius;
-    int clip_to_ring;           /* cut to the ring between the pupil and the root (a 2D image) */
+    int clip_to_ring;           /* cut at the root too (a 2D image); the pupil is always cut */
     int with_top;               /* the limbus and the pupil margin above the layers (flatten) */
     double limbus_r0, limbus_r1, limbus_colour[3];
-    double margin_r0, margin_r1;
+    double margin_width;        /* mm: the softened margin, from the pupil's edge outwards */
     int with_base;
     int base_map;               /* index into maps */
     double base_under[3], base_colour[3];
     double paint_threshold;
+    /* size x size, row 0 at the top (composite.grid, from dilation.py): where each pixel reads the
+     * painting (mm), and the pupil margin's distance from the axis in its direction (mm) */
+    const float *sample_x, *sample_y, *edge;
 } ic_scene;
 
 int ic_abi(void) { return IC_ABI; }
@@ -65,12 +67,13 @@ static inline double clamp01(double v) { return v < 0.0 ? 0.0 : (v > 1.0 ? 1.0 :
 
 typedef struct {
     int n;                                   /* pixels in use */
-    float x[TILE], y[TILE];                  /* mm */
-    double r[TILE];
+    float x[TILE], y[TILE];                  /* mm: where the pixel reads the painting */
+    double r[TILE];                          /* mm: the pixel's own distance from the axis */
+    float edge[TILE];                        /* mm: the pupil's edge in the pixel's direction */
     float inside[TILE];
     float colour[3][TILE], light[3][TILE], transmit[TILE];
     float alpha[TILE];
-    double r_min, r_max;                     /* the tile's radii */
+    double r_min, r_max;                     /* the tile's radii where it reads the painting */
 } tile;
 
 static inline void paint_tile(tile *t, const double c[3], float gain) {
@@ -125,11 +128,18 @@ static void ramp_tile(tile *t, double r0, double r1) {
         t->alpha[p] = (float)clamp01((t->r[p] - r0) / (r1 - r0)) * t->inside[p];
 }
 
+/* composite.margin_alpha: opaque at the pupil's edge, clear `width` outwards */
+static void margin_tile(tile *t, double width) {
+    for (int p = 0; p < t->n; p++)
+        t->alpha[p] = (float)clamp01((t->edge[p] + width - t->r[p]) / width) * t->inside[p];
+}
+
 /* Rows [row0, row1) of the grid into colour (size x size x 3), transmit (size x size) and
  * light (size x size x 3). Returns 0, or -1 for arguments out of range. */
 int ic_composite_rows(const ic_scene *s, const ic_map *maps, int n_maps, const ic_layer *layers,
                       int n_layers, int row0, int row1, float *colour, float *transmit, float *light) {
-    if (s->size <= 0 || row0 < 0 || row1 > s->size || row0 > row1 || (s->with_base && s->base_map >= n_maps))
+    if (s->size <= 0 || row0 < 0 || row1 > s->size || row0 > row1 || (s->with_base && s->base_map >= n_maps)
+        || !s->sample_x || !s->sample_y || !s->edge || s->margin_width <= 0.0)
         return -1;
     for (int l = 0; l < n_layers; l++)
         if (layers[l].first_map < 0 || layers[l].n_maps < 1 || layers[l].first_map + layers[l].n_maps > n_maps)
@@ -151,14 +161,17 @@ int ic_composite_rows(const ic_scene *s, const ic_map *maps, int n_maps, const i
             for (int i = i0; i < i1; i++)
                 for (int j = j0; j < j1; j++) {
                     int p = t->n++;
+                    long o = (long)i * s->size + j;
                     double x = (j + 0.5) * step - R, y = R - (i + 0.5) * step;
                     double r = sqrt(x * x + y * y);
-                    t->x[p] = x; t->y[p] = y; t->r[p] = r;
-                    if (r < t->r_min) t->r_min = r;
-                    if (r > t->r_max) t->r_max = r;
-                    t->inside[p] = s->clip_to_ring
-                        ? (float)(clamp01((r - s->pupil_radius) / step + 0.5) * clamp01((R - r) / step + 0.5))
-                        : 1.0f;
+                    double sx = s->sample_x[o], sy = s->sample_y[o];
+                    double sr = sqrt(sx * sx + sy * sy);
+                    t->x[p] = (float)sx; t->y[p] = (float)sy; t->r[p] = r; t->edge[p] = s->edge[o];
+                    if (sr < t->r_min) t->r_min = sr;
+                    if (sr > t->r_max) t->r_max = sr;
+                    /* composite.ring */
+                    t->inside[p] = (float)(clamp01((r - t->edge[p]) / step + 0.5)
+                                           * (s->clip_to_ring ? clamp01((R - r) / step + 0.5) : 1.0));
                     any_inside |= t->inside[p] > 0.0f;
                     for (int k = 0; k < 3; k++) { t->colour[k][p] = 0.0f; t->light[k][p] = 1.0f; }
                     t->transmit[p] = 1.0f;
@@ -167,7 +180,7 @@ int ic_composite_rows(const ic_scene *s, const ic_map *maps, int n_maps, const i
                 if (s->with_top) {
                     ramp_tile(t, s->limbus_r0, s->limbus_r1);
                     paint_tile(t, s->limbus_colour, gain);
-                    ramp_tile(t, s->margin_r0, s->margin_r1);
+                    margin_tile(t, s->margin_width);
                     paint_tile(t, black, gain);
                 }
                 for (int l = 0; l < n_layers; l++) {

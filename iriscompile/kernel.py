@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Optional
 
 LIBRARY = Path(__file__).with_name("_kernel.so")
-ABI = 1                         # IC_ABI in kernel.c
+ABI = 2                         # IC_ABI in kernel.c
 
 
 class Map(ctypes.Structure):
@@ -29,14 +29,16 @@ class Layer(ctypes.Structure):
 
 
 class Scene(ctypes.Structure):
-    _fields_ = [("size", ctypes.c_int), ("radius", ctypes.c_double), ("pupil_radius", ctypes.c_double),
+    _fields_ = [("size", ctypes.c_int), ("radius", ctypes.c_double),
                 ("clip_to_ring", ctypes.c_int), ("with_top", ctypes.c_int),
                 ("limbus_r0", ctypes.c_double), ("limbus_r1", ctypes.c_double),
                 ("limbus_colour", ctypes.c_double * 3),
-                ("margin_r0", ctypes.c_double), ("margin_r1", ctypes.c_double),
+                ("margin_width", ctypes.c_double),
                 ("with_base", ctypes.c_int), ("base_map", ctypes.c_int),
                 ("base_under", ctypes.c_double * 3), ("base_colour", ctypes.c_double * 3),
-                ("paint_threshold", ctypes.c_double)]
+                ("paint_threshold", ctypes.c_double),
+                ("sample_x", ctypes.POINTER(ctypes.c_float)), ("sample_y", ctypes.POINTER(ctypes.c_float)),
+                ("edge", ctypes.POINTER(ctypes.c_float))]
 
 
 def engine_name() -> str:

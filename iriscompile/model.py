@@ -116,6 +116,11 @@ class GeometrySpec:
     cornea_thickness: float = 0.55
     iris_rise: float = 0.4            # how far the pupillary margin sits in front of the root
     profile: Optional[Profile] = None
+    aqueous_ior: Optional[float] = None   # None: the cornea's ior fills the anterior chamber too
+    reference_pupil_diameter: float = 4.0 # the pupil the painting is laid at (dilation.py)
+    pupil_offset: Tuple[float, float] = (0.0, 0.0)   # mm, +x nasal, +y up (superior)
+    pupil_ellipticity: float = 0.0    # 1 - minor/major axis; the horizontal axis is the longer
+    eye: str = "right"                # which eye: sets which way is nasal
 
 
 @dataclass(frozen=True)
@@ -152,6 +157,26 @@ class Recipe:
 
 # ---------------------------------------------------------------------------------------------
 # Scene: what POV-Ray sees
+
+
+@dataclass(frozen=True)
+class PupilShape:
+    """The rendered pupil and the painting's reference pupil (dilation.py), in mm, scene axes
+    (+x to the right of the image, +y up): a centred ellipse of the round pupil's area."""
+    radius: float                     # of the round pupil of the same area
+    reference_radius: float           # the pupil the painting is laid at
+    iris_radius: float                # the root: the tissue is fixed there
+    centre: Tuple[float, float] = (0.0, 0.0)
+    ellipticity: float = 0.0
+
+    @property
+    def is_round_centred(self) -> bool:
+        return self.centre == (0.0, 0.0) and self.ellipticity == 0.0
+
+    @property
+    def is_identity(self) -> bool:
+        """The painting is seen as painted: nothing moves."""
+        return self.is_round_centred and self.radius == self.reference_radius
 
 
 @dataclass(frozen=True)
@@ -236,20 +261,24 @@ class Scene:
     sclera_colour: RGB
     sclera_vessels: Optional[str]
     cornea_front: Tuple[Cone, ...]
-    cornea_back: Tuple[Cone, ...]
-    cornea_rim: Tuple[Cone, ...]
+    chamber_back: Tuple[Cone, ...]      # the anterior chamber's back face, just above the top paint
+    chamber_rim: Tuple[Cone, ...]       # joins the corneal front to it at the limbus
     cornea_ior: float
+    aqueous: Optional[Tuple[Tuple[Cone, ...], Tuple[Cone, ...], Tuple[Cone, ...]]]  # front, back, rim
+    aqueous_ior: float
+    pupil_backstop: Tuple[Cone, ...]    # the posterior pigment epithelium: black behind the pupil
     show_cornea: bool
     base: BaseLayer
     layers: Tuple[PaintedLayer, ...]
     composites: Tuple[CompositeLayer, ...]   # empty in the exact scene
-    limbus: Cone
+    limbus: Tuple[Cone, ...]          # inside the chamber parallel to the layers, then up to the sclera
     limbus_colour: RGB
     limbus_inner: float
     limbus_outer: float
     limbus_softness: float
     pupil_margin: Cone
-    pupil_radius: float
+    pupil_margin_mask: Optional[str]    # the margin's ramp as a map (the pupil's own shape)
+    pupil: PupilShape
     iris_radius: float
     quality: str
     lighting: str
@@ -260,6 +289,12 @@ class Scene:
     label_render: bool = False
     search_path: Tuple[str, ...] = field(default_factory=tuple)
     base_in_composite: bool = False          # optimised: the base is part of the bottom composite
+    maps_warped: bool = False                # the maps already show the pupil's deformation (pupilmaps.py)
+
+    @property
+    def pupil_radius(self) -> float:
+        """The rendered pupil's radius (of the round pupil of the same area)."""
+        return self.pupil.radius
 
 
 @dataclass(frozen=True)
@@ -295,4 +330,7 @@ class Options:
     label: bool = False               # flat label colours for ground truth
     antialias: Optional[float] = None # override the quality preset's antialiasing threshold (0 = off)
     match_textures: bool = True       # filter opacity maps down to what the output shows (resolution.py)
+    pupil_diameter: Optional[float] = None   # the rendered pupil (--pupil); the recipe's otherwise
+    warp_maps: bool = True            # exact scene: maps resampled through the pupil's deformation for
+                                      # POV-Ray (pupilmaps.py); flatten reads them through it directly
     selection: Selection = Selection()

@@ -16,7 +16,7 @@ import hashlib
 import json
 import math
 import os
-from dataclasses import replace
+from dataclasses import asdict, replace
 from pathlib import Path
 from typing import List, Sequence, Tuple
 
@@ -69,7 +69,8 @@ def _group_key(scene: Scene, layers: Sequence[PaintedLayer], with_base: bool, si
         return name, st.st_size, st.st_mtime
 
     data = {
-        "v": 4, "paint_threshold": composite.PAINT_THRESHOLD, "size": size, "radius": scene.iris_radius, "pupil": scene.pupil_radius,
+        "v": 5, "paint_threshold": composite.PAINT_THRESHOLD, "size": size, "radius": scene.iris_radius,
+        "pupil": asdict(scene.pupil),
         "layers": [(l.number, [(m.file, m.rotate, stamp(m.file)) for m in l.masks], l.colour, l.opacity)
                    for l in layers],
     }
@@ -96,30 +97,45 @@ def optimise(scene: Scene) -> Scene:
 
     folder = store.cache_dir("composites")
 
-    composites = []
-    for index, group in enumerate(groups):
-        with_base = index == 0
-        key = _group_key(scene, group, with_base, size)
-        image = f"group-{key}.png"
-        shadow = f"group-{key}-shadow.png"
-        if not (folder / image).exists() or not (folder / shadow).exists():
-            stack = composite.composite_fast(scene, list(reversed(group)), size, with_base=with_base,
-                                            clip_to_ring=False)
-            alpha = 1.0 - stack.transmit
-            # Premultiplied colour (read with `premultiplied on`): bilinear interpolation of straight
-            # colour would bleed the undefined colour of clear texels into painted ones.
-            _write_png(folder / shadow, np.clip(stack.light, 0, 1))
-            _write_png(folder / image, np.concatenate([np.clip(stack.colour, 0, 1), alpha[..., None]], axis=2))
-        # The group sits at the mean depth of its layers (the base counts as layer 0).
-        numbers = [l.number for l in group] + ([0] if with_base else [])
-        depth = sum(numbers) / len(numbers) * spacing
-        cones = tuple(Cone(round(c.z0 - depth, 6), c.r0, round(c.z1 - depth, 6), c.r1) for c in scene.base.cones)
-        composites.append(CompositeLayer(f"layers {group[0].number}-{group[-1].number}", cones, image, shadow,
-                                         group[0].number, group[-1].number,
-                                         tuple(m.source or m.file for l in group for m in l.masks)))
+    composites = [_group(scene, group, index == 0, size, folder, spacing) for index, group in enumerate(groups)]
     search = tuple(scene.search_path) + (str(folder),)
     return replace(scene, layers=(), composites=tuple(composites), search_path=search, base=scene.base,
                    base_in_composite=True)
+
+
+def _group(scene: Scene, group: Sequence[PaintedLayer], with_base: bool, size: int, folder: Path,
+           spacing: float) -> CompositeLayer:
+    """One depth group composited in 2D (cached by content) and placed on its cone."""
+    key = _group_key(scene, group, with_base, size)
+    image = f"group-{key}.png"
+    shadow = f"group-{key}-shadow.png"
+    if not (folder / image).exists() or not (folder / shadow).exists():
+        stack = composite.composite_fast(scene, list(reversed(group)), size, with_base=with_base,
+                                         clip_to_ring=False)
+        alpha = 1.0 - stack.transmit
+        # Premultiplied colour (read with `premultiplied on`): bilinear interpolation of straight
+        # colour would bleed the undefined colour of clear texels into painted ones.
+        _write_png(folder / shadow, np.clip(stack.light, 0, 1))
+        _write_png(folder / image, np.concatenate([np.clip(stack.colour, 0, 1), alpha[..., None]], axis=2))
+    # The group sits at the mean depth of its layers (the base counts as layer 0).
+    numbers = [l.number for l in group] + ([0] if with_base else [])
+    depth = sum(numbers) / len(numbers) * spacing
+    cones = tuple(Cone(round(c.z0 - depth, 6), c.r0, round(c.z1 - depth, 6), c.r1) for c in scene.base.cones)
+    first, last = (group[0].number, group[-1].number) if group else (0, 0)
+    return CompositeLayer(f"layers {first}-{last}" if group else "the base", cones, image, shadow, first, last,
+                          tuple(m.source or m.file for l in group for m in l.masks))
+
+
+def base_group(scene: Scene) -> Scene:
+    """The exact scene's base as a composite of its own, for a pupil that is not round and centred:
+    the base cone's round hole is smaller than the pupil, and the composite cuts the pupil's shape."""
+    from . import store
+
+    folder = store.cache_dir("composites")
+    size = texture_size(scene)
+    group = _group(scene, (), True, size, folder, 0.0)
+    return replace(scene, composites=(group,) + tuple(scene.composites), base_in_composite=True,
+                   search_path=tuple(scene.search_path) + (str(folder),))
 
 
 def _spacing(scene: Scene) -> float:

@@ -46,9 +46,16 @@ def materialise(scene: Scene, specs, options: Options = Options()) -> Scene:
     if options.match_textures:
         from .resolution import match_resolution
         scene = match_resolution(scene)
+    from . import optimise, pupilmaps
+
+    if not scene.pupil.is_identity and scene.layers and options.exact and options.warp_maps:
+        scene = pupilmaps.warp_maps(scene)          # the optimiser reads maps through the warp itself
     if not options.exact and scene.layers:
-        from . import optimise
         scene = optimise.optimise(scene)
+    if not scene.pupil.is_round_centred:
+        if not scene.base_in_composite:
+            scene = optimise.base_group(scene)      # a hole in the pupil's own shape
+        scene = pupilmaps.margin_map(scene, optimise.texture_size(scene))
     return scene
 
 

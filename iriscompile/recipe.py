@@ -39,8 +39,11 @@ COMPONENT_KEYS = ("component", "texture", "file", "rotate")
 COLOUR_KEYS = ("mix", "ratio")
 PAINT_KEYS = ("srgb", "nir", "description")
 SCLERA_KEYS = ("colour",)
-GEOMETRY_KEYS = ("iris_diameter", "pupil_diameter", "layer_spacing", "cornea_ior", "limbus_width",
+GEOMETRY_KEYS = ("iris_diameter", "pupil_diameter", "reference_pupil_diameter", "pupil_offset",
+                 "pupil_ellipticity", "eye", "layer_spacing", "cornea_ior", "aqueous_ior", "limbus_width",
                  "limbus_softness", "segment_length", "profile")
+EYES = ("right", "left")
+PUPIL_RANGE_MM = (1.5, 8.0)      # a living pupil, from bright light to the dark (dilation.py)
 PROFILE_KEYS = ("sclera", "cornea_front", "cornea_back", "iris")
 RENDER_KEYS = ("width", "height", "quality", "view", "lighting", "cornea")
 
@@ -431,11 +434,20 @@ def _geometry(c: Checker, node: Optional[Node]) -> GeometrySpec:
         return d
     m = c.mapping(node, "geometry", GEOMETRY_KEYS)
     iris = c.number(m.get("iris_diameter"), "iris_diameter (mm)", d.iris_diameter, 8.0, 14.0)
-    pupil = c.number(m.get("pupil_diameter"), "pupil_diameter (mm)", d.pupil_diameter, 1.0, 9.0)
-    if pupil >= iris - 2.0:
-        c.error(m.get("pupil_diameter", node).pos,
-                f"the pupil ({_num(pupil)} mm) must be at least 2 mm smaller than the iris ({_num(iris)} mm)",
-                "a typical pupil is 2 to 8 mm in a 12 mm iris")
+    pupil = c.number(m.get("pupil_diameter"), "pupil_diameter (mm)", d.pupil_diameter, *PUPIL_RANGE_MM)
+    reference = c.number(m.get("reference_pupil_diameter"), "reference_pupil_diameter (mm)",
+                         d.reference_pupil_diameter, *PUPIL_RANGE_MM)
+    for key, value in (("pupil_diameter", pupil), ("reference_pupil_diameter", reference)):
+        if value >= iris - 2.0:
+            c.error(m.get(key, node).pos,
+                    f"the pupil ({_num(value)} mm) must be at least 2 mm smaller than the iris ({_num(iris)} mm)",
+                    "a typical pupil is 2 to 8 mm in a 12 mm iris")
+    offset = _pupil_offset(c, m.get("pupil_offset"))
+    ellipticity = c.number(m.get("pupil_ellipticity"), "pupil_ellipticity", d.pupil_ellipticity, 0.0, 0.3)
+    eye = c.choice(m.get("eye"), "eye", d.eye, EYES)
+    _check_pupil_shape(c, m.get("pupil_offset") or m.get("pupil_ellipticity") or node, pupil, offset,
+                       ellipticity, iris)
+    aqueous = c.number(m.get("aqueous_ior"), "aqueous_ior", 1.376, 1.0, 2.0) if "aqueous_ior" in m else None
     spacing = c.number(m.get("layer_spacing"), "layer_spacing (mm)", d.layer_spacing, 0.001, 0.05)
     ior = c.number(m.get("cornea_ior"), "cornea_ior", d.cornea_ior, 1.0, 2.0)
     lw = c.number(m.get("limbus_width"), "limbus_width (mm)", d.limbus_width, 0.1, 2.5)
@@ -444,7 +456,37 @@ def _geometry(c: Checker, node: Optional[Node]) -> GeometrySpec:
     profile = _profile(c, m["profile"]) if "profile" in m else None
     return GeometrySpec(iris_diameter=float(iris), pupil_diameter=float(pupil), layer_spacing=float(spacing),
                         cornea_ior=float(ior), limbus_width=float(lw), limbus_softness=float(ls),
-                        segment_length=float(seg), profile=profile)
+                        segment_length=float(seg), profile=profile,
+                        aqueous_ior=None if aqueous is None else float(aqueous),
+                        reference_pupil_diameter=float(reference), pupil_offset=offset,
+                        pupil_ellipticity=float(ellipticity), eye=eye)
+
+
+def _pupil_offset(c: Checker, node: Optional[Node]) -> Tuple[float, float]:
+    """[x, y] in mm: +x towards the nose, +y up. Real pupils sit 0.1 to 0.5 mm nasal."""
+    if node is None:
+        return (0.0, 0.0)
+    if node.kind != "list" or len(node.value) != 2:
+        c.error(node.pos, "pupil_offset is [x, y] in mm (x towards the nose, y up)", "for example [0.3, 0.1]")
+        return (0.0, 0.0)
+    x = c.number(node.value[0], "pupil_offset x (mm)", 0.0, -1.0, 1.0)
+    y = c.number(node.value[1], "pupil_offset y (mm)", 0.0, -1.0, 1.0)
+    return (float(x), float(y))
+
+
+def _check_pupil_shape(c: Checker, node: Node, pupil: float, offset, ellipticity: float, iris: float) -> None:
+    """An off-centre or elliptical pupil must still hold the eye's axis (the iris's tissue moves
+    radially about it) and leave at least 1 mm of iris all round."""
+    if offset == (0.0, 0.0) and ellipticity == 0.0:
+        return
+    k = math.sqrt(1.0 - ellipticity)
+    a, b = pupil / 2 / k, pupil / 2 * k
+    if (offset[0] / a) ** 2 + (offset[1] / b) ** 2 >= 0.8 ** 2:
+        c.error(node.pos, f"a {_num(pupil)} mm pupil offset by {list(offset)} mm no longer covers the eye's axis",
+                "keep the offset within 80% of the pupil's radius")
+    elif math.hypot(*offset) + a > iris / 2 - 1.0:
+        c.error(node.pos, "the off-centre or elliptical pupil comes within 1 mm of the iris's root",
+                "use a smaller pupil, offset or ellipticity")
 
 
 def _profile(c: Checker, node: Node) -> Optional[Profile]:

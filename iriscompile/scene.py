@@ -13,10 +13,10 @@ from dataclasses import asdict, replace
 from pathlib import Path
 from typing import List, Optional, Tuple
 
-from . import geometry, paint, store
-from .diagnostics import Diagnostic, RecipeError
-from .model import (RGB, BaseLayer, Camera, ColourSpec, Light, Mask, Options, PaintedLayer, Recipe,
-                    Scene)
+from . import dilation, geometry, paint, store
+from .diagnostics import Diagnostic, RecipeError, UserError
+from .model import (RGB, BaseLayer, Camera, ColourSpec, GeometrySpec, Light, Mask, Options, PaintedLayer,
+                    PupilShape, Recipe, Scene)
 
 FRAME_MM = 16.0            # what the front view shows across: the iris and a rim of sclera
 CAMERA_DISTANCE_MM = 70.0
@@ -105,7 +105,10 @@ def resolve(recipe: Recipe, options: Options = Options(), texture_specs=None) ->
     width = options.width or r.width
     height = options.height or r.height
 
-    eye = geometry.resolve_profile(g)
+    painted = geometry.resolve_profile(g)
+    pupil = pupil_shape(g, options, painted)
+    inner, outer = dilation.edge_extent(pupil)
+    eye = geometry.with_pupil(painted, inner, outer)
     kept = [layer for layer in recipe.layers if layer.enabled and options.selection.keeps(layer.number)]
     clearance = geometry.stack_clearance(eye, len(recipe.layers), g.layer_spacing)
     if clearance < 0.02:
@@ -153,8 +156,18 @@ def resolve(recipe: Recipe, options: Options = Options(), texture_specs=None) ->
 
     top_number = (recipe.layers[-1].number if recipe.layers else 0) + 1
     top_pts = geometry.iris_layer_points(eye, top_number, g.layer_spacing)
-    limbus = geometry.limbus_cone(eye, top_pts, g.limbus_width, g.layer_spacing)
+    limbus = geometry.limbus_cones(eye, top_pts, g.limbus_width, g.layer_spacing)
     pupil_margin = geometry.pupil_margin_cone(eye, top_pts, g.layer_spacing)
+    # Cornea and aqueous humour fill the anterior chamber down to just above the paint (the paper
+    # leaves the aqueous out because its index is nearly the cornea's: one dielectric, not a shell).
+    gap = g.layer_spacing
+    back_pts = geometry.chamber_back(eye, top_pts, limbus, g.layer_spacing, gap)
+    zj, rj = eye.junction
+    chamber_rim = ((zj, rj), back_pts[-1])
+    aqueous = None
+    aqueous_ior = g.cornea_ior if g.aqueous_ior is None else g.aqueous_ior
+    if aqueous_ior != g.cornea_ior:
+        aqueous = _aqueous(eye, back_pts, gap)
 
     sclera_srgb = mix(recipe, recipe.sclera_colour) if recipe.sclera_colour else (0.90, 0.88, 0.85)
     sclera_colour = paint.to_linear(sclera_srgb) if not options.nir else (0.85, 0.85, 0.85)
@@ -171,8 +184,6 @@ def resolve(recipe: Recipe, options: Options = Options(), texture_specs=None) ->
         search.append(os.path.dirname(os.path.abspath(recipe.path)))
 
     cf = geometry.cones_from_profile
-    rim = ((eye.profile.cornea_front[-1][0], eye.profile.cornea_front[-1][1]),
-           (eye.profile.cornea_back[-1][0], eye.profile.cornea_back[-1][1]))
     return Scene(
         name=recipe.name,
         source_hash=recipe_hash(recipe),
@@ -182,20 +193,24 @@ def resolve(recipe: Recipe, options: Options = Options(), texture_specs=None) ->
         sclera_colour=sclera_colour,
         sclera_vessels=None if options.nir else SCLERA_VESSELS,
         cornea_front=cf(eye.profile.cornea_front),
-        cornea_back=cf(eye.profile.cornea_back),
-        cornea_rim=cf(rim),
+        chamber_back=cf(back_pts),
+        chamber_rim=cf(chamber_rim),
         cornea_ior=g.cornea_ior,
+        aqueous=aqueous,
+        aqueous_ior=aqueous_ior,
+        pupil_backstop=cf(geometry.pupil_backstop(eye, gap)),
         show_cornea=cornea,
         base=base,
         layers=tuple(layers),
         composites=(),
         limbus=limbus,
         limbus_colour=sclera_colour,
-        limbus_inner=limbus.r0,
-        limbus_outer=limbus.r1,
+        limbus_inner=limbus[0].r0,
+        limbus_outer=limbus[-1].r1,
         limbus_softness=g.limbus_softness,
         pupil_margin=pupil_margin,
-        pupil_radius=eye.pupil_radius,
+        pupil_margin_mask=None,
+        pupil=pupil,
         iris_radius=eye.iris_radius,
         quality=quality,
         lighting=lighting,
@@ -206,6 +221,38 @@ def resolve(recipe: Recipe, options: Options = Options(), texture_specs=None) ->
         label_render=options.label,
         search_path=tuple(search),
     )
+
+
+def pupil_shape(g: GeometrySpec, options: Options, painted: geometry.EyeProfile) -> PupilShape:
+    """The rendered pupil (the recipe's, or --pupil) against the pupil the painting is laid at.
+    A recipe's own profile paints its margin where its iris points begin."""
+    if g.profile is None:
+        reference = g.reference_pupil_diameter / 2
+        radius = (options.pupil_diameter or g.pupil_diameter) / 2
+    else:
+        reference = painted.pupil_radius
+        radius = options.pupil_diameter / 2 if options.pupil_diameter else reference
+    if radius > painted.iris_radius - 1.0:
+        raise UserError(f"a {2 * radius:g} mm pupil leaves less than 1 mm of this {2 * painted.iris_radius:g} mm iris",
+                        "use a smaller --pupil")
+    nasal = 1.0 if g.eye == "right" else -1.0     # seen from the front, a right eye's nose is to the right
+    dx, dy = g.pupil_offset
+    return PupilShape(radius=round(radius, 6), reference_radius=round(reference, 6),
+                      iris_radius=painted.iris_radius, centre=(round(nasal * dx, 6) + 0.0, round(dy, 6) + 0.0),
+                      ellipticity=g.pupil_ellipticity)
+
+
+def _aqueous(eye: geometry.EyeProfile, chamber_back, gap: float):
+    """A second dielectric, the aqueous humour, inside the first: from the cornea's back face down
+    to a little in front of the chamber's back face (surfaces that coincide would be skipped)."""
+    cf = geometry.cones_from_profile
+    front = eye.profile.cornea_back
+    zb, rb = front[-1]
+    back = geometry.aqueous_back(chamber_back, min(0.001, gap / 4))
+    inner = [p for p in back if p[1] < rb - 1e-6]
+    z_rb = geometry.iris_z_at(back, rb)
+    back = tuple(inner) + ((round(z_rb, 6), rb),)
+    return cf(front), cf(back), cf(((zb, rb), back[-1]))
 
 
 def _camera(view: str, width: int, height: int, iris_z: float) -> Camera:

@@ -4,8 +4,10 @@ The scene file only *calls* the macros of `templates/iriscompile.inc` with numbe
 how a layer is shaded lives there. Output is deterministic: fixed number formats, stable order, no
 dates or absolute paths (the library folders are passed to povray with +L).
 
-No text from a recipe reaches the SDL except through `_string` (file names from a closed alphabet)
-and `_comment` (labels reduced to a harmless alphabet): a recipe cannot inject SDL.
+No text from a recipe reaches the SDL except through `string` (file names from a closed alphabet)
+and `comment` (labels reduced to a harmless alphabet): a recipe cannot inject SDL. Those and the
+other pieces (`preamble`, `camera`, `cone_array`, `eye_arrays`) are public: the label scene of
+groundtruth.py is built from them, and the caller (pipeline.emit) picks which emitter runs.
 """
 from __future__ import annotations
 
@@ -13,6 +15,8 @@ import re
 from typing import Iterable, List, Sequence
 
 from . import __version__
+from .composite import limbus_ramp_start
+from .geometry import PUPIL_MARGIN_MM
 from .model import RGB, SCLERA_SPAN_MM, Cone, Scene
 
 VESSEL_COLOUR = (0.35, 0.03, 0.025)    # linear rgb of the sclera's blood vessels
@@ -21,32 +25,32 @@ VESSEL_COLOUR = (0.35, 0.03, 0.025)    # linear rgb of the sclera's blood vessel
 SAFE_FILE = re.compile(r"^/?[A-Za-z0-9._-]+(/[A-Za-z0-9._-]+)*$")
 
 
-def _num(v: float) -> str:
+def num(v: float) -> str:
     s = f"{v:.6f}"
     return "0.000000" if s == "-0.000000" else s
 
 
-def _vec(v: Sequence[float]) -> str:
-    return "<" + ", ".join(_num(x) for x in v) + ">"
+def vec(v: Sequence[float]) -> str:
+    return "<" + ", ".join(num(x) for x in v) + ">"
 
 
-def _rgb(c: RGB) -> str:
-    return "rgb " + _vec(c)
+def rgb(c: RGB) -> str:
+    return "rgb " + vec(c)
 
 
-def _string(s: str) -> str:
+def string(s: str) -> str:
     if not SAFE_FILE.match(s) or ".." in s.split("/"):
         raise ValueError(f"unsafe file name for SDL: {s!r}")
     return '"' + s + '"'
 
 
-def _comment(s: str) -> str:
+def comment(s: str) -> str:
     return re.sub(r"[^A-Za-z0-9 ._#+()-]", "_", s)[:80]
 
 
-def _cones(name: str, cones: Iterable[Cone]) -> str:
+def cone_array(name: str, cones: Iterable[Cone]) -> str:
     cones = list(cones)
-    rows = ",\n  ".join("{" + ", ".join(_num(x) for x in (c.z0, c.r0, c.z1, c.r1)) + "}" for c in cones)
+    rows = ",\n  ".join("{" + ", ".join(num(x) for x in (c.z0, c.r0, c.z1, c.r1)) + "}" for c in cones)
     return f"#declare {name} = array[{len(cones)}][4] {{\n  {rows}\n}};\n"
 
 
@@ -56,75 +60,96 @@ def preamble(scene: Scene) -> str:
             "global_settings {\n  assumed_gamma 1.0\n"
             f"  max_trace_level {scene.max_trace_level}\n"
             "  adc_bailout 0   // the default 1/255 returns black behind many transparent layers\n}\n\n"
-            f"#declare IC_IrisRadius = {_num(scene.iris_radius)};\n")
+            f"#declare IC_IrisRadius = {num(scene.iris_radius)};\n")
 
 
 def camera(c) -> str:
     return ("camera {\n  perspective\n"
-            f"  location {_vec(c.location)} * IC_Unit\n"
-            f"  right x * {_num(c.width / c.height)}\n  up y\n"
-            f"  angle {_num(c.angle)}\n"
-            f"  look_at {_vec(c.look_at)} * IC_Unit\n}}\n\n")
+            f"  location {vec(c.location)} * IC_Unit\n"
+            f"  right x * {num(c.width / c.height)}\n  up y\n"
+            f"  angle {num(c.angle)}\n"
+            f"  look_at {vec(c.look_at)} * IC_Unit\n}}\n\n")
+
+
+def eye_arrays(scene: Scene) -> str:
+    """The cone arrays of the parts every scene of an eye shares: sclera, anterior chamber (and the
+    aqueous, when its index differs), the black behind the pupil."""
+    out = [cone_array("IC_Sclera_Cones", scene.sclera),
+           cone_array("IC_Cornea_Front", scene.cornea_front),
+           cone_array("IC_Chamber_Back", scene.chamber_back),
+           cone_array("IC_Chamber_Rim", scene.chamber_rim),
+           cone_array("IC_Pupil_Backstop", scene.pupil_backstop)]
+    if scene.aqueous is not None:
+        front, back, rim = scene.aqueous
+        out += [cone_array("IC_Aqueous_Front", front), cone_array("IC_Aqueous_Back", back),
+                cone_array("IC_Aqueous_Rim", rim)]
+    return "".join(out)
+
+
+def chamber_calls(scene: Scene, cornea: str = "IC_Cornea", aqueous: str = "IC_Aqueous") -> str:
+    """The calls that place the anterior chamber (and the aqueous inside it)."""
+    if not scene.show_cornea:
+        return ""
+    out = f"  {cornea}(IC_Cornea_Front, IC_Chamber_Back, IC_Chamber_Rim, {num(scene.cornea_ior)})\n"
+    if scene.aqueous is not None:
+        out += f"  {aqueous}(IC_Aqueous_Front, IC_Aqueous_Back, IC_Aqueous_Rim, {num(scene.aqueous_ior)})\n"
+    return out
 
 
 def emit(scene: Scene) -> str:
-    if scene.label_render:   # ground truth: flat classes through the same cornea (groundtruth.py)
-        from .groundtruth import emit_label
-        return emit_label(scene)
     out: List[str] = []
     w = out.append
-    w(f"// Generated by iriscompile {__version__} from recipe '{_comment(scene.name)}' "
+    w(f"// Generated by iriscompile {__version__} from recipe '{comment(scene.name)}' "
       f"(resolved recipe hash {scene.source_hash}). Do not edit: edit the recipe.\n")
     w("// Lengths are millimetres; the eye is scaled by IC_Unit. Macros: templates/iriscompile.inc\n")
     w(preamble(scene))
     w("#include \"iriscompile.inc\"\n\n")
     w(camera(scene.camera))
     for light in scene.lights:
-        w(f"IC_Light({_vec(light.location)}, {_rgb(light.colour)}, {_num(light.size)}, {light.samples}, "
+        w(f"IC_Light({vec(light.location)}, {rgb(light.colour)}, {num(light.size)}, {light.samples}, "
           f"{'true' if light.panel else 'false'})\n")
     w("IC_Environment()\n\n")
 
-    w(_cones("IC_Sclera_Cones", scene.sclera))
-    w(_cones("IC_Cornea_Front", scene.cornea_front))
-    w(_cones("IC_Cornea_Back", scene.cornea_back))
-    w(_cones("IC_Cornea_Rim", scene.cornea_rim))
+    w(eye_arrays(scene))
     w("\n")
     w("union {\n")
-    vessels = _string(scene.sclera_vessels) if scene.sclera_vessels else '""'
+    vessels = string(scene.sclera_vessels) if scene.sclera_vessels else '""'
     b = scene.base
     root_z = max(c.z1 for c in b.cones)
-    w(f"  IC_Sclera(IC_Sclera_Cones, {_rgb(scene.sclera_colour)}, {vessels}, {_num(SCLERA_SPAN_MM)}, "
-      f"{_rgb(VESSEL_COLOUR)}, {_num(root_z)})\n")
-    if scene.show_cornea:
-        w(f"  IC_Cornea(IC_Cornea_Front, IC_Cornea_Back, IC_Cornea_Rim, {_num(scene.cornea_ior)})\n")
+    w(f"  IC_Sclera(IC_Sclera_Cones, {rgb(scene.sclera_colour)}, {vessels}, {num(SCLERA_SPAN_MM)}, "
+      f"{rgb(VESSEL_COLOUR)}, {num(root_z)})\n")
+    w(chamber_calls(scene))
+    w("  IC_PupilBackstop(IC_Pupil_Backstop)\n")
     if not scene.base_in_composite:
         w("\n  // Base layer (opaque)\n")
-        w("  " + _cones("IC_Base_Cones", b.cones).replace("\n  ", "\n    "))
-        w(f"  IC_BaseLayer(IC_Base_Cones, {_string(b.mask.file)}, {_num(b.mask.rotate)}, {_rgb(b.colour)}, "
-          f"{_rgb(b.under)})\n")
+        w("  " + cone_array("IC_Base_Cones", b.cones).replace("\n  ", "\n    "))
+        w(f"  IC_BaseLayer(IC_Base_Cones, {string(b.mask.file)}, {num(b.mask.rotate)}, {rgb(b.colour)}, "
+          f"{rgb(b.under)})\n")
     for layer in scene.layers:
         name = f"IC_Layer_{layer.number:03d}"
-        w(f"\n  // Layer {layer.number}: {_comment(layer.label)}\n")
-        w("  " + _cones(name, layer.cones).replace("\n  ", "\n    "))
+        w(f"\n  // Layer {layer.number}: {comment(layer.label)}\n")
+        w("  " + cone_array(name, layer.cones).replace("\n  ", "\n    "))
         m1 = layer.masks[0]
         m2 = layer.masks[1] if len(layer.masks) > 1 else None
-        w(f"  IC_PaintedLayer({name}, {_string(m1.file)}, {_num(m1.rotate)}, "
-          f"{_string(m2.file) if m2 else chr(34) * 2}, {_num(m2.rotate) if m2 else _num(0)}, "
-          f"{_rgb(layer.colour)}, {_num(layer.opacity)})\n")
+        w(f"  IC_PaintedLayer({name}, {string(m1.file)}, {num(m1.rotate)}, "
+          f"{string(m2.file) if m2 else chr(34) * 2}, {num(m2.rotate) if m2 else num(0)}, "
+          f"{rgb(layer.colour)}, {num(layer.opacity)})\n")
     for comp in scene.composites:
         name = f"IC_Group_{comp.first:03d}_{comp.last:03d}"
         base = "the base and " if comp is scene.composites[0] and scene.base_in_composite else ""
         w(f"\n  // {base}layers {comp.first}-{comp.last}, pre-composited in 2D (equations 1 and 2)\n")
-        w("  " + _cones(name, comp.cones).replace("\n  ", "\n    "))
-        w(f"  IC_CompositeLayer({name}, {_string(comp.image)}, {_string(comp.shadow)})\n")
-    lm = scene.limbus
+        w("  " + cone_array(name, comp.cones).replace("\n  ", "\n    "))
+        w(f"  IC_CompositeLayer({name}, {string(comp.image)}, {string(comp.shadow)})\n")
     w("\n  // Limbus: blends the iris into the sclera\n")
-    w("  " + _cones("IC_Limbus_Cone", [lm]).replace("\n  ", "\n    "))
-    w(f"  IC_Limbus(IC_Limbus_Cone, {_num(scene.limbus_inner)}, {_num(scene.limbus_outer)}, "
-      f"{_num(scene.limbus_softness)}, {_rgb(scene.limbus_colour)})\n")
+    w("  " + cone_array("IC_Limbus_Cones", scene.limbus).replace("\n  ", "\n    "))
+    w(f"  IC_Limbus(IC_Limbus_Cones, {num(limbus_ramp_start(scene))}, {num(scene.limbus_outer)}, "
+      f"{rgb(scene.limbus_colour)})\n")
     pm = scene.pupil_margin
     w("  // Pupillary margin, softened\n")
-    w("  " + _cones("IC_Pupil_Cone", [pm]).replace("\n  ", "\n    "))
-    w(f"  IC_PupilMargin(IC_Pupil_Cone, {_num(scene.pupil_radius)}, {_num(pm.r1 - pm.r0)})\n")
+    w("  " + cone_array("IC_Pupil_Cone", [pm]).replace("\n  ", "\n    "))
+    if scene.pupil_margin_mask:
+        w(f"  IC_PupilMarginMap(IC_Pupil_Cone, {string(scene.pupil_margin_mask)})\n")
+    else:
+        w(f"  IC_PupilMargin(IC_Pupil_Cone, {num(scene.pupil_radius)}, {num(PUPIL_MARGIN_MM)})\n")
     w("  scale IC_Unit\n}\n")
     return "".join(out)

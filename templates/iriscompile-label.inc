@@ -32,7 +32,7 @@
   IC_LabelFlat(Cones, IC_LabelIrisColour)
 #end
 
-// The cornea of IC_Cornea without its tear-film reflection: one closed shell, one interior.
+// The anterior chamber of IC_Cornea without its tear-film reflection: one closed solid, one interior.
 #macro IC_LabelCornea(Front, Back, Rim, Ior)
   union {
     object { IC_Revolution(Front) }
@@ -42,4 +42,20 @@
     interior { ior Ior }
     no_shadow
   }
+#end
+
+#macro IC_LabelAqueous(Front, Back, Rim, Ior)
+  union {
+    object { IC_Revolution(Front) }
+    object { IC_Revolution(Back) }
+    object { IC_Revolution(Rim) }
+    texture { pigment { rgbf <1, 1, 1, 1> } finish { ambient 0 diffuse 0 specular 0 reflection 0 } }
+    interior { ior Ior }
+    no_shadow
+  }
+#end
+
+// Behind the pupil: black, as in the eye (IC_PupilBackstop).
+#macro IC_LabelBackstop(Cones)
+  IC_LabelFlat(Cones, rgb 0)
 #end

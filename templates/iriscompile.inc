@@ -177,17 +177,21 @@
 // A radial ramp of opacity: 0 at radius R0, 1 at radius R1 (or the reverse when R1 < R0).
 #declare IC_Ramp = function(R0, R1, X, Y) { min(1, max(0, (sqrt(X * X + Y * Y) - R0) / (R1 - R0))) }
 
-// The limbus (paper 3.3): a small cone just above the top-most layer that blends the iris into the
-// sclera, transparent at its inner edge and opaque where it meets the sclera. Softness 1 spreads the
-// ramp over the whole cone, 0 makes it a hard edge at the sclera.
-#macro IC_Limbus(Cone1, RInner, ROuter, Softness, Colour)
-  #local RampStart = ROuter - max(0.05, Softness * (ROuter - RInner));
-  IC_PaintedSurface(IC_Revolution(Cone1), function { IC_Ramp(RampStart, ROuter, x, y) }, Colour, 1)
+// The limbus (paper 3.3): small cones just above the top-most layer that blend the iris into the
+// sclera, transparent at the radius RampStart and opaque at ROuter, where they meet the sclera
+// (composite.limbus_ramp_start computes RampStart from the recipe's limbus_softness).
+#macro IC_Limbus(Cones, RampStart, ROuter, Colour)
+  IC_PaintedSurface(IC_Revolution(Cones), function { IC_Ramp(RampStart, ROuter, x, y) }, Colour, 1)
 #end
 
 // The pupillary margin, softened the same way: opaque black at the pupil edge, clear outwards.
 #macro IC_PupilMargin(Cone1, RPupil, Width)
   IC_PaintedSurface(IC_Revolution(Cone1), function { IC_Ramp(RPupil + Width, RPupil, x, y) }, rgb 0, 1)
+#end
+
+// The same for an off-centre or elliptical pupil: the ramp comes as a map in the pupil's own shape.
+#macro IC_PupilMarginMap(Cone1, Mask)
+  IC_PaintedMask(IC_Revolution(Cone1), Mask, 0, rgb 0, 1)
 #end
 
 // -- the rest of the eye ---------------------------------------------------------------------------
@@ -218,11 +222,14 @@
 #end
 
 
-// The cornea: one closed shell (front, back and the rim that joins them) with one interior, so
-// refraction is right on both faces (an interior on each cone would leave the back unrefracted).
-// The iris sits in air behind it, never inside it. Only the front face reflects (the tear film's
-// catch-lights): with a reflecting back face, rays bounce inside the shell to max_trace_level, each
-// bounce a few percent, and the render costs 4x more for no visible change.
+// The anterior chamber: the cornea and the aqueous humour as one closed dielectric (front, the
+// back face just above the paint, and the rim that joins them at the limbus), with one interior,
+// so camera rays reach the paint through it (an interior on each cone would leave the back face
+// unrefracted). A thin shell over air would undo the front's power at its back face; filled, the
+// chamber magnifies the iris as a real eye does. The paint lies outside it, in the thin gap under
+// its back face: open surfaces inside a closed dielectric corrupt POV-Ray's list of media.
+// Only the front face reflects (the tear film's catch-lights): with a reflecting back face, rays
+// bounce inside to max_trace_level, each bounce a few percent, for no visible change.
 #macro IC_Cornea(Front, Back, Rim, Ior)
   #local Clear = pigment { rgbf <1, 1, 1, 1> }
   union {
@@ -232,6 +239,28 @@
     object { IC_Revolution(Back) texture { pigment { Clear } finish { ambient 0 diffuse 0 } } }
     object { IC_Revolution(Rim) texture { pigment { Clear } finish { ambient 0 diffuse 0 } } }
     interior { ior Ior }
+  }
+#end
+
+// The aqueous humour with an index of its own (geometry.aqueous_ior), nested inside the chamber:
+// from the cornea's back face to a little in front of the chamber's back face.
+#macro IC_Aqueous(Front, Back, Rim, Ior)
+  union {
+    object { IC_Revolution(Front) }
+    object { IC_Revolution(Back) }
+    object { IC_Revolution(Rim) }
+    texture { pigment { rgbf <1, 1, 1, 1> } finish { ambient 0 diffuse 0 } }
+    interior { ior Ior }
+  }
+#end
+
+// Behind the pupil: the posterior pigment epithelium, black, absorbing every ray (no diffuse, no
+// highlight, no reflection), closed across the pupil just behind the base layer.
+#macro IC_PupilBackstop(Cones)
+  object {
+    IC_Revolution(Cones)
+    texture { pigment { rgb 0 } finish { ambient 0 diffuse 0 specular 0 phong 0 reflection 0 } }
+    no_shadow
   }
 #end
 

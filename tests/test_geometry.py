@@ -68,11 +68,42 @@ def test_stack_stays_behind_the_cornea():
     assert geometry.stack_clearance(eye, 200, 0.05) < 0
 
 
-def test_limbus_cone_reaches_the_sclera_in_front_of_the_top_layer():
+def test_limbus_lies_on_the_stack_inside_the_chamber_then_meets_the_sclera():
     g = GeometrySpec()
     eye = geometry.default_profile(g)
     top = geometry.iris_layer_points(eye, 51, g.layer_spacing)
-    cone = geometry.limbus_cone(eye, top, g.limbus_width, g.layer_spacing)
-    assert cone.r0 < eye.junction[1] < cone.r1
-    assert cone.z0 < geometry.iris_z_at(top, cone.r0)           # in front of the top layer
-    assert abs(cone.r1 - geometry.sclera_radius_at(eye, cone.z1)) < 0.05
+    inner, outer = geometry.limbus_cones(eye, top, g.limbus_width, g.layer_spacing)
+    zj, rj = eye.junction
+    assert inner.r0 < rj == inner.r1 == outer.r0 < outer.r1
+    for c in (inner,):    # one layer in front of the top layer, parallel to it
+        for z, r in ((c.z0, c.r0), (c.z1, c.r1)):
+            assert abs(geometry.iris_z_at(top, r) - g.layer_spacing - z) < 1e-6
+    assert abs(outer.r1 - geometry.sclera_radius_at(eye, outer.z1)) < 0.05
+
+
+def test_the_chamber_is_closed_and_stays_in_front_of_every_paint_surface():
+    g = GeometrySpec()
+    eye = geometry.with_pupil(geometry.default_profile(g), 2.0, 2.0)
+    top = geometry.iris_layer_points(eye, 51, g.layer_spacing)
+    limbus = geometry.limbus_cones(eye, top, g.limbus_width, g.layer_spacing)
+    margin = geometry.pupil_margin_cone(eye, top, g.layer_spacing)
+    back = geometry.chamber_back(eye, top, limbus, g.layer_spacing, g.layer_spacing)
+    zj, rj = eye.junction
+    assert back[0][1] == geometry.AXIS_EPSILON and back[-1][1] == rj    # from the axis to the rim
+    paint = list(top) + [(margin.z0, margin.r0), (margin.z1, margin.r1), (limbus[0].z0, limbus[0].r0),
+                         (limbus[0].z1, limbus[0].r1)]
+    for z, r in paint:
+        if r <= rj:
+            gap = z - geometry.iris_z_at(back, r)
+            assert gap >= g.layer_spacing - 1e-6, (z, r, gap)   # paint stays behind it, outside the solid
+    front = eye.profile.cornea_front
+    for z, r in back:
+        assert z > geometry.iris_z_at(front, r) + 0.5 if r < 5 else True   # the chamber has depth
+
+
+def test_the_backstop_closes_the_pupil_behind_the_base():
+    eye = geometry.with_pupil(geometry.default_profile(GeometrySpec()), 1.5, 1.5)
+    stop = geometry.pupil_backstop(eye, 0.005)
+    assert stop[0][1] == geometry.AXIS_EPSILON and stop[1][1] == 1.5 and stop[-1][1] == eye.iris_radius
+    for (z, r), (zb, rb) in zip(stop[1:], eye.profile.iris):
+        assert r == rb and abs(z - zb - 0.005) < 1e-9

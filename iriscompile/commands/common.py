@@ -71,6 +71,8 @@ def add_recipe_options(p: argparse.ArgumentParser, *, size: bool = True, layers:
         g.add_argument("--only", type=layer_list, metavar="LIST", help="keep only these layers, e.g. 1-20")
         g.add_argument("--solo", type=ranged(1, 10000), metavar="N", help="the base plus layer N alone")
         p.add_argument("--without", type=layer_list, default=(), metavar="LIST", help="drop these layers, e.g. 7,9")
+    p.add_argument("--pupil", type=ranged(1.5, 8.0, integer=False, unit=" mm"), metavar="MM",
+                   help="render the pupil this wide (1.5 to 8 mm); the painting moves with it, the limbus stays")
     p.add_argument("--allow-path", action="append", default=[], metavar="DIR",
                    help="let texture files come from DIR too (they must stay in the recipe's folder otherwise)")
 
@@ -82,7 +84,8 @@ def options_from(args: argparse.Namespace, **overrides) -> Options:
               quality=getattr(args, "quality", None), view=getattr(args, "view", None),
               lighting=getattr(args, "lighting", None),
               cornea=False if getattr(args, "no_cornea", False) else None,
-              exact=getattr(args, "exact", False), nir=getattr(args, "nir", False), selection=sel)
+              exact=getattr(args, "exact", False), nir=getattr(args, "nir", False), selection=sel,
+              pupil_diameter=getattr(args, "pupil", None))
     kw.update(overrides)
     return Options(**kw)
 

@@ -1,0 +1,74 @@
+"""The maps a dilated, off-centre or elliptical pupil needs in the ray-traced scene (dilation.py).
+
+The optimised scene's composites and `flatten` read every opacity map through the pupil's
+deformation as they composite (composite.grid). Two things are left for POV-Ray, made here as maps
+in the cache, by the same `composite` functions so that the three agree:
+
+- the softened pupillary margin when the pupil is not round and centred (a cone's radial ramp
+  cannot follow an ellipse): `margin_map`;
+- in the exact scene (`--exact`, every layer its own cone), each layer's map resampled through the
+  deformation, its turn about the axis baked in: `warp_maps`. When the pupil is neither round nor
+  centred, the exact scene's base becomes a one-group composite too, so that it has a hole in the
+  pupil's own shape (optimise.base_group).
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import asdict, replace
+from pathlib import Path
+
+import numpy as np
+
+from . import composite
+from .model import Mask, Scene
+
+
+def _folder() -> Path:
+    from . import store
+
+    return store.cache_dir("masks")
+
+
+def _key(*parts) -> str:
+    return hashlib.sha256(json.dumps(parts, sort_keys=True, default=str).encode()).hexdigest()[:20]
+
+
+def margin_map(scene: Scene, size: int) -> Scene:
+    """The scene with its pupil margin drawn from a map in the pupil's own shape."""
+    from .optimise import _write_png
+
+    folder = _folder()
+    name = f"margin-{_key('margin-v1', asdict(scene.pupil), size)}.png"
+    if not (folder / name).exists():
+        g = composite.grid(scene, size)
+        _write_png(folder / name, composite.margin_alpha(g)[..., None])
+    return replace(scene, pupil_margin_mask=name, search_path=tuple(scene.search_path) + (str(folder),))
+
+
+def warp_maps(scene: Scene) -> Scene:
+    """The exact scene with every layer's map (and the base's) read through the deformation."""
+    from .optimise import _write_png
+
+    folder = _folder()
+    search = tuple(scene.search_path) + (str(folder),)
+    done = {}
+
+    def warped(mask: Mask) -> Mask:
+        src = composite.find_file(mask.file, scene.search_path)
+        key = (mask.file, mask.rotate)
+        if key not in done:
+            st = src.stat()
+            data = composite.read_mask(str(src))
+            size = data.shape[0]
+            name = f"warp-{_key('warp-v1', str(src), st.st_size, st.st_mtime_ns, mask.rotate, asdict(scene.pupil))}.png"
+            if not (folder / name).exists():
+                g = composite.grid(scene, size)
+                out = composite.sample_mask(data, g.sx, g.sy, scene.iris_radius, mask.rotate)
+                _write_png(folder / name, np.clip(out, 0.0, 1.0)[..., None].astype(np.float32))
+            done[key] = name
+        return replace(mask, file=done[key], rotate=0.0, source=mask.source or mask.file)
+
+    base = replace(scene.base, mask=warped(scene.base.mask))
+    layers = tuple(replace(layer, masks=tuple(warped(m) for m in layer.masks)) for layer in scene.layers)
+    return replace(scene, base=base, layers=layers, search_path=search, maps_warped=True)
