@@ -17,6 +17,7 @@ import os
 import re
 import subprocess
 import sys
+import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -530,3 +531,182 @@ def test_import_scan_bad_scan_is_a_read_error(name, tmp_path):
     assert proc.returncode == 1 and "Traceback" not in proc.stderr
     assert f"cannot read scan {CASES / 'files' / name}: it " in proc.stderr
     assert not (tmp_path / "out.png").exists()
+
+
+# --- catalogs from elsewhere: a crafted catalog folder, catalog files, odd folder names -----------
+
+def _index(folder: Path, doc) -> subprocess.CompletedProcess:
+    import json
+
+    folder.mkdir(exist_ok=True)
+    (folder / "catalog.json").write_text(doc if isinstance(doc, str) else json.dumps(doc))
+    return cli("catalog", "index", folder, timeout=60)
+
+
+def _item(name="x-0001", **kw):
+    it = {"name": name, "index": 1, "recipe": f"items/{name}.yaml", "base": "b.yaml", "axes": {},
+          "image": f"images/{name}.png", "nir": None, "sidecar": f"truth/{name}.json", "mask": f"truth/{name}-mask.png"}
+    it.update(kw)
+    return it
+
+
+@pytest.mark.parametrize("doc,message", [
+    ({"items": [_item("../../X")]}, "item 1: '../../X' is not a catalog item name"),
+    ({"items": [_item("/tmp/iriscompile-pwned")]}, "item 1: '/tmp/iriscompile-pwned' is not a catalog item name"),
+    ({"items": [_item(image="../../../etc/passwd")]}, "item 'x-0001': image '../../../etc/passwd' is not a path inside"),
+    ({"items": [_item(image="/etc/passwd")]}, "item 'x-0001': image '/etc/passwd' is not a path inside"),
+    ({"items": [_item(), _item()]}, "item 2: 'x-0001' is listed twice"),
+    ({"items": [_item(name=7)]}, "item 1: '7' is not a catalog item name"),
+    ({"items": "all"}, "expected an object with an 'items' list"),
+    ([1, 2], "expected an object with an 'items' list"),
+    ({"items": [_item()], "catalog": {"x": 1}}, "'catalog' must be text"),
+    ('{"items": [', "catalog.json:1:12: not valid JSON"),
+    ("\xff\xfe", "not valid JSON"),
+])
+def test_crafted_catalog_json_refused_and_nothing_written(tmp_path, doc, message):
+    folder = tmp_path / "deep" / "er" / "cat"
+    folder.parent.mkdir(parents=True)
+    proc = _index(folder, doc)
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr, proc.stderr
+    assert message in proc.stderr, proc.stderr
+    assert sorted(p.name for p in folder.iterdir()) == ["catalog.json"]
+    assert sorted(p.name for p in tmp_path.rglob("*")) == ["cat", "catalog.json", "deep", "er"]
+    assert not PWNED.exists()
+
+
+def test_catalog_index_of_a_folder_without_catalog_json(tmp_path):
+    proc = cli("catalog", "index", tmp_path)
+    assert proc.returncode == 1 and "has no catalog.json: it is not an expanded catalog" in proc.stderr
+    proc = cli("catalog", "index", tmp_path / "nope")
+    assert proc.returncode == 1 and "is not a folder" in proc.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_catalog_index_with_hostile_images_shows_grey(tmp_path):
+    """Images from elsewhere in a catalog folder (truncated, huge declared size) become grey
+    thumbnails, never a hang or a crash."""
+    folder = tmp_path / "cat"
+    (folder / "images").mkdir(parents=True)
+    names = ["a-0001", "a-0002", "a-0003"]
+    for n, f in zip(names, ["truncated.png", "declares-100000.png", "empty.png"]):
+        (folder / "images" / f"{n}.png").write_bytes((CASES / "files" / f).read_bytes())
+    proc = _index(folder, {"catalog": "a", "items": [_item(n) for n in names]})
+    assert proc.returncode == 0, proc.stderr
+    assert (folder / "sheet.png").stat().st_size > 0 and (folder / "index.html").exists()
+
+
+CATALOG = """\
+catalog: 1
+recipes: [{recipe}]
+axes:
+  seed: {seeds}
+render: {{width: 16, height: 16, quality: draft}}
+"""
+
+
+def _catalog(folder: Path, seeds="[3, 4]", recipe="../minimal.yaml") -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    if recipe == "../minimal.yaml":
+        (folder.parent / "minimal.yaml").write_text((ROOT / "recipes" / "minimal.yaml").read_text())
+    p = folder / "cat.yaml"
+    p.write_text(CATALOG.format(recipe=recipe, seeds=seeds))
+    return p
+
+
+def test_seed_range_without_count_is_an_error(tmp_path):
+    p = _catalog(tmp_path / "c", seeds="{from: 1, to: 2000000000}")
+    proc = cli("catalog", "expand", p, "-o", tmp_path / "out")
+    assert proc.returncode == 1
+    assert proc.stderr.startswith(f"{p}:4:3: error: the axes make 2,000,000,000 combinations: say how many "
+                                  "items you want with `count:`"), proc.stderr
+    assert not (tmp_path / "out").exists()
+    p.write_text(p.read_text() + "count: 3\n")
+    proc = cli("catalog", "expand", p, "-o", tmp_path / "out")
+    assert proc.returncode == 0, proc.stderr
+    assert len(list((tmp_path / "out" / "items").glob("*.yaml"))) == 3
+
+
+@pytest.mark.parametrize("name", ["build.mk", "catalog.json", "index.html", "items/cat-0001.yaml"])
+def test_expand_never_replaces_a_file_it_did_not_write(tmp_path, name):
+    p = _catalog(tmp_path / "c")
+    out = tmp_path / "out"
+    (out / name).parent.mkdir(parents=True, exist_ok=True)
+    (out / name).write_text("mine, not iriscompile's\n")
+    proc = cli("catalog", "expand", p, "-o", out)
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr
+    assert f"already has {name}, not written by `iriscompile catalog`" in proc.stderr
+    assert (out / name).read_text() == "mine, not iriscompile's\n"
+    assert sorted(str(q.relative_to(out)) for q in out.rglob("*") if q.is_file()) == [name]
+
+
+def test_expand_into_a_file_or_another_catalogs_folder(tmp_path):
+    p = _catalog(tmp_path / "c")
+    (tmp_path / "afile").write_text("x")
+    proc = cli("catalog", "expand", p, "-o", tmp_path / "afile")
+    assert proc.returncode == 1 and "afile exists and is not a folder" in proc.stderr
+    assert (tmp_path / "afile").read_text() == "x"
+    assert cli("catalog", "expand", p, "-o", tmp_path / "out").returncode == 0
+    assert cli("catalog", "expand", p, "-o", tmp_path / "out").returncode == 0    # again: its own files
+    other = tmp_path / "c" / "other.yaml"
+    other.write_text(p.read_text().replace("catalog: 1", "catalog: 1\nname: other"))
+    proc = cli("catalog", "expand", other, "-o", tmp_path / "out")
+    assert proc.returncode == 1 and "holds catalog 'cat' (from cat.yaml), not 'other'" in proc.stderr
+
+
+def test_expanded_items_are_standalone_and_read_as_written(tmp_path):
+    """A base recipe's file: texture is copied beside the items; its text is read by the same safe
+    composer as check (yaml.safe_load read `name: 10:30` as the sexagesimal 630)."""
+    base = tmp_path / "base"
+    base.mkdir()
+    (base / "mine.png").write_bytes((ROOT / "tests" / "golden" / "minimal.png").read_bytes())
+    import OpenImageIO as oiio
+    buf = oiio.ImageBuf(str(base / "mine.png"))
+    assert oiio.ImageBufAlgo.channels(buf, (0,)).write(str(base / "mine.png"))
+    (base / "r.yaml").write_text("name: r\nbase: {colour: titanium_white}\nlayers:\n"
+                                 "  - {name: 10:30, component: {file: mine.png}, colour: cobalt_blue, note: 1:2:3}\n")
+    (base / "cat.yaml").write_text(CATALOG.format(recipe="r.yaml", seeds="[1, 2]"))
+    out = tmp_path / "elsewhere" / "out"
+    out.parent.mkdir()
+    proc = cli("catalog", "expand", base / "cat.yaml", "-o", out)
+    assert proc.returncode == 0, proc.stderr
+    import shutil
+    moved = tmp_path / "moved"
+    shutil.move(str(out), str(moved))     # standalone: no path back to base/
+    shutil.rmtree(base)
+    item = moved / "items" / "cat-0001.yaml"
+    text = item.read_text()
+    assert "name: '10:30'" in text and "note: '1:2:3'" in text, text
+    assert check_one(item).returncode == 0
+    proc = cli("render", item, "-o", tmp_path / "eye.png", "--quality", "draft", timeout=300)
+    assert proc.returncode == 0, proc.stderr
+
+
+def test_catalog_in_a_folder_with_spaces_colons_and_hashes_builds_with_make(tmp_path):
+    """build.mk and every .d file are escaped for make; povray is given quoted paths."""
+    folder = tmp_path / "my eyes: #1"
+    p = _catalog(tmp_path / "c", seeds="[3]")
+    proc = cli("catalog", "expand", p, "-o", folder)
+    assert proc.returncode == 0, proc.stderr
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    make = subprocess.run(["make", "-f", "build.mk", "-j2"], cwd=folder, env=env, capture_output=True, text=True,
+                          timeout=600)
+    assert make.returncode == 0, make.stdout[-2000:] + make.stderr[-2000:]
+    assert (folder / "images" / "cat-0001.png").stat().st_size > 0
+    assert (folder / "truth" / "cat-0001.json").exists()
+    assert "\\:" in (folder / "deps" / "cat-0001.d").read_text()
+    q = subprocess.run(["make", "-q", "-f", "build.mk"], cwd=folder, env=env, capture_output=True, timeout=60)
+    assert q.returncode == 0, "make thinks something is out of date"
+    time.sleep(0.01)
+    (folder / "items" / "cat-0001.yaml").touch()
+    n = subprocess.run(["make", "-n", "-f", "build.mk"], cwd=folder, env=env, capture_output=True, text=True,
+                       timeout=60)
+    assert "render" in n.stdout, "the dependency on the item's recipe was lost"
+    from iriscompile.runner import read_deps
+    assert str(folder / "items" / "cat-0001.yaml") in read_deps(str(folder / "deps" / "cat-0001.d"))
+
+
+def test_catalog_folder_make_cannot_name_is_refused(tmp_path):
+    p = _catalog(tmp_path / "c")
+    proc = cli("catalog", "expand", p, "-o", tmp_path / "a;b=c")
+    assert proc.returncode == 1 and "make cannot name files in" in proc.stderr
+    assert not (tmp_path / "a;b=c").exists()
