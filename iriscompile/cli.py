@@ -102,10 +102,16 @@ def main(argv: Optional[List[str]] = None) -> int:
         parser.print_help()
         return 2
     module = importlib.import_module(f"iriscompile.commands.{COMMANDS[args.command][0]}")
+    real_stdout = sys.stdout
+    sys.stdout = _Stdout(real_stdout)
     try:
         status = int(module.run(args) or 0)
         sys.stdout.flush()               # a full or closed stdout is an error here, not at exit
         return status
+    except _StdoutError as e:
+        _quiet_stdout()
+        print(format_error(f"cannot write to standard output: {e.strerror}"), file=sys.stderr)
+        return 1
     except RecipeError as e:
         for d in e.diagnostics:
             print(format_diagnostic(d), file=sys.stderr)
@@ -122,24 +128,46 @@ def main(argv: Optional[List[str]] = None) -> int:
     except BrokenPipeError:
         _quiet_stdout()
         return 1
-    except OSError as e:              # the environment: a disk, a folder, a device, standard output
-        if getattr(e, "filename", None) is None and e.errno is not None and _is_stdout_error():
-            _quiet_stdout()
-            print(format_error(f"cannot write to standard output: {e.strerror}"), file=sys.stderr)
-        else:
-            print(format_error(os_error_message(e)), file=sys.stderr)
+    except OSError as e:              # the environment: a disk, a folder, a device
+        print(format_error(os_error_message(e)), file=sys.stderr)
         return 1
     except MemoryError:
         print(format_error("out of memory"), file=sys.stderr)
         return 1
+    finally:
+        if isinstance(sys.stdout, _Stdout):
+            sys.stdout = real_stdout
 
 
-def _is_stdout_error() -> bool:
-    try:
-        sys.stdout.flush()
-    except OSError:
-        return True
-    return False
+class _StdoutError(OSError):
+    """Writing to standard output failed (a full disk behind `> file`, /dev/full, a closed pipe)."""
+
+
+class _Stdout:
+    """sys.stdout while a command runs: the same stream, whose write errors say they are about
+    standard output (an OSError from a write has no file name to name)."""
+
+    def __init__(self, inner):
+        self._inner = inner
+
+    def write(self, text):
+        try:
+            return self._inner.write(text)
+        except BrokenPipeError:
+            raise
+        except OSError as e:
+            raise _StdoutError(e.errno, e.strerror) from None
+
+    def flush(self):
+        try:
+            return self._inner.flush()
+        except BrokenPipeError:
+            raise
+        except OSError as e:
+            raise _StdoutError(e.errno, e.strerror) from None
+
+    def __getattr__(self, name):
+        return getattr(self._inner, name)
 
 
 def _quiet_stdout() -> None:

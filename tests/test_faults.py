@@ -74,7 +74,7 @@ def start_slow_render(out: Path, *popen_args, **popen_kw):
                             **popen_kw)
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL], ids=["SIGINT", "SIGKILL"])
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGKILL], ids=["SIGINT", "SIGTERM", "SIGKILL"])
 def test_killed_mid_render_leaves_no_png_and_rerun_works(tmp_path, sig):
     out = tmp_path / "eye.png"
     proc = start_slow_render(out)
@@ -87,6 +87,10 @@ def test_killed_mid_render_leaves_no_png_and_rerun_works(tmp_path, sig):
     if sig == signal.SIGINT:
         assert proc.returncode == 130
         assert "interrupted" in err
+        assert not list(tmp_path.glob(".iriscompile-*")), "the work folder was left behind"
+    elif sig == signal.SIGTERM:       # kill, systemd, a pre-empted cluster node: clean up, exit 143
+        assert proc.returncode == 143, (proc.returncode, err)
+        assert "terminated" in err
         assert not list(tmp_path.glob(".iriscompile-*")), "the work folder was left behind"
     else:
         assert proc.returncode == -signal.SIGKILL
@@ -277,3 +281,188 @@ def test_timeout_stops_real_povray(tmp_path):
     assert r.returncode == 1 and "povray took longer than 2 s" in r.stderr, r.stderr
     assert not out.exists() and not list(tmp_path.glob(".iriscompile-*"))
     assert wait_for(lambda: not povrays_in(tmp_path), timeout=5)
+
+
+# --- issue 12: signals reach the children, the environment is never a traceback -------------------
+
+def _descendants_alive(pids):
+    return [p for p in pids if Path(f"/proc/{p}").exists()
+            and (Path(f"/proc/{p}/stat").read_text().split()[2] != "Z")]
+
+
+def _children_of(pid: int):
+    """Every process under pid (not only direct children)."""
+    out, todo = [], [pid]
+    while todo:
+        parent = todo.pop()
+        for task in Path(f"/proc/{parent}/task").glob("*"):
+            try:
+                kids = [int(k) for k in (task / "children").read_text().split()]
+            except OSError:
+                continue
+            out += kids
+            todo += kids
+    return out
+
+
+def test_sigterm_to_progression_stops_every_frame(tmp_path):
+    """Frames render in worker threads; a SIGTERM reaches only the main one, which must stop the
+    povrays the workers started rather than wait for them."""
+    out = tmp_path / "sheet.png"
+    proc = subprocess.Popen([PY, "-m", "iriscompile", "progression", str(SLOW_RECIPE), "-o", str(out), "--exact",
+                             "--every", "25", "--width", "64", "--height", "64", "--quality", "draft", "--jobs", "2"],
+                            cwd=ROOT, env=env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert wait_for(lambda: len(povrays_in(tmp_path)) >= 1, timeout=120), "povray never started"
+    time.sleep(0.5)
+    start = time.monotonic()
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert time.monotonic() - start < 10, "it waited for the frames to finish"
+    assert proc.returncode == 143 and "Traceback" not in err, err
+    assert wait_for(lambda: not povrays_in(tmp_path), timeout=5), "a frame's povray outlived iriscompile"
+    assert os.listdir(tmp_path) == [], "the work folder or a frame was left behind"
+
+
+CATALOG_SLOW = f"""\
+catalog: 1
+recipes: [{SLOW_RECIPE}]
+axes:
+  seed: [1, 2, 3, 4]
+render: {{width: 96, height: 96, quality: final}}
+"""
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL], ids=["SIGTERM", "SIGKILL"])
+def test_catalog_build_children_die_with_their_parent(tmp_path, sig):
+    """`catalog build` runs each item's commands as child processes from worker threads: told to
+    stop (SIGTERM) it stops them first, and killed outright (SIGKILL) they die with it
+    (PR_SET_PDEATHSIG), instead of writing on for nobody."""
+    c = tmp_path / "slow.yaml"
+    c.write_text(CATALOG_SLOW)
+    out = tmp_path / "out"
+    proc = subprocess.Popen([PY, "-m", "iriscompile", "catalog", "build", str(c), "-o", str(out), "--jobs", "2",
+                             "--no-index"], cwd=ROOT, env=env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    assert wait_for(lambda: len(povrays_in(out)) >= 1, timeout=180), "no item started rendering"
+    kids = _children_of(proc.pid)
+    assert kids
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    if sig == signal.SIGTERM:
+        assert proc.returncode == 143 and "Traceback" not in err, err
+    assert wait_for(lambda: not _descendants_alive(kids), timeout=15), "an item's command outlived the build"
+    assert wait_for(lambda: not povrays_in(out), timeout=10), "an item's povray outlived the build"
+    images = list((out / "images").glob("*.png"))
+    for img in images:
+        png_size(img)      # anything published is whole
+    if sig == signal.SIGTERM:
+        assert not [p for p in out.rglob(".iriscompile-*")], "a work folder was left behind"
+
+
+def test_povray_that_fails_silently_says_so(tmp_path):
+    r = iris("render", FAST_RECIPE, "-o", tmp_path / "eye.png", *SMALL, env=env(IRISCOMPILE_POVRAY="/bin/false"))
+    assert r.returncode == 1 and "Traceback" not in r.stderr
+    assert r.stderr.startswith("iriscompile: error: povray (/bin/false) failed with exit status 1 and printed "
+                               "nothing"), r.stderr
+    assert not (tmp_path / "eye.png").exists()
+
+
+def test_unwritable_cache_is_a_clear_error(tmp_path, tiny_mount):
+    afile = tmp_path / "a-file"
+    afile.write_text("x")
+    places = [afile, afile / "sub", Path("/proc/iriscompile-cache")]
+    if os.geteuid() == 0:
+        places.append(tiny_mount(ro=True))
+    for cache in places:
+        r = iris("compile", FAST_RECIPE, "-o", tmp_path / "eye.pov", env=env(IRISCOMPILE_CACHE=str(cache)))
+        assert r.returncode == 1 and "Traceback" not in r.stderr, (cache, r.stderr)
+        assert r.stderr.startswith("iriscompile: error: ") and len(r.stderr.splitlines()) <= 2, r.stderr
+        assert not (tmp_path / "eye.pov").exists()
+
+
+def test_full_standard_output_and_device_outputs(tmp_path):
+    with open("/dev/full", "w") as full:
+        r = subprocess.run([PY, "-m", "iriscompile", "compile", str(FAST_RECIPE)], cwd=ROOT, env=env(),
+                           stdout=full, stderr=subprocess.PIPE, text=True, timeout=120)
+    assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr
+    assert r.stderr == "iriscompile: error: cannot write to standard output: No space left on device\n"
+    # an existing device, FIFO or folder as the output is refused, never renamed over
+    specials = [tmp_path / "fifo.pov", tmp_path / "dir.pov"]
+    os.mkfifo(specials[0])
+    specials[1].mkdir()
+    if os.geteuid() == 0:
+        specials.append(tmp_path / "full.pov")
+        os.mknod(specials[-1], 0o666 | 0o020000, os.makedev(1, 7))     # a private /dev/full
+    for target in specials:
+        before = os.lstat(target).st_mode
+        r = iris("compile", FAST_RECIPE, "-o", target)
+        assert r.returncode == 1 and "refusing to replace it with an output" in r.stderr, r.stderr
+        assert os.lstat(target).st_mode == before
+    import stat
+    assert stat.S_ISCHR(os.stat("/dev/full").st_mode), "/dev/full was replaced"
+
+
+def test_non_utf8_file_names_under_the_c_locale(tmp_path):
+    """Bytes that are not UTF-8 in file names: recipes, -o, --deps, --scene and images, as a user
+    with LC_ALL=C has them. Everything works or is one clear line."""
+    tmp = os.fsencode(tmp_path)
+    recipe = tmp + b"/r\xff.yaml"
+    with open(recipe, "wb") as f:
+        f.write(FAST_RECIPE.read_bytes())
+    c_env = env(LC_ALL="C", LANG="C", PYTHONIOENCODING="")
+
+    def run(*args):
+        r = subprocess.run([PY, "-m", "iriscompile", *args], cwd=ROOT, env=c_env, capture_output=True, timeout=300)
+        assert b"Traceback" not in r.stderr, r.stderr.decode(errors="replace")
+        return r
+
+    assert run(b"check", recipe).returncode == 0
+    r = run(b"compile", recipe, b"-o", tmp + b"/o\xfe.pov", b"--deps", tmp + b"/d\xfd.d")
+    assert r.returncode == 0, r.stderr
+    deps = open(tmp + b"/d\xfd.d", "rb").read()
+    assert b"o\xfe.pov: " in deps and b"r\xff.yaml" in deps, "the .d file must name the files as they are"
+    r = run(b"render", recipe, b"-o", tmp + b"/e\xfc.png", b"--scene", tmp + b"/s\xfb.pov", *map(os.fsencode, SMALL))
+    assert r.returncode == 0, r.stderr
+    r = run(b"compare", tmp + b"/e\xfc.png", tmp + b"/e\xfc.png", b"--diff", b"none")
+    assert r.returncode == 0 and r.stdout.startswith(b"PASS"), r.stderr
+    r = run(b"compare", tmp + b"/e\xfc.png", tmp + b"/e\xfc.png", b"--diff", tmp + b"/x\xfa.png")
+    assert r.returncode == 1 and b"its name is not UTF-8" in r.stderr
+    r = run(b"check", tmp + b"/missing\xf9.yaml")
+    assert r.returncode == 1 and b"missing\\xf9.yaml:1:1: error: cannot read the recipe" in r.stderr, r.stderr
+
+
+def test_watch_from_a_read_only_folder(tiny_mount):
+    folder = tiny_mount(ro=True) if os.geteuid() == 0 else None
+    if folder is None:
+        pytest.skip("needs a read-only mount (root)")
+    r = subprocess.run([PY, "-m", "iriscompile", "watch", str(FAST_RECIPE), "--once"], cwd=folder, env=env(),
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr
+    assert r.stderr.startswith("iriscompile: error: "), r.stderr
+
+
+def test_a_corrupt_library_texture_is_named(tmp_path):
+    """A library map truncated in the cache (a full disk, a bad copy): every command names it, at
+    once (OpenImageIO's resize of it looped in libpng errors for ever)."""
+    from iriscompile import store
+    from iriscompile.textures import generate_library
+
+    generate_library(store.cache_dir("textures"), names=["stroma-dots-dit-dot-1"])
+    cache = tmp_path / "cache"
+    (cache / "textures").mkdir(parents=True)
+    for f in store.cache_dir("textures").iterdir():
+        (cache / "textures" / f.name).symlink_to(f)
+    victim = cache / "textures" / "stroma-dots-dit-dot-1.png"
+    data = victim.read_bytes()
+    victim.unlink()
+    victim.write_bytes(data[: len(data) // 3])
+    recipe = tmp_path / "r.yaml"
+    recipe.write_text("base: {colour: titanium_white}\nlayers:\n"
+                      "  - {component: {texture: stroma-dots-dit-dot-1}, colour: cobalt_blue}\n")
+    for cmd in (["compile", recipe, "-o", tmp_path / "a.pov"], ["compile", recipe, "--exact", "-o", tmp_path / "a.pov"],
+                ["render", recipe, "-o", tmp_path / "a.png", "--exact", *SMALL],
+                ["flatten", recipe, "-o", tmp_path / "a.png", "--size", "64"]):
+        r = iris(*cmd, env=env(IRISCOMPILE_CACHE=str(cache)), timeout=60)
+        assert r.returncode == 1 and "Traceback" not in r.stderr, (cmd, r.stderr)
+        assert f"iriscompile: error: the texture {victim} is truncated" in r.stderr, (cmd, r.stderr)
+        assert not (tmp_path / "a.pov").exists() and not (tmp_path / "a.png").exists()
