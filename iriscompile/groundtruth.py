@@ -35,7 +35,7 @@ MASK_VALUES = {"pupil": 0, "other": 64, "iris": 128, "sclera": 255}
 def emit_label(scene: Scene) -> str:
     """The label scene's SDL: same camera, same cornea, flat classes (see the module docstring)."""
     from . import __version__
-    from .sdl import camera, chamber_calls, comment, cone_array, eye_arrays, preamble
+    from .sdl import camera, chamber_calls, comment, cone_array, eye_arrays, preamble, string
 
     out = []
     w = out.append
@@ -51,7 +51,10 @@ def emit_label(scene: Scene) -> str:
     w("\nunion {\n  IC_LabelSclera(IC_Sclera_Cones)\n")
     w(chamber_calls(scene, cornea="IC_LabelCornea", aqueous="IC_LabelAqueous"))
     w("  IC_LabelBackstop(IC_Pupil_Backstop)\n")
-    w("  IC_LabelBase(IC_Base_Cones)\n  scale IC_Unit\n}\n")
+    if scene.pupil_hole_mask:   # a pupil that is not round and centred: the base is cut to its shape
+        w(f"  IC_LabelBaseCut(IC_Base_Cones, {string(scene.pupil_hole_mask)})\n  scale IC_Unit\n}}\n")
+    else:
+        w("  IC_LabelBase(IC_Base_Cones)\n  scale IC_Unit\n}\n")
     return "".join(out)
 
 

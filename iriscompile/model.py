@@ -290,6 +290,7 @@ class Scene:
     search_path: Tuple[str, ...] = field(default_factory=tuple)
     base_in_composite: bool = False          # optimised: the base is part of the bottom composite
     maps_warped: bool = False                # the maps already show the pupil's deformation (pupilmaps.py)
+    pupil_hole_mask: Optional[str] = None    # 1 on the iris, 0 in a pupil that is not round and centred
 
     @property
     def pupil_radius(self) -> float:

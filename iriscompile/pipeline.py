@@ -55,7 +55,7 @@ def materialise(scene: Scene, specs, options: Options = Options()) -> Scene:
     if not scene.pupil.is_round_centred:
         if not scene.base_in_composite:
             scene = optimise.base_group(scene)      # a hole in the pupil's own shape
-        scene = pupilmaps.margin_map(scene, optimise.texture_size(scene))
+        scene = pupilmaps.pupil_maps(scene, optimise.texture_size(scene))
     return scene
 
 

@@ -5,7 +5,7 @@ deformation as they composite (composite.grid). Two things are left for POV-Ray,
 in the cache, by the same `composite` functions so that the three agree:
 
 - the softened pupillary margin when the pupil is not round and centred (a cone's radial ramp
-  cannot follow an ellipse): `margin_map`;
+  cannot follow an ellipse), and the pupil's hole for the label render: `pupil_maps`;
 - in the exact scene (`--exact`, every layer its own cone), each layer's map resampled through the
   deformation, its turn about the axis baked in: `warp_maps`. When the pupil is neither round nor
   centred, the exact scene's base becomes a one-group composite too, so that it has a hole in the
@@ -34,16 +34,20 @@ def _key(*parts) -> str:
     return hashlib.sha256(json.dumps(parts, sort_keys=True, default=str).encode()).hexdigest()[:20]
 
 
-def margin_map(scene: Scene, size: int) -> Scene:
-    """The scene with its pupil margin drawn from a map in the pupil's own shape."""
+def pupil_maps(scene: Scene, size: int) -> Scene:
+    """The scene with its pupil margin drawn from a map in the pupil's own shape, and the map of
+    the pupil's hole (1 on the iris, 0 in the pupil) that the label render cuts its base with."""
     from .optimise import _write_png
 
     folder = _folder()
-    name = f"margin-{_key('margin-v1', asdict(scene.pupil), size)}.png"
-    if not (folder / name).exists():
+    key = _key("pupil-maps-v1", asdict(scene.pupil), size)
+    margin, hole = f"margin-{key}.png", f"hole-{key}.png"
+    if not (folder / margin).exists() or not (folder / hole).exists():
         g = composite.grid(scene, size)
-        _write_png(folder / name, composite.margin_alpha(g)[..., None])
-    return replace(scene, pupil_margin_mask=name, search_path=tuple(scene.search_path) + (str(folder),))
+        _write_png(folder / margin, composite.margin_alpha(g)[..., None])
+        _write_png(folder / hole, composite.ring(g, scene.iris_radius, clip_outer=False)[..., None])
+    return replace(scene, pupil_margin_mask=margin, pupil_hole_mask=hole,
+                   search_path=tuple(scene.search_path) + (str(folder),))
 
 
 def warp_maps(scene: Scene) -> Scene:

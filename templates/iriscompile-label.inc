@@ -32,6 +32,20 @@
   IC_LabelFlat(Cones, IC_LabelIrisColour)
 #end
 
+// The base cut to the shape of a pupil that is not round and centred: Hole is 1 on the iris and
+// 0 in the pupil (iriscompile/pupilmaps.py), on the iris disc like every map.
+#macro IC_LabelBaseCut(Cones, Hole)
+  object {
+    IC_Revolution(Cones)
+    texture {
+      pigment { IC_MaskPattern(Hole, 0) color_map { [0.5 rgbt <0, 0, 0, 1>] [0.5 IC_LabelIrisColour] } }
+      finish { IC_LabelFinish }
+    }
+    interior_texture { pigment { rgb 0 } finish { ambient 0 diffuse 0 emission 0 } }
+    no_shadow
+  }
+#end
+
 // The anterior chamber of IC_Cornea without its tear-film reflection: one closed solid, one interior.
 #macro IC_LabelCornea(Front, Back, Rim, Ior)
   union {
