@@ -111,11 +111,38 @@ def mismatch(here: Dict[str, str], client: Dict[str, str]) -> List[str]:
 
 
 def item_task(job, folder: str, client_fingerprint: Dict[str, str]) -> dict:
-    """Everything a worker needs for one item: its name, its standalone recipe's text, whether to
-    render NIR, and the client's fingerprint. Plain data: small, and no paths of the client's."""
+    """Everything a worker needs for one item: its name, its standalone recipe's text, the texture
+    files of its own that the recipe names (copied beside the items by `expand`), whether to render
+    NIR, and the client's fingerprint. Plain data: small, and no paths of the client's."""
     with open(os.path.join(folder, job.recipe), encoding="utf-8") as f:
         text = f.read()
-    return {"name": job.name, "recipe": text, "nir": job.nir is not None, "fingerprint": client_fingerprint}
+    own = {}
+    for rel in _own_files(text):
+        with open(os.path.join(folder, os.path.dirname(job.recipe), rel), "rb") as f:
+            own[rel] = f.read()
+    return {"name": job.name, "recipe": text, "files": own, "nir": job.nir is not None,
+            "fingerprint": client_fingerprint}
+
+
+def _own_files(recipe_text: str) -> List[str]:
+    """The `file:` textures of an item's layers, relative to its folder (catalog.ITEM_FILES/...)."""
+    if "file:" not in recipe_text:          # nearly every item: no need to parse it
+        return []
+    import yaml
+
+    data = yaml.load(recipe_text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+    out = []
+    for layer in (data.get("layers") if isinstance(data, dict) else None) or []:
+        if not isinstance(layer, dict):
+            continue
+        for comp in [layer.get("component")] + list(layer.get("components") or []):
+            rel = comp.get("file") if isinstance(comp, dict) else None
+            if isinstance(rel, str) and rel not in out:
+                norm = os.path.normpath(rel)
+                if os.path.isabs(norm) or norm.startswith(".."):
+                    raise UserError(f"the item recipe names {rel!r}, outside its folder: a worker cannot have it")
+                out.append(norm)
+    return out
 
 
 _worker_lock = threading.Lock()
@@ -132,20 +159,26 @@ def _worker_name() -> str:
     return f"{address} (host {socket.gethostname()})"
 
 
-def _worker_ready() -> Optional[str]:
-    """Once per worker process: its fingerprint, povray, the texture library. None, or why not."""
+def _worker_ready(client_fingerprint: Dict[str, str]) -> Optional[str]:
+    """Once per worker process: the same fingerprint as the client's, povray, the texture library
+    (generated here once, before the first render, rather than by every render at once).
+    None, or what is wrong with this worker."""
     with _worker_lock:
         if "fingerprint" not in _worker_state:
-            if shutil.which("povray") is None:
-                _worker_state["problem"] = "povray is not installed there"
             _worker_state["fingerprint"] = fingerprint()
-        if "problem" in _worker_state:
-            return str(_worker_state["problem"])
+        differs = mismatch(_worker_state["fingerprint"], client_fingerprint)
+        if differs:
+            return "; ".join(differs)
         if "library" not in _worker_state:
-            # generated once here, before the first render, rather than by every render at once
+            from .povray import POVRAY
             from .runner import ensure_library
 
-            ensure_library()
+            if shutil.which(POVRAY) is None:
+                return f"povray ({POVRAY}) is not installed there"
+            try:
+                ensure_library()
+            except (UserError, OSError) as e:
+                return f"its texture library cannot be made: {e}"
             _worker_state["library"] = True
     return None
 
@@ -180,10 +213,7 @@ def render_item(task: dict) -> dict:
     from .catalog import make_job
 
     start = time.monotonic()
-    problem = _worker_ready()
-    if problem is None:
-        differs = mismatch(_worker_state["fingerprint"], task["fingerprint"])
-        problem = "; ".join(differs) if differs else None
+    problem = _worker_ready(task["fingerprint"])
     if problem:
         return {"status": "mismatch", "message": f"worker {_worker_name()} cannot render for this client: {problem}"}
     job = make_job(task["name"], task["nir"])
@@ -194,6 +224,11 @@ def render_item(task: dict) -> dict:
             os.makedirs(os.path.join(work, sub), exist_ok=True)
         with open(os.path.join(work, job.recipe), "w", encoding="utf-8") as f:
             f.write(task["recipe"])
+        for rel, data in task.get("files", {}).items():
+            path = os.path.join(work, os.path.dirname(job.recipe), rel)
+            os.makedirs(os.path.dirname(path), exist_ok=True)
+            with open(path, "wb") as f:
+                f.write(data)
         try:
             run_job(job, work, timeout=STEP_TIMEOUT)
         except (UserError, RecipeError, OSError) as e:
@@ -223,7 +258,9 @@ def _dask():
         raise UserError("a cluster build needs Dask distributed, which is not installed",
                         "pip install 'iriscompile[cluster]'") from None
     # Dask reports a lost connection by logging tracebacks; the build reports it in one line itself.
-    logging.getLogger("distributed").setLevel(logging.CRITICAL)
+    # (Its logging configuration gives some loggers levels of their own: quieten each of them.)
+    for name in ["distributed"] + [n for n in logging.root.manager.loggerDict if n.startswith("distributed.")]:
+        logging.getLogger(name).setLevel(logging.CRITICAL)
     return distributed
 
 
@@ -355,7 +392,10 @@ class DaskRunner(Runner):
             return self.fixed_window
         now = time.monotonic()
         if now - self._threads[0] > 2:
-            self._threads = (now, sum(self.client.nthreads().values()))
+            try:
+                self._threads = (now, sum(self.client.nthreads().values()))
+            except (OSError, TimeoutError):     # distributed's CommClosedError is an OSError
+                raise self._lost() from None
         return max(2, TASKS_PER_THREAD * self._threads[1])
 
     def running(self) -> int:
@@ -364,7 +404,7 @@ class DaskRunner(Runner):
         if now - self._running[0] > 1:
             try:
                 busy = sum(1 for keys in self.client.processing().values() for k in keys if k in self._keys)
-            except Exception:  # a progress line is not worth failing the build for
+            except Exception:  # a progress line is not worth failing the build for (_next notices a loss)
                 busy = self._running[1]
             self._running = (now, busy)
         return self._running[1]

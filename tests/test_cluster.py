@@ -306,35 +306,35 @@ def test_ctrl_c_cancels_the_tasks_exits_130_and_leaves_a_resumable_folder(tmp_pa
     assert_complete(out, 6)
 
 
-def test_a_failing_item_is_reported_by_name_and_the_others_complete(tmp_path, env):
-    # A base recipe with a texture file of its own: its items, written into DIR/items, name a file
-    # that is not there (nor on any worker), so their render fails, every time, on every worker.
-    base = tmp_path / "bases"
-    (base / "scans").mkdir(parents=True)
-    shutil.copy(ROOT / "recipes" / "minimal.yaml", base / "minimal.yaml")
-    from iriscompile.store import library_dir
-    lib = sorted(library_dir().glob("stroma-*.png"))[0]
-    shutil.copy(lib, base / "scans" / "mine.png")
-    text = (ROOT / "recipes" / "minimal.yaml").read_text().replace("render: {", "#render: {")
-    (base / "own.yaml").write_text(text.replace("name: minimal", "name: own") + textwrap.dedent("""\
-          - component: {file: scans/mine.png}
-            colour: burnt_umber
+def test_a_failing_item_is_reported_by_name_not_retried_and_the_others_complete(tmp_path, env):
+    # The workers' povray fails on one item's scene (as a povray error would, every time) and
+    # counts its attempts: the item must be reported by name and tried once, not retried.
+    attempts = tmp_path / "attempts"
+    fake = tmp_path / "povray-failing-on-0002"
+    fake.write_text(textwrap.dedent(f"""\
+        #!/bin/sh
+        if grep -qs "fails-0002" *.pov; then
+          echo x >> {attempts}
+          echo "Parse Error: this item's scene cannot be rendered" >&2
+          exit 1
+        fi
+        exec {shutil.which("povray")} "$@"
         """))
-    catalog = tmp_path / "mixed.yaml"
-    catalog.write_text(f"catalog: 1\nname: mixed\nrecipes: [{base}/minimal.yaml, {base}/own.yaml]\n"
-                       "axes: {seed: [5]}\nrender: {width: 64, height: 64, quality: draft}\n")
+    fake.chmod(0o755)
+    catalog = tmp_path / "fails.yaml"
+    catalog.write_text(f"catalog: 1\nname: fails\nrecipes: [{ROOT}/recipes/minimal.yaml]\n"
+                       "axes: {seed: [5, 6, 7]}\nrender: {width: 64, height: 64, quality: draft}\n")
     out = tmp_path / "out"
-    local = build(catalog, tmp_path / "local-out", env, "--no-index")
-    with cluster(tmp_path, env) as c:
+    with cluster(tmp_path, env, worker_env={"IRISCOMPILE_POVRAY": str(fake)}) as c:
         r = build(catalog, out, env, "--scheduler", c.address, "--no-index", timeout=300)
-    assert local.returncode == 1, local.stderr
-    failed_here = {line.split(":")[2].strip() for line in local.stderr.splitlines() if line.startswith("iriscompile: error:")}
     assert r.returncode == 1, r.stderr
-    assert "1 rendered, 0 already up to date, 1 failed" in r.stderr, r.stderr
-    errors = [line for line in r.stderr.splitlines() if line.startswith("iriscompile: error: mixed-0002:")]
-    assert errors and "on worker tcp://127.0.0.1:" in r.stderr, r.stderr
-    assert failed_here == {"mixed-0002"}, local.stderr
-    assert sidecars(out) == ["mixed-0001.json"]
+    assert "2 rendered, 0 already up to date, 1 failed" in r.stderr, r.stderr
+    errors = [line for line in r.stderr.splitlines() if line.startswith("iriscompile: error: ")]
+    assert errors[0].startswith("iriscompile: error: fails-0002: `iriscompile render items/fails-0002.yaml"), r.stderr
+    assert "Parse Error: this item's scene cannot be rendered" in r.stderr and "on worker tcp://127.0.0.1:" in r.stderr
+    assert attempts.read_text().count("x") == 1, "a deterministic failure is not retried"
+    assert sidecars(out) == ["fails-0001.json", "fails-0003.json"]
+    assert_nothing_half_written(out)
 
 
 def test_a_worker_of_another_version_is_named(tmp_path, env):
