@@ -115,7 +115,8 @@ def _identity(path: PathLike) -> Optional[tuple]:
 
 def claim(inputs: Iterable[Optional[PathLike]], outputs: Iterable[Optional[PathLike]]) -> None:
     """Refuse, before anything is written, an output that is one of the inputs or names the same
-    file as another output; then remember the inputs, so no writer of this process replaces them."""
+    file as another output; then remember the inputs (all of them: each claim names every input of
+    the command running, and replaces the last), so that no writer replaces one."""
     ins = [os.fspath(p) for p in inputs if p]
     outs = [os.fspath(p) for p in outputs if p and os.fspath(p) != "-"]
     known = {}
@@ -138,7 +139,9 @@ def claim(inputs: Iterable[Optional[PathLike]], outputs: Iterable[Optional[PathL
                 raise UserError(f"{out} and {seen[k]} are the same file: two outputs cannot share it")
         for k in keys:
             seen[k] = out
-    _claimed_inputs.update({k: v for k, v in known.items()})
+    # The inputs of the command now running (a process may run several commands: tests, watch)
+    _claimed_inputs.clear()
+    _claimed_inputs.update(known)
 
 
 def _refuse_input(path: str) -> None:
