@@ -230,7 +230,7 @@ def features(annulus: np.ndarray, usable: np.ndarray, centres_lab: np.ndarray,
     for _, lo, hi in match.profile_zones():
         rho = match.rho_centres(usable.shape[0])
         sel = usable & ((rho >= lo) & (rho < hi))[:, None]
-        rows.append(annulus[sel].mean(axis=0) if sel.any() else np.zeros(3))
+        rows.append(annulus[sel].mean(axis=0) if sel.any() else np.full(3, np.nan))
     if len(centres_lab):
         if assign is None:
             lab = linear_to_lab(annulus)
@@ -300,9 +300,10 @@ def render_reading(recipe, width: int, folder: str, circles: Optional[match.Dete
     out = os.path.join(folder, "render.png")
     render_scene(scene, emit(scene), out)
     image = match.read_photo(out)
-    if circles is not None:        # a black iris has no pupil edge to find: the circles of another render
-        return match.read_iris(image, circles.pupil, circles.iris, minimum=0.0), image
-    return match.read_iris(image, minimum=0.0), image
+    # a render has no eyelids; a black iris has no pupil edge to find: the circles of another render
+    if circles is not None:
+        return match.read_iris(image, circles.pupil, circles.iris, minimum=0.0, eyelids=False), image
+    return match.read_iris(image, minimum=0.0, eyelids=False), image
 
 
 # ---------------------------------------------------------------------------------------------
@@ -375,6 +376,7 @@ def fit(reading: match.Reading, palette: Sequence[Paint], name: str, seed: int,
                 # limbus blending into the sclera, which no paint changes (the calibration's offset)
                 black, _ = render_reading(space.recipe(_black(plan)), width, space.folder, rendered.detection)
                 black_rings, _ = features(black.annulus, black.mask.usable, np.zeros((0, 3)))
+                black_rings = np.nan_to_num(black_rings)
             errors = zone_errors(m, rendered.measurement)
             if os.environ.get("IRISCOMPILE_MATCH_DEBUG"):
                 rf, _ = features(rendered.annulus, rendered.mask.usable, centres)
@@ -395,8 +397,8 @@ def fit(reading: match.Reading, palette: Sequence[Paint], name: str, seed: int,
             r_feat, _ = features(rendered.annulus, rendered.mask.usable, centres)
             f_feat, _ = features(flat, usable, centres)
             ring_b = _spread(black_rings, flat.shape[0])
-            ring_k = _spread(np.clip((r_feat[:n_rings] - black_rings) / np.maximum(f_feat[:n_rings], 1e-4), 0.05, 10.0),
-                             flat.shape[0])
+            gain = (r_feat[:n_rings] - black_rings) / np.maximum(f_feat[:n_rings], 1e-4)
+            ring_k = _spread(np.clip(np.nan_to_num(gain, nan=1.0), 0.05, 10.0), flat.shape[0])
             pred_feat, assign = features(flat * ring_k + ring_b, usable, centres)
             cluster_k = np.nan_to_num(r_feat[n_rings:] / np.maximum(pred_feat[n_rings:], 1e-4), nan=1.0)
             cluster_k = np.clip(cluster_k, 0.5, 2.0)
@@ -451,7 +453,7 @@ def _step(plan: Plan, scene, ring, cluster_k, centres, target, weights, palette,
         cols[i] = np.clip(cols[i] + delta, 0, 1)
         step = cols[i] - colours[i]
         fi, _ = predicted(cols, assign)
-        jac[i] = (fi - f0) / np.where(step == 0, 1, step)
+        jac[i] = np.nan_to_num((fi - f0) / np.where(step == 0, 1, step))
     ok = np.isfinite(target).all(axis=1) & np.isfinite(f0).all(axis=1)
     x0 = np.array(colours)                                   # layers x 3
     system = _lab_system(jac[:, ok], f0[ok], target[ok], weights[ok], x0)
@@ -508,19 +510,22 @@ def _opacity_step(plan: Plan, scene, predicted, target, weights, ok) -> None:
         return predicted(cols, None, s)
 
     f0, assign = at(base)
+    ok = ok & np.isfinite(f0).all(axis=1)
     delta = 0.05
     jac = []
     for i in range(len(base)):
         o = list(base)
         o[i] = min(1.0, o[i] + delta) if o[i] + delta <= 1.0 else o[i] - delta
         fi, _ = at(o)
-        jac.append((fi - f0) / (o[i] - base[i]))
+        jac.append(np.nan_to_num((fi - f0) / (o[i] - base[i])))   # a colour no pixel is nearest: no pull
     lab = lab_jacobian(target[ok])
     w = weights[ok]
     a = np.array([np.concatenate([w[f] * lab[f] @ j[ok][f] for f in range(len(w))]) for j in jac]).T
     x0 = np.array(base)
     b = np.concatenate([w[f] * lab[f] @ (target[ok][f] - f0[ok][f]) for f in range(len(w))]) + a @ x0
     x = _solve_bounded(a, b, 0.05, 1.0, x0, DAMPING, MAX_STEP)
+    if not np.isfinite(x).all():
+        return
     for layer, o in zip(plan.layers, x):
         layer.opacity = round(float(o), 2)
 

@@ -39,6 +39,7 @@ ZONES = (("pupillary zone", 0.0, 0.22), ("collarette", 0.22, 0.40), ("ciliary zo
          ("limbal ring", 0.84, 1.0))
 THIRDS = (("inner third", 0.0, 1 / 3), ("middle third", 1 / 3, 2 / 3), ("outer third", 2 / 3, 1.0))
 
+HIGHLIGHT_L = 90.0         # CIELAB lightness above which a bright spot can be a catch-light
 MIN_USABLE = 0.30          # refuse a photo where less of the iris than this can be measured
 WORK_SIZE = 320            # circles are searched on a copy at most this many pixels across
 RHO_BINS = 40              # rows of the unwrapped annulus
@@ -452,7 +453,8 @@ def _safe_sectors(angles: int) -> np.ndarray:
     return off <= 30
 
 
-def iris_mask(lab: np.ndarray, inside: np.ndarray, lidded: Optional[np.ndarray] = None) -> MaskReport:
+def iris_mask(lab: np.ndarray, inside: np.ndarray, lidded: Optional[np.ndarray] = None,
+              eyelids: bool = True) -> MaskReport:
     """Which unwrapped samples are iris (see the module docstring, step 5)."""
     bins, angles = inside.shape
     L = lab[..., 0]
@@ -465,14 +467,21 @@ def iris_mask(lab: np.ndarray, inside: np.ndarray, lidded: Optional[np.ndarray] 
     med = float(np.median(L[ref]))
     q25, q75 = np.percentile(L[ref], [25, 75])
     lidded = np.zeros_like(ok) if lidded is None else lidded & ok
-    highlight = ok & ~lidded & (L > min(med + max(20.0, 3.0 * (q75 - q25)), 92.0))
+    # a catch-light is near white: far lighter than the iris, and light in itself (a pale sphincter
+    # ring on a dark brown iris is lighter than the iris too, but not L* 80)
+    core = ok & ~lidded & (L > max(HIGHLIGHT_L, med + 20.0))
+    # a catch-light's soft halo: brighter than the iris, and touching the core (hysteresis)
+    halo = ok & ~lidded & (L > med + max(8.0, 1.5 * (q75 - q25)))
+    highlight = core
+    for _ in range(6):
+        highlight = _grow(highlight, 1) & halo | core
     highlight = _grow(highlight, 2) & ~lidded
     ref &= ~highlight
     centres, _ = kmeans(lab[ref].reshape(-1, 3), 6)
     near = np.sqrt(((lab[..., None, :] - centres) ** 2).sum(axis=-1)).min(axis=-1)
     limit = max(14.0, 1.5 * float(np.percentile(near[ref], 98)))
     unlike = ok & ~highlight & (near > limit)
-    eyelid = _lids(unlike, ok) | lidded
+    eyelid = (_lids(unlike, ok) | lidded) if eyelids else lidded
     usable = ok & ~highlight & ~eyelid & ~_grow(unlike, 1)
     total = inside.size
     return MaskReport(usable, float((highlight & ok).sum() / total), float((eyelid & ~highlight).sum() / total),
@@ -747,17 +756,17 @@ def _lids_on_work_copy(image_linear: np.ndarray, found: Detection) -> Tuple[Lid,
 
 
 def read_iris(image_linear: np.ndarray, pupil: Optional[Circle] = None, iris: Optional[Circle] = None,
-              minimum: float = MIN_USABLE) -> Reading:
+              minimum: float = MIN_USABLE, eyelids: bool = True) -> Reading:
     """Detect, unwrap, mask and measure; refuse when less than `minimum` of the iris is usable."""
     found = detect(image_linear, pupil, iris)
     annulus, inside = unwrap(image_linear, found.pupil, found.iris)
     lab = linear_to_lab(annulus)
-    lids = _lids_on_work_copy(image_linear, found)
+    lids = _lids_on_work_copy(image_linear, found) if eyelids else ()
     x, y = unwrap_coordinates(found.pupil, found.iris)
     lidded = np.zeros(inside.shape, bool)
     for lid in lids:
         lidded |= lid.covers(x, y, found.iris, 0.04 * found.iris.r)
-    mask = iris_mask(lab, inside, lidded)
+    mask = iris_mask(lab, inside, lidded, eyelids)
     if mask.share < minimum:
         raise UserError(f"only {mask.share:.0%} of the iris can be measured (eyelids {mask.eyelid:.0%}, "
                         f"highlights {mask.highlight:.0%}, unlike the iris {mask.outlier:.0%}, outside the "

@@ -148,8 +148,9 @@ def write_jpeg(path, srgb: np.ndarray, quality: int = 80) -> None:
     h, w = srgb.shape[:2]
     spec = oiio.ImageSpec(w, h, 3, oiio.UINT8)
     spec.attribute("compression", f"jpeg:{quality}")
+    spec.attribute("jpeg:subsampling", "4:4:4")
     buf = oiio.ImageBuf(spec)
-    buf.set_pixels(oiio.ROI(0, w, 0, h, 0, 1, 0, 3), np.rint(srgb * 255).astype(np.uint8))
+    buf.set_pixels(oiio.ROI(0, w, 0, h, 0, 1, 0, 3), np.ascontiguousarray(np.rint(srgb * 255).astype(np.uint8)))
     assert buf.write(str(path)), buf.geterror()
 
 
