@@ -33,7 +33,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import yaml
 
-from .diagnostics import RecipeError, UserError
+from .diagnostics import Diagnostic, RecipeError, UserError
 from .model import LIGHTINGS, QUALITIES, STYLES, VIEWS, Pos
 from .yamlnodes import Node, load_file
 
@@ -230,8 +230,10 @@ def _axis(c, key: str, node: Node) -> Optional[Axis]:
 def _axis_value(c, key: str, n: Node, what: str):
 
     if key == "seed":
-        return int(c.number(n, f"{what} value", None, 0, 2**31 - 1, integer=True)) if _ok_number(n) else \
-            c.error(n.pos, f"{what}: a seed is a whole number")
+        if not _ok_number(n):
+            return c.error(n.pos, f"{what}: a seed is a whole number")
+        v = c.number(n, f"{what} value", None, 0, 2**31 - 1, integer=True)
+        return None if v is None else int(v)
     if key == "pupil_diameter":
         v = c.number(n, f"{what} value (mm)", None, 1.0, 9.0)
         return None if v is None else float(v)
@@ -562,19 +564,51 @@ def expand(catalog_path: str, out_dir: str, *, width: Optional[int] = None, heig
         os.makedirs(os.path.join(out_dir, sub), exist_ok=True)
     ex = Expansion(cat, items, plan(items, cat.nir, threads), out_dir)
     catalog_name = os.path.basename(cat.path)
+    texts = []
     for it in items:
         header = (f"# {it.name}: item {it.index} of catalog '{cat.name}' ({catalog_name}), from {it.recipe}.\n"
                   f"# Axes: {it.axes_text() or 'none'}. Written by `iriscompile catalog expand`; standalone.\n")
-        text = dump_recipe(item_recipe(cat, it, bases), header)
-        ex.written += _write_if_changed(os.path.join(out_dir, "items", it.name + ".yaml"), text)
+        texts.append(dump_recipe(item_recipe(cat, it, bases), header))
     copies = {dst: src for files in bases.files.values() for src, dst in files.values()}
     if copies:
         os.makedirs(os.path.join(out_dir, "items", ITEM_FILES), exist_ok=True)
     for dst, src in sorted(copies.items()):
         ex.written += _copy_if_changed(src, os.path.join(out_dir, "items", dst))
+    check_items(cat, items, texts, out_dir)
+    for it, text in zip(items, texts):
+        ex.written += _write_if_changed(os.path.join(out_dir, "items", it.name + ".yaml"), text)
     ex.written += _write_if_changed(os.path.join(out_dir, "catalog.json"), manifest_json(cat, items, ex.jobs))
     ex.written += _write_if_changed(os.path.join(out_dir, "build.mk"), build_mk(cat, items, threads, out_dir))
     return ex
+
+
+# The axes that can make a valid base recipe invalid (a pupil too wide for its iris, a paint
+# renamed to one the recipe does not define); the others (seed, style, view, ...) cannot.
+_RISKY_AXES = ("paints", "pupil_diameter")
+
+
+def check_items(cat: Catalog, items: Sequence[Item], texts: Sequence[str], out_dir: str) -> None:
+    """Every item is a recipe `check` accepts: one item of each distinct combination of the
+    axes that could break it is validated, and a problem is reported at the catalog's axis."""
+    from .recipe import load_recipe_text
+    from .textures import texture_names
+
+    names = texture_names()
+    seen = set()
+    for it, text in zip(items, texts):
+        axes = dict(it.axes)
+        key = (it.recipe,) + tuple(json.dumps(axes.get(a), sort_keys=True) for a in _RISKY_AXES)
+        if key in seen:
+            continue
+        seen.add(key)
+        path = os.path.join(out_dir, "items", it.name + ".yaml")
+        try:
+            load_recipe_text(text, path, texture_names=names)
+        except RecipeError as e:
+            where = next((a.pos for a in cat.axes if a.name in axes and a.name in _RISKY_AXES), cat.axes[0].pos)
+            first = e.diagnostics[0]
+            raise RecipeError([Diagnostic(where, f"item {it.name} ({it.axes_text() or it.recipe}) would not be a "
+                                                 f"valid recipe: {first.message}", first.hint)]) from None
 
 
 # What iriscompile writes into a catalog folder starts with these, so that expanding into a folder

@@ -104,7 +104,7 @@ def probe_png(path: str, *, max_side: int = MAX_SIDE, max_pixels: int = MAX_PIXE
         expected = _raw_size(w, h, _CHANNELS[colour], bits, interlace == 1)
         inflater = zlib.decompressobj() if verify else None
         inflated = 0
-        seen_idat = False
+        seen_idat = idat_done = seen_plte = False
         while True:
             head = f.read(8)
             if len(head) < 8:
@@ -112,7 +112,26 @@ def probe_png(path: str, *, max_side: int = MAX_SIDE, max_pixels: int = MAX_PIXE
             length, kind = struct.unpack(">I4s", head)
             if length > size or not kind.isalpha():
                 raise ImageProblem("is corrupt (a chunk with a bad length or name)")
-            if kind == b"IDAT" and verify:
+            # the order libpng insists on: one IHDR first, PLTE before the image data, the IDAT
+            # chunks in one run, no critical chunk it does not know
+            if kind == b"IHDR" or (kind == b"PLTE" and (seen_plte or seen_idat or colour in (0, 4))) \
+                    or (kind == b"IDAT" and idat_done) \
+                    or (kind[:1].isupper() and kind not in (b"PLTE", b"IDAT", b"IEND")):
+                raise ImageProblem(f"is not a valid PNG (a {kind.decode('ascii')} chunk out of place)")
+            if seen_idat and kind != b"IDAT":
+                idat_done = True
+            seen_plte = seen_plte or kind == b"PLTE"
+            if kind == b"IDAT" and colour == 3 and not seen_plte:
+                raise ImageProblem("is not a valid PNG (a palette image without its PLTE chunk)")
+            if kind != b"IDAT" and verify and kind[:1].isupper():
+                body = f.read(length)
+                crc = f.read(4)
+                if len(body) < length or len(crc) < 4:
+                    raise ImageProblem(f"is truncated (it ends after {size} bytes, inside its "
+                                       f"{kind.decode('ascii')} chunk)")
+                if zlib.crc32(kind + body) != struct.unpack(">I", crc)[0]:
+                    raise ImageProblem(f"is corrupt (bad CRC in its {kind.decode('ascii')} chunk)")
+            elif kind == b"IDAT" and verify:
                 data = f.read(length)
                 crc = f.read(4)
                 if len(data) < length or len(crc) < 4:

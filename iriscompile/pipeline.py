@@ -209,7 +209,9 @@ def renamed(scene: Scene, names: Dict[str, str]) -> Scene:
     composites = tuple(replace(c, image=names.get(c.image, c.image), shadow=names.get(c.shadow, c.shadow))
                        for c in scene.composites)
     vessels = names.get(scene.sclera_vessels, scene.sclera_vessels) if scene.sclera_vessels else None
-    return replace(scene, base=base, layers=layers, composites=composites, sclera_vessels=vessels)
+    maps = {f: names.get(getattr(scene, f), getattr(scene, f)) for f in ("pupil_margin_mask", "pupil_hole_mask")
+            if getattr(scene, f, None)}
+    return replace(scene, base=base, layers=layers, composites=composites, sclera_vessels=vessels, **maps)
 
 
 def ini_text(scene: Scene) -> str:

@@ -571,6 +571,7 @@ def record(recipe, scene) -> Record:
     used = [m.file for m in masks] + [n for c in scene.composites for n in (c.image, c.shadow)]
     if scene.sclera_vessels:
         used.append(scene.sclera_vessels)
+    used += [m for m in (getattr(scene, "pupil_margin_mask", None), getattr(scene, "pupil_hole_mask", None)) if m]
     files = []
     for name in dict.fromkeys(used):
         p = _find(name, search)

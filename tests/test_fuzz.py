@@ -9,6 +9,13 @@ which must not fail.
 
     IRISCOMPILE_FUZZ_CASES=5000 IRISCOMPILE_FUZZ_SEED=7 .venv/bin/python -m pytest -q tests/test_fuzz.py
 (`make fuzz` runs 5000). The default is 300 cases and 6 renders.
+
+The other files a user gets from elsewhere are fuzzed too (issue 12), a third as many cases each:
+texture PNGs named by `file:` (bytes flipped, cut, chunks dropped or repeated, sizes and formats
+rewritten with their CRCs fixed): check refuses them with a position at the `file:` node, or
+flatten and povray read them; catalog YAML (the same text and tree edits): load, expand and
+the written items; and catalog.json (tree edits of a real one): `catalog index` refuses it with
+one error or indexes it, writing nothing outside its folder.
 """
 from __future__ import annotations
 
@@ -253,3 +260,262 @@ def test_fuzz_bundled_recipes(tmp_path, fast_manifest):
         assert out.stat().st_size > 0
     assert not failures, "\n".join(failures)
     assert len(to_render) >= min(3, N_RENDERS)
+
+
+
+# --- issue 12: the other inputs ----------------------------------------------------------------------
+
+import json
+import struct
+import zlib
+
+from iriscompile.diagnostics import UserError
+
+N_OTHER = max(20, N_CASES // 3)
+
+
+def _chunks(data: bytes):
+    """[(type, body)] of a PNG (best effort on damaged data), after the signature."""
+    out, i = [], 8
+    while i + 8 <= len(data):
+        n, kind = struct.unpack(">I4s", data[i:i + 8])
+        out.append((kind, data[i + 8:i + 8 + n]))
+        i += 12 + n
+    return out
+
+
+def _png(chunks, signature=b"\x89PNG\r\n\x1a\n", fix_crc=True) -> bytes:
+    out = [signature]
+    for kind, body in chunks:
+        crc = zlib.crc32(kind + body) if fix_crc else zlib.crc32(body)
+        out.append(struct.pack(">I", len(body)) + kind + body + struct.pack(">I", crc))
+    return b"".join(out)
+
+
+def _seed_png(size: int = 48) -> bytes:
+    rows = b"".join(b"\0" + bytes((x * 5 + y * 3) % 256 for x in range(size)) for y in range(size))
+    return _png([(b"IHDR", struct.pack(">IIBBBBB", size, size, 8, 0, 0, 0, 0)), (b"IDAT", zlib.compress(rows)),
+                 (b"IEND", b"")])
+
+
+def mutate_png(r: random.Random, data: bytes) -> bytes:
+    chunks = _chunks(data)
+    op = r.randrange(12)
+    if op == 0:                                   # flip bytes anywhere
+        b = bytearray(data)
+        for _ in range(r.choice([1, 2, 8])):
+            b[r.randrange(len(b))] = r.randrange(256)
+        return bytes(b)
+    if op == 1:                                   # cut
+        return data[:r.randrange(len(data))]
+    if op == 2:                                   # declared size rewritten (CRC fixed: only the limits stop it)
+        w, h = r.choice([(0, 48), (48, 0), (20000, 20000), (100000, 100000), (8193, 1), (1, 8193), (2 ** 31, 1),
+                         (4096, 4096), (48, 49), (47, 48)])
+        body = struct.pack(">II", w, h) + chunks[0][1][8:]
+        return _png([(b"IHDR", body)] + chunks[1:])
+    if op == 3:                                   # bit depth / colour type rewritten
+        body = bytearray(chunks[0][1])
+        body[8] = r.choice([0, 1, 2, 4, 8, 16, 3, 255])
+        body[9] = r.choice([0, 2, 3, 4, 6, 1, 7])
+        body[12] = r.choice([0, 0, 1, 2])
+        return _png([(b"IHDR", bytes(body))] + chunks[1:])
+    if op == 4:                                   # a chunk dropped
+        k = r.randrange(len(chunks))
+        return _png(chunks[:k] + chunks[k + 1:])
+    if op == 5:                                   # a chunk repeated
+        k = r.randrange(len(chunks))
+        return _png(chunks[:k + 1] + chunks[k:])
+    if op == 6:                                   # the image data replaced
+        body = r.choice([b"", zlib.compress(b"\0" * 10), zlib.compress(b"\0" * 10 ** 6), os.urandom(64),
+                         zlib.compress(os.urandom(49 * 48))])
+        return _png([c if c[0] != b"IDAT" else (b"IDAT", body) for c in chunks])
+    if op == 7:                                   # bad CRCs
+        return _png(chunks, fix_crc=False)
+    if op == 8:                                   # an unknown or ancillary chunk added
+        k = r.randrange(1, len(chunks) + 1)
+        extra = (r.choice([b"tEXt", b"zTXt", b"abcd", b"PLTE", b"tRNS", b"iCCP"]), os.urandom(r.choice([0, 3, 40])))
+        return _png(chunks[:k] + [extra] + chunks[k:])
+    if op == 9:                                   # the signature damaged
+        return _png(chunks, signature=r.choice([b"\x89PNG\r\n\x1a\x00", b"GIF89a\0\0", b""]))
+    if op == 10:                                  # the image data split into many chunks (valid)
+        idat = b"".join(b for k, b in chunks if k == b"IDAT")
+        parts = [idat[i:i + 7] for i in range(0, len(idat), 7)]
+        return _png([chunks[0]] + [(b"IDAT", p) for p in parts] + [(b"IEND", b"")])
+    return data + os.urandom(r.choice([1, 100]))  # bytes after IEND
+
+
+def test_fuzz_texture_files(tmp_path, fast_manifest):
+    """What check accepts as a `file:` texture, flatten decodes and povray reads."""
+    from iriscompile import composite
+
+    failures, stats, accepted = [], {"accepted": 0, "refused": 0}, []
+    seed_png = _seed_png()
+    for case in range(N_OTHER):
+        r = random.Random(SEED * 7_000_003 + case)
+        data = seed_png
+        for _ in range(r.choice([1, 1, 2])):
+            data = mutate_png(r, data)
+        folder = tmp_path / f"t{case}"
+        folder.mkdir()
+        (folder / "t.png").write_bytes(data)
+        recipe = folder / "r.yaml"
+        recipe.write_text("base: {colour: titanium_white}\nlayers:\n  - {component: {file: t.png}, colour: cobalt_blue}\n")
+        try:
+            try:
+                rec = pipeline.load(str(recipe))
+            except RecipeError as e:
+                stats["refused"] += 1
+                for d in e.diagnostics:
+                    if not (d.pos and d.pos.path == str(recipe) and (d.pos.line, d.pos.col) == (3, 24)
+                            and "texture file 't.png'" in d.message):
+                        failures.append(f"case {case}: not positioned at the file: node: {d}")
+                continue
+            stats["accepted"] += 1
+            scene = pipeline.resolve(rec, Options(exact=True, cornea=False, lighting="flat", match_textures=False))
+            list(composite.flatten_in_bands(scene, 32))
+            if len(accepted) < max(2, N_RENDERS // 3):
+                accepted.append((case, recipe))
+        except Exception:
+            failures.append(f"case {case}: {traceback.format_exc(limit=-3)}")
+    print(f"fuzz textures: {N_OTHER} cases, {stats}, {len(failures)} failures")
+    assert not failures, "\n".join(failures[:10])
+    assert stats["refused"] >= N_OTHER // 3 and stats["accepted"] >= 2, stats
+    for case, recipe in accepted:                  # povray reads what check accepted
+        rec = pipeline.load(str(recipe))
+        scene = pipeline.resolve(rec, Options(exact=True, width=16, height=16, quality="draft"))
+        pipeline.render_scene(scene, pipeline.emit(scene), str(recipe.with_suffix(".png")), threads=1, timeout=120)
+
+
+CATALOG_SOURCE = ROOT / "recipes" / "catalogs" / "example.yaml"
+CATALOG_WORDS = ["recipes", "axes", "seed", "paints", "style", "pupil_diameter", "layers", "view", "lighting",
+                 "count", "order", "random", "grid", "from", "to", "step", "render", "nir", "all", "cobalt_blue",
+                 "'#3a6ea5'", "../brown-12.yaml", "../../etc/passwd", "/etc/passwd", "../nope.yaml", "10:30"]
+CATALOG_VALUES = [None, 0, -1, 1, 10 ** 6, 2 ** 31, 0.5, math.nan, "", "all", "random", [], {}, [1, 1],
+                  {"from": 1, "to": 2_000_000_000}, {"from": 5, "to": 1}, {"from": 1, "to": 9, "step": 0},
+                  ["../brown-12.yaml", "../brown-12.yaml"], ["../nope.yaml"], ["/etc/passwd"],
+                  {"cobalt_blue": "viridian"}, {"cobalt_blue": "#zzzzzz"}, [{"cobalt_blue": "'; #system"}],
+                  ["detail", "bogus"], [0, 200, 201, "all"], ["front", "oblique", "side"]]
+
+
+def test_fuzz_catalog_yaml(tmp_path):
+    """A mutated catalog is refused with positioned diagnostics, or expands into standalone items
+    that check accepts, inside the output folder only."""
+    from iriscompile import catalog
+
+    global WORDS, VALUES
+    saved = (WORDS, VALUES)
+    WORDS, VALUES = WORDS + CATALOG_WORDS, VALUES + CATALOG_VALUES
+    failures, stats = [], {"expanded": 0, "refused": 0, "large": 0}
+    try:
+        text0 = CATALOG_SOURCE.read_text()
+        for case in range(N_OTHER):
+            r = random.Random(SEED * 9_000_011 + case)
+            text = text0
+            for _ in range(r.choice([1, 1, 2])):
+                text = r.choice(MUTATORS)(r, text) or text
+            folder = tmp_path / f"c{case}" / "catalogs"
+            folder.mkdir(parents=True)
+            for base in ("brown-12.yaml", "green-30.yaml", "blue-50.yaml"):
+                (folder.parent / base).write_text((ROOT / "recipes" / base).read_text())
+            path = folder / "cat.yaml"
+            path.write_bytes(text.encode("utf-8", "surrogatepass"))
+            lines = text.count("\n") + 2
+            try:
+                try:
+                    cat = catalog.load_catalog(str(path))
+                except RecipeError as e:
+                    stats["refused"] += 1
+                    for d in e.diagnostics:
+                        if not (d.pos and 1 <= d.pos.line <= lines and d.message):
+                            failures.append(f"case {case}: unpositioned {d}")
+                    continue
+                if cat.count > 40:
+                    stats["large"] += 1
+                    catalog.expand_items(cat)[:1]
+                    continue
+                out = folder.parent / "out"
+                ex = catalog.expand(str(path), str(out))
+                stats["expanded"] += 1
+                for it in ex.items[:3]:
+                    try:
+                        pipeline.load(str(out / "items" / f"{it.name}.yaml"))
+                    except RecipeError as e:
+                        failures.append(f"case {case}: an expanded item is not a valid recipe: {e}\n{text[:600]}")
+                outside = [p for p in (tmp_path / f"c{case}").rglob("*")
+                           if p.is_file() and not (p.is_relative_to(out) or p.parent == folder.parent or p == path)]
+                if outside:
+                    failures.append(f"case {case}: wrote outside the output folder: {outside[:3]}")
+            except (RecipeError, UserError) as e:
+                stats["refused"] += 1
+                if isinstance(e, RecipeError) and any(d.pos is None for d in e.diagnostics):
+                    failures.append(f"case {case}: unpositioned {e}")
+            except Exception:
+                failures.append(f"case {case}: {traceback.format_exc(limit=-3)}\n{text[:600]}")
+    finally:
+        WORDS, VALUES = saved
+    print(f"fuzz catalog yaml: {N_OTHER} cases, {stats}, {len(failures)} failures")
+    assert not failures, "\n".join(failures[:10])
+    assert stats["refused"] >= N_OTHER // 10 and stats["expanded"] >= 1, stats
+
+
+def _mutate_json(r: random.Random, doc):
+    places = list(_walk(doc))
+    path, node = r.choice(places)
+    op = r.random()
+    values = ["../../X", "/tmp/iriscompile-pwned", "images/../../x.png", "", None, 7, [], {}, "x" * 300,
+              "items/ok-0001.yaml", "a\nb", "\u202e", True, -1, 1e308, "images/x.png", "thumbs/../../y"]
+    if op < 0.5:
+        doc = _set(doc, path, r.choice(values))
+    elif op < 0.7 and isinstance(node, dict) and node:
+        del node[r.choice(list(node))]
+    elif op < 0.85 and isinstance(node, list) and node:
+        node.extend(node[: r.randrange(1, len(node) + 1)])
+    elif isinstance(node, dict):
+        node[r.choice(["name", "image", "items", "catalog", "x", "nir", "axes"])] = r.choice(values)
+    return doc
+
+
+def test_fuzz_catalog_json(tmp_path):
+    """`catalog index` of a folder whose catalog.json is mutated: one clear error, or an index
+    written inside the folder only (thumbs/, sheet.png, index.html)."""
+    from iriscompile import catalog, gallery
+
+    src = tmp_path / "src"
+    src.mkdir()
+    (src / "minimal.yaml").write_text((ROOT / "recipes" / "minimal.yaml").read_text())
+    (src / "c.yaml").write_text("catalog: 1\nrecipes: [minimal.yaml]\naxes: {seed: [1, 2, 3]}\n")
+    ex_dir = tmp_path / "ex"
+    catalog.expand(str(src / "c.yaml"), str(ex_dir))
+    doc0 = json.loads((ex_dir / "catalog.json").read_text())
+    failures, stats = [], {"indexed": 0, "refused": 0}
+    n = max(10, N_OTHER // 4)          # each index writes a contact sheet
+    for case in range(n):
+        r = random.Random(SEED * 11_000_027 + case)
+        doc = json.loads(json.dumps(doc0))
+        for _ in range(r.choice([1, 1, 2, 3])):
+            doc = _mutate_json(r, doc)
+        root = tmp_path / f"j{case}"
+        folder = root / "a" / "cat"
+        folder.mkdir(parents=True)
+        text = json.dumps(doc) if r.random() < 0.9 else json.dumps(doc)[: r.randrange(40)]
+        (folder / "catalog.json").write_text(text)
+        try:
+            try:
+                gallery.write_index(str(folder))
+                stats["indexed"] += 1
+            except UserError as e:
+                stats["refused"] += 1
+                if "\n" in e.message:
+                    failures.append(f"case {case}: a message of several lines: {e.message!r}")
+            outside = [p for p in root.rglob("*") if not p.is_relative_to(folder) and p.is_file()]
+            if outside:
+                failures.append(f"case {case}: wrote outside the catalog folder: {outside}")
+        except Exception:
+            failures.append(f"case {case}: {traceback.format_exc(limit=-3)}\n{text[:400]}")
+    assert not PWNED.exists()
+    print(f"fuzz catalog.json: {n} cases, {stats}, {len(failures)} failures")
+    assert not failures, "\n".join(failures[:10])
+    assert stats["refused"] >= n // 4, stats
+
+
+PWNED = Path("/tmp/iriscompile-pwned")

@@ -299,12 +299,18 @@ def _pixels(path: Path) -> np.ndarray:
     return np.asarray(buf.get_pixels(oiio.UINT8))
 
 
-@pytest.mark.parametrize("extra", [[], ["--exact"]], ids=["optimised", "exact"])
-def test_a_bundle_renders_alone_the_pixels_render_gives(inputs, tmp_path, extra):
+@pytest.mark.parametrize("extra,geometry", [([], ""), (["--exact"], ""),
+                                            ([], "geometry: {pupil_offset: [0.3, 0.1], pupil_ellipticity: 0.1}\n")],
+                         ids=["optimised", "exact", "off-centre-pupil"])
+def test_a_bundle_renders_alone_the_pixels_render_gives(inputs, tmp_path, extra, geometry):
+    recipe = inputs / "r.yaml"
+    if geometry:                 # the pupil's own shape: margin and hole maps the scene reads too
+        recipe = inputs / "pupil.yaml"
+        recipe.write_text((inputs / "r.yaml").read_text() + geometry)
     size = ["--width", "48", "--height", "40", "--quality", "final"] + extra
-    r = iris("compile", inputs / "r.yaml", "--bundle", tmp_path / "b", *size)
+    r = iris("compile", recipe, "--bundle", tmp_path / "b", *size)
     assert r.returncode == 0, r.stderr
-    r = iris("render", inputs / "r.yaml", "-o", tmp_path / "render.png", *size)
+    r = iris("render", recipe, "-o", tmp_path / "render.png", *size)
     assert r.returncode == 0, r.stderr
     moved = tmp_path / "elsewhere" / "copy"
     shutil.copytree(tmp_path / "b", moved)
