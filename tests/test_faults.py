@@ -466,3 +466,34 @@ def test_a_corrupt_library_texture_is_named(tmp_path):
         assert r.returncode == 1 and "Traceback" not in r.stderr, (cmd, r.stderr)
         assert f"iriscompile: error: the texture {victim} is truncated" in r.stderr, (cmd, r.stderr)
         assert not (tmp_path / "a.pov").exists() and not (tmp_path / "a.png").exists()
+
+
+def test_povray_is_not_given_a_broken_image(tmp_path):
+    """Whatever made the scene, povray.run checks the PNGs it names first: povray's own message
+    would point at the template's image_pattern line and never name the file."""
+    from iriscompile import povray
+    from iriscompile.diagnostics import UserError
+
+    data = (ROOT / "tests" / "golden" / "minimal.png").read_bytes()
+    (tmp_path / "cut.png").write_bytes(data[: len(data) // 2])
+    scene = tmp_path / "scene.pov"
+    scene.write_text('#version 3.7;\ncamera { location -5*z look_at 0 }\n'
+                     'plane { z, 0 pigment { image_map { png "cut.png" } } }\n')
+    job = povray.RenderJob(str(scene), str(tmp_path / "out.png"), 16, 16, 0.0, (str(tmp_path),))
+    with pytest.raises(UserError) as e:
+        povray.run(job, cwd=str(tmp_path))
+    assert e.value.message.startswith(f"the texture {tmp_path / 'cut.png'} is truncated")
+    scene.write_text(scene.read_text().replace("cut.png", "missing.png"))
+    with pytest.raises(UserError) as e:
+        povray.run(job, cwd=str(tmp_path))
+    assert e.value.message.startswith("the scene needs the image missing.png, which is in none of")
+    assert not (tmp_path / "out.png").exists()
+
+
+def test_povray_gets_quoted_paths():
+    from iriscompile import povray
+
+    job = povray.RenderJob("/a b/s.pov", "/a b/o.png", 16, 16, 0.0, ("/x y:z", "/plain"))
+    args = povray.povray_args(job)
+    assert '+I"/a b/s.pov"' in args and '+O"/a b/o.png"' in args
+    assert '+L"/x y:z"' in args and "+L/plain" in args

@@ -710,3 +710,14 @@ def test_catalog_folder_make_cannot_name_is_refused(tmp_path):
     proc = cli("catalog", "expand", p, "-o", tmp_path / "a;b=c")
     assert proc.returncode == 1 and "make cannot name files in" in proc.stderr
     assert not (tmp_path / "a;b=c").exists()
+
+
+def test_control_characters_in_file_names_are_escaped(tmp_path):
+    """Not only recipe text: a file name on the command line reaches the messages too."""
+    name = tmp_path / "no such \x1b[2J\x1b[1;1H folder\r" / "x.pov"
+    proc = cli("compile", ROOT / "recipes" / "minimal.yaml", "-o", name)
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr
+    assert "\x1b" not in proc.stderr and "\r" not in proc.stderr
+    assert "\\x1b[2J\\x1b[1;1H folder\\x0d" in proc.stderr, proc.stderr
+    proc = cli("check", tmp_path / "bell\x07.yaml")
+    assert "\x07" not in proc.stderr and "bell\\x07.yaml:1:1: error: cannot read the recipe" in proc.stderr
