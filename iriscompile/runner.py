@@ -54,7 +54,8 @@ def up_to_date(job: "Job", folder: str) -> bool:
         return False
     try:
         with open(full(job.sidecar), encoding="utf-8") as f:
-            recorded = json.load(f).get("recipe_hash")
+            sidecar = json.load(f)
+        recorded = sidecar.get("recipe_hash") if isinstance(sidecar, dict) else None  # a file from elsewhere
         current = recipe_hash(load(full(job.recipe)))
     except (OSError, ValueError, RecipeError):
         return False
