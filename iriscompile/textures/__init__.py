@@ -31,8 +31,18 @@ def texture_names(manifest=None) -> list:
 
     from ..store import manifest_path
 
-    text = Path(manifest or manifest_path()).read_text(encoding="utf-8")
-    doc = yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader)) or {}
+    from ..diagnostics import UserError
+
+    path = Path(manifest or manifest_path())
+    try:
+        text = path.read_text(encoding="utf-8")
+        doc = yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader)) or {}
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as e:
+        mark = getattr(e, "problem_mark", None)
+        where = f"{path}:{mark.line + 1}:{mark.column + 1}" if mark else str(path)
+        raise UserError(f"the texture manifest {where} cannot be read: "
+                        f"{getattr(e, 'strerror', None) or getattr(e, 'problem', None) or e}",
+                        "restore textures/manifest.yaml") from None
     entries = doc.get("textures") or [] if isinstance(doc, dict) else []
     return [e["name"] for e in entries if isinstance(e, dict) and isinstance(e.get("name"), str)]
 
