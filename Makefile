@@ -95,6 +95,7 @@ goldens: $(READY)
 
 bench: $(READY)
 	$(PY) bench/run.py
+	$(PY) bench/living_eye.py
 
 fuzz: $(READY)
 	IRISCOMPILE_FUZZ_CASES=5000 $(PY) -m pytest -q tests/test_fuzz.py

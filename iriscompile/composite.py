@@ -75,18 +75,31 @@ def disc_coordinates(size: int, radius_mm: float) -> Tuple[np.ndarray, np.ndarra
 
 @lru_cache(maxsize=64)
 def _read_mask(path: str, mtime: float) -> np.ndarray:
-    return _decode_mask(path)
+    """The map framed by one texel of 0 (see sample_mask), decoded once per file version."""
+    m = np.pad(_decode_mask(path), 1)
+    m.flags.writeable = False
+    return m
 
 
 def read_mask(path: str) -> np.ndarray:
+    """A map's values, HxW float32 (a read-only view: the cache shares it)."""
     p = Path(path)
-    return _read_mask(str(p), p.stat().st_mtime)
+    return _read_mask(str(p), p.stat().st_mtime)[1:-1, 1:-1]
 
 
 def sample_mask(mask: np.ndarray, x: np.ndarray, y: np.ndarray, radius_mm: float, rotate_deg: float) -> np.ndarray:
     """The opacity at (x, y) mm of a map spanning the iris disc, turned by rotate_deg about the axis
     (POV-Ray's `rotate z*deg`: the value at p is the map's at R(-deg) p), bilinear, 0 outside."""
-    h, w = mask.shape
+    return _sample_framed(np.pad(mask, 1), x, y, radius_mm, rotate_deg)
+
+
+def _sample_file(path: Path, x, y, radius_mm: float, rotate_deg: float) -> np.ndarray:
+    return _sample_framed(_read_mask(str(path), path.stat().st_mtime), x, y, radius_mm, rotate_deg)
+
+
+def _sample_framed(padded: np.ndarray, x, y, radius_mm: float, rotate_deg: float) -> np.ndarray:
+    """sample_mask on a map already framed by one texel of 0 on every side."""
+    h, w = padded.shape[0] - 2, padded.shape[1] - 2
     t = math.radians(rotate_deg)
     ct, st = math.cos(t), math.sin(t)
     xr = ct * x + st * y
@@ -100,7 +113,6 @@ def sample_mask(mask: np.ndarray, x: np.ndarray, y: np.ndarray, radius_mm: float
     ay = (fy - y0).astype(np.float32)
     # In the map padded by one zero texel, texel x sits at x + 1; every index is clipped into the
     # padding, so that anything beyond the map reads 0.
-    padded = np.pad(mask, 1)
     x1 = np.clip(x0 + 2, 0, w + 1)
     y1 = np.clip(y0 + 2, 0, h + 1)
     np.clip(x0 + 1, 0, w + 1, out=x0)
@@ -134,7 +146,7 @@ def layer_alpha(layer, grid: "Grid", radius_mm: float, search_path: Sequence[str
     each map read where the tissue was painted (grid.sx, grid.sy)."""
     alpha = None
     for m in layer.masks:
-        a = sample_mask(read_mask(str(find_file(m.file, search_path))), grid.sx, grid.sy, radius_mm, m.rotate)
+        a = _sample_file(find_file(m.file, search_path), grid.sx, grid.sy, radius_mm, m.rotate)
         alpha = a if alpha is None else 1.0 - (1.0 - alpha) * (1.0 - a)
     return (alpha * np.float32(layer.opacity)).astype(np.float32)
 
@@ -194,8 +206,8 @@ def margin_alpha(g: Grid) -> np.ndarray:
 
 def base_colours(scene, g: Grid) -> np.ndarray:
     b = scene.base
-    d = sample_mask(read_mask(str(find_file(b.mask.file, scene.search_path))), g.sx, g.sy, scene.iris_radius,
-                    b.mask.rotate)[..., None]
+    d = _sample_file(find_file(b.mask.file, scene.search_path), g.sx, g.sy, scene.iris_radius,
+                     b.mask.rotate)[..., None]
     under = np.asarray(b.under, np.float32)
     colour = np.asarray(b.colour, np.float32)
     return under + d * (colour - under)

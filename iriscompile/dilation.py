@@ -97,12 +97,13 @@ def sampling_coordinates(shape: PupilShape, x, y) -> Tuple[np.ndarray, np.ndarra
     """For rendered points (x, y) mm: where to read the painting (sx, sy, mm), and the pupil edge's
     distance in their direction. Inside the pupil the painting is read far outside the disc (0);
     beyond the root nothing moves."""
+    if shape.is_identity:          # the common case, kept cheap: nothing moves
+        x, y = np.asarray(x, dtype=np.float32), np.asarray(y, dtype=np.float32)
+        return x, y, np.full(np.broadcast(x, y).shape, shape.radius, np.float32)
     x = np.asarray(x, dtype=np.float64)
     y = np.asarray(y, dtype=np.float64)
     edge = edge_radius(shape, x, y)
     R = shape.iris_radius
-    if shape.is_identity:
-        return x.astype(np.float32), y.astype(np.float32), edge.astype(np.float32)
     r = np.hypot(x, y)
     rho = np.where(r >= R, r, reference_radius(np.minimum(r, R), edge, shape.reference_radius, R))
     scale = np.where(r > 0, rho / np.where(r > 0, r, 1.0), 0.0)

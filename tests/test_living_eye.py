@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 import recogniser
+from eyemeasure import dark_disc_radius, pupil_values
 from iriscompile import groundtruth, images, pipeline
 from iriscompile.model import Options
 from iriscompile.recipe import load_recipe_text
@@ -35,31 +36,6 @@ def classes_of(recipe, options: Options, out):
     scene = groundtruth.label_scene(recipe, options)
     pipeline.render_scene(scene, pipeline.emit(scene), str(out))
     return groundtruth.classify(groundtruth.read_rgb(str(out)))
-
-
-def erode(region: np.ndarray) -> np.ndarray:
-    e = region.copy()
-    e[1:] &= region[:-1]
-    e[:-1] &= region[1:]
-    e[:, 1:] &= region[:, :-1]
-    e[:, :-1] &= region[:, 1:]
-    return e
-
-
-def dark_disc_radius(rgb: np.ndarray, threshold: float = 0.06) -> float:
-    """The pupil as a person sees it: the dark disc around the image centre. Its radius is the
-    median over 360 directions of where a long bright run begins (a catch-light is short)."""
-    h, w = rgb.shape[:2]
-    lum = rgb.mean(axis=2)
-    steps = np.arange(0, min(h, w) / 2, 0.25)
-    radii = []
-    for t in np.linspace(0, 2 * np.pi, 360, endpoint=False):
-        xs = (w / 2 + steps * np.cos(t)).astype(int)
-        ys = (h / 2 - steps * np.sin(t)).astype(int)
-        bright = lum[ys, xs] > threshold
-        run = np.convolve(bright, np.ones(8), "same") >= 8
-        radii.append(steps[np.argmax(run)] if run.any() else steps[-1])
-    return float(np.median(radii))
 
 
 def test_the_chamber_magnifies_the_entrance_pupil(tmp_path):
@@ -88,9 +64,8 @@ def test_the_pupil_is_black(view, lighting, nir, tmp_path):
     for cornea in (False, True):
         oc = replace(o, cornea=cornea)
         cls = classes_of(recipe, oc, tmp_path / f"label-{cornea}.png")
-        pupil = erode(erode(cls == groundtruth.MASK_VALUES["pupil"]))
-        assert pupil.sum() > 300
-        v = render(recipe, oc, tmp_path / f"eye-{cornea}.png").max(axis=2)[pupil]
+        v = pupil_values(render(recipe, oc, tmp_path / f"eye-{cornea}.png"), cls == groundtruth.MASK_VALUES["pupil"])
+        assert v.size > 300
         if not cornea:
             # nothing behind the pupil is lit or seen: no interior, no inner surface, no iris
             assert np.percentile(v, 99) <= 0.01, np.percentile(v, 99)
