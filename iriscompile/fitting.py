@@ -37,7 +37,7 @@ from .model import Paint
 from .paint import DEFAULT_PALETTE, linear_to_srgb as channel_to_srgb, to_linear
 
 FLAT_SIZE = 112            # px of the flattened disc in the loop
-ROUNDS = 3                 # povray renders (calibrations) at most
+ROUNDS = 4                 # povray renders (calibrations) at most
 STEPS_PER_ROUND = 4        # Gauss-Newton steps in flatten space per calibration
 IRIS_DIAMETER_MM = 12.0
 DAMPING = 0.1              # Levenberg-Marquardt damping of a step
@@ -48,6 +48,8 @@ RING_WEIGHT = 3.0          # the rings (zone colours) count this much more than 
 # How thick each layer is painted. Thin: under equation (2) every layer dims the light reaching the
 # layers below by its colour, so a stack of thick layers cannot be light whatever its paints.
 OPACITY = {"stroma": 0.35, "accent": 0.35, "collarette": 0.4, "sphincter": 0.4, "limbus": 0.5}
+
+BROAD_LIMBUS = "limbus-ring-smeared-2"     # every style: the broadest limbus map, for the shadow the ring sits in
 
 # textures per style: (stroma, accent 1, accent 2, collarette, sphincter, limbus)
 TEXTURES = {
@@ -127,6 +129,8 @@ def initial_plan(m: match.Measurement, pupil_ratio: float, name: str, seed: int)
         LayerPlan("collarette", "collarette", coll_t, OPACITY["collarette"], "the collarette's colour", np.array(zones["collarette"])),
         LayerPlan("sphincter", "sphincter", sph_t, OPACITY["sphincter"], "the pupillary zone's colour",
                   np.array(zones["pupillary zone"])),
+        LayerPlan("limbus", "limbal shadow", BROAD_LIMBUS, OPACITY["limbus"],
+                  "the darkening towards the limbus (a broad, soft ring)", np.array(zones["limbal ring"])),
         LayerPlan("limbus", "limbal ring", limbus_t, OPACITY["limbus"], "the limbal ring's colour", np.array(zones["limbal ring"])),
     ]
     pupil = float(np.clip(IRIS_DIAMETER_MM * pupil_ratio / 1.14, 1.0, 9.0))

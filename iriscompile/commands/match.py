@@ -42,8 +42,8 @@ def configure(p) -> None:
     p.add_argument("--sheet", metavar="SHEET.png", help="photo, render, unwrapped annuli and zone colours side by side")
     p.add_argument("--palette", metavar="RECIPE", help="mix from this recipe's palette (default: the standard paints)")
     p.add_argument("--json", metavar="REPORT.json", help="the figures of the report, machine-readable")
-    p.add_argument("--rounds", type=int, default=3, choices=range(1, 7), metavar="N",
-                   help="povray renders in the refinement (1-6, default 3)")
+    p.add_argument("--rounds", type=int, default=4, choices=range(1, 9), metavar="N",
+                   help="povray renders in the refinement (1-8, default 4)")
     p.add_argument("--force", action="store_true", help="overwrite an existing recipe")
 
 
