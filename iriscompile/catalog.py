@@ -29,7 +29,7 @@ import shlex
 import sys
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import yaml
 
@@ -496,15 +496,51 @@ class Step:
 
 @dataclass(frozen=True)
 class Job:
-    """One item, independent of every other: run `steps` in order in the catalog folder."""
+    """One item, independent of every other: run `steps` in order in the catalog folder. Its paths
+    and commands follow from its name, so they are computed when asked for: 100,000 jobs held by a
+    build cost a few MB, not hundreds."""
     name: str
-    recipe: str                     # items/NAME.yaml
-    image: str                      # images/NAME.png (RGB)
-    nir: Optional[str]              # nir/NAME.png
-    sidecar: str                    # truth/NAME.json, written last
-    mask: str                       # truth/NAME-mask.png
-    label: str                      # truth/NAME-label.png (the label render itself)
-    steps: Tuple[Step, ...]
+    with_nir: bool = False
+    threads: int = 1
+    prefix: str = ""                # "" (paths relative to the catalog folder) or build.mk's $(HERE)
+
+    @property
+    def recipe(self) -> str:        # items/NAME.yaml
+        return f"{self.prefix}items/{self.name}.yaml"
+
+    @property
+    def image(self) -> str:         # images/NAME.png (RGB)
+        return f"{self.prefix}images/{self.name}.png"
+
+    @property
+    def nir(self) -> Optional[str]:     # nir/NAME.png
+        return f"{self.prefix}nir/{self.name}.png" if self.with_nir else None
+
+    @property
+    def sidecar(self) -> str:       # truth/NAME.json, written last
+        return f"{self.prefix}truth/{self.name}.json"
+
+    @property
+    def mask(self) -> str:          # truth/NAME-mask.png
+        return f"{self.prefix}truth/{self.name}-mask.png"
+
+    @property
+    def label(self) -> str:         # truth/NAME-label.png (the label render itself)
+        return f"{self.prefix}truth/{self.name}-label.png"
+
+    @property
+    def steps(self) -> Tuple[Step, ...]:
+        p, name, recipe = self.prefix, self.name, self.recipe
+        t = ("--threads", str(self.threads))
+        steps = [Step(("iriscompile", "render", recipe, "-o", self.image, "--deps", f"{p}deps/{name}.d") + t,
+                      (recipe,), (self.image,), f"{p}deps/{name}.d")]
+        if self.with_nir:
+            steps.append(Step(("iriscompile", "render", recipe, "--nir", "-o", self.nir,
+                               "--deps", f"{p}deps/{name}.nir.d") + t, (recipe,), (self.nir,), f"{p}deps/{name}.nir.d"))
+        steps.append(Step(("iriscompile", "catalog", "truth", recipe, "-o", self.sidecar, "--mask", self.mask,
+                           "--label", self.label, "--deps", f"{p}deps/{name}.truth.d") + t, (recipe,),
+                          (self.mask, self.label, self.sidecar), f"{p}deps/{name}.truth.d"))
+        return tuple(steps)
 
     @property
     def outputs(self) -> Tuple[str, ...]:
@@ -512,20 +548,7 @@ class Job:
 
 
 def make_job(name: str, nir: bool, threads: int = 1, prefix: str = "") -> Job:
-    p = prefix
-    recipe, image = f"{p}items/{name}.yaml", f"{p}images/{name}.png"
-    nir_image = f"{p}nir/{name}.png" if nir else None
-    sidecar, mask, label = f"{p}truth/{name}.json", f"{p}truth/{name}-mask.png", f"{p}truth/{name}-label.png"
-    t = ("--threads", str(threads))
-    steps = [Step(("iriscompile", "render", recipe, "-o", image, "--deps", f"{p}deps/{name}.d") + t,
-                  (recipe,), (image,), f"{p}deps/{name}.d")]
-    if nir_image:
-        steps.append(Step(("iriscompile", "render", recipe, "--nir", "-o", nir_image,
-                           "--deps", f"{p}deps/{name}.nir.d") + t, (recipe,), (nir_image,), f"{p}deps/{name}.nir.d"))
-    steps.append(Step(("iriscompile", "catalog", "truth", recipe, "-o", sidecar, "--mask", mask, "--label", label,
-                       "--deps", f"{p}deps/{name}.truth.d") + t, (recipe,), (mask, label, sidecar),
-                      f"{p}deps/{name}.truth.d"))
-    return Job(name, recipe, image, nir_image, sidecar, mask, label, tuple(steps))
+    return Job(name, bool(nir), threads, prefix)
 
 
 def plan(items: Sequence[Item], nir: bool, threads: int = 1) -> List[Job]:
@@ -564,19 +587,20 @@ def expand(catalog_path: str, out_dir: str, *, width: Optional[int] = None, heig
         os.makedirs(os.path.join(out_dir, sub), exist_ok=True)
     ex = Expansion(cat, items, plan(items, cat.nir, threads), out_dir)
     catalog_name = os.path.basename(cat.path)
-    texts = []
-    for it in items:
+
+    def text_of(it: Item) -> str:      # made when needed: 100,000 item texts are not kept in memory
         header = (f"# {it.name}: item {it.index} of catalog '{cat.name}' ({catalog_name}), from {it.recipe}.\n"
                   f"# Axes: {it.axes_text() or 'none'}. Written by `iriscompile catalog expand`; standalone.\n")
-        texts.append(dump_recipe(item_recipe(cat, it, bases), header))
+        return dump_recipe(item_recipe(cat, it, bases), header)
+
     copies = {dst: src for files in bases.files.values() for src, dst in files.values()}
     if copies:
         os.makedirs(os.path.join(out_dir, "items", ITEM_FILES), exist_ok=True)
     for dst, src in sorted(copies.items()):
         ex.written += _copy_if_changed(src, os.path.join(out_dir, "items", dst))
-    check_items(cat, items, texts, out_dir)
-    for it, text in zip(items, texts):
-        ex.written += _write_if_changed(os.path.join(out_dir, "items", it.name + ".yaml"), text)
+    check_items(cat, items, text_of, out_dir)
+    for it in items:
+        ex.written += _write_if_changed(os.path.join(out_dir, "items", it.name + ".yaml"), text_of(it))
     ex.written += _write_if_changed(os.path.join(out_dir, "catalog.json"), manifest_json(cat, items, ex.jobs))
     ex.written += _write_if_changed(os.path.join(out_dir, "build.mk"), build_mk(cat, items, threads, out_dir))
     return ex
@@ -587,7 +611,7 @@ def expand(catalog_path: str, out_dir: str, *, width: Optional[int] = None, heig
 _RISKY_AXES = ("paints", "pupil_diameter")
 
 
-def check_items(cat: Catalog, items: Sequence[Item], texts: Sequence[str], out_dir: str) -> None:
+def check_items(cat: Catalog, items: Sequence[Item], text_of: Callable[[Item], str], out_dir: str) -> None:
     """Every item is a recipe `check` accepts: one item of each distinct combination of the
     axes that could break it is validated, and a problem is reported at the catalog's axis."""
     from .recipe import load_recipe_text
@@ -595,12 +619,13 @@ def check_items(cat: Catalog, items: Sequence[Item], texts: Sequence[str], out_d
 
     names = texture_names()
     seen = set()
-    for it, text in zip(items, texts):
+    for it in items:
         axes = dict(it.axes)
         key = (it.recipe,) + tuple(json.dumps(axes.get(a), sort_keys=True) for a in _RISKY_AXES)
         if key in seen:
             continue
         seen.add(key)
+        text = text_of(it)
         path = os.path.join(out_dir, "items", it.name + ".yaml")
         try:
             load_recipe_text(text, path, texture_names=names)
@@ -699,6 +724,8 @@ def _write_if_changed(path: str, text: str) -> int:
 
 
 def manifest_json(cat: Catalog, items: Sequence[Item], jobs: Sequence[Job]) -> str:
+    """catalog.json: json.dumps(doc, indent=1, sort_keys=True) of the catalog and its items,
+    written an item at a time (the same bytes), so 100,000 items never exist as one document."""
     doc = {
         "catalog": cat.name,
         "description": cat.description,
@@ -708,11 +735,20 @@ def manifest_json(cat: Catalog, items: Sequence[Item], jobs: Sequence[Job]) -> s
         "axes": [a.name for a in cat.axes],
         "render": dict(cat.render),
         "nir": cat.nir,
-        "items": [{"name": it.name, "index": it.index, "recipe": j.recipe, "base": it.recipe,
-                   "axes": {k: v for k, v in it.axes}, "image": j.image, "nir": j.nir, "sidecar": j.sidecar,
-                   "mask": j.mask} for it, j in zip(items, jobs)],
+        "items": [],
     }
-    return json.dumps(doc, indent=1, sort_keys=True) + "\n"
+    head, tail = json.dumps(doc, indent=1, sort_keys=True).split('"items": []', 1)
+    if not items:
+        return head + '"items": []' + tail + "\n"
+    parts = [head, '"items": [\n']
+    for k, (it, j) in enumerate(zip(items, jobs)):
+        entry = {"name": it.name, "index": it.index, "recipe": j.recipe, "base": it.recipe,
+                 "axes": {key: v for key, v in it.axes}, "image": j.image, "nir": j.nir, "sidecar": j.sidecar,
+                 "mask": j.mask}
+        text = json.dumps(entry, indent=1, sort_keys=True).replace("\n", "\n  ")   # two levels down
+        parts.append(("  " if k == 0 else ",\n  ") + text)
+    parts.append("\n ]" + tail + "\n")
+    return "".join(parts)
 
 
 def build_mk(cat: Catalog, items: Sequence[Item], threads: int = 1, folder: Optional[str] = None) -> str:
