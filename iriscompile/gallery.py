@@ -23,6 +23,16 @@ MAX_MANIFEST_BYTES = 64 * 1024 * 1024      # 100,000 items take about 40 MB
 _ITEM_PATH = re.compile(r"^[a-z]+/[a-z0-9][a-z0-9._-]{0,79}\.(png|json|yaml)$")
 
 
+def _no_constant(name: str):
+    raise ValueError(f"{name} is not a number JSON allows")
+
+
+def _bounded_int(text: str) -> int:
+    if len(text.lstrip("-")) > 40:
+        raise ValueError(f"a number of {len(text.lstrip('-'))} digits")
+    return int(text)
+
+
 def _load(folder: str) -> Dict:
     """DIR/catalog.json, checked as a file from elsewhere: it is JSON of the shape `catalog
     expand` writes, every item name is a catalog item name, and every path in it is a plain
@@ -40,7 +50,7 @@ def _load(folder: str) -> Dict:
             raise UserError(f"{path} is larger than {MAX_MANIFEST_BYTES // (1024 * 1024)} MB")
         with open(path, "rb") as f:
             text = f.read(MAX_MANIFEST_BYTES + 1).decode("utf-8")
-        doc = json.loads(text)
+        doc = json.loads(text, parse_constant=_no_constant, parse_int=_bounded_int)
     except FileNotFoundError:
         raise UserError(f"{folder} has no catalog.json: it is not an expanded catalog",
                         "run `iriscompile catalog expand CATALOG.yaml -o DIR` first") from None
@@ -51,6 +61,8 @@ def _load(folder: str) -> Dict:
     except json.JSONDecodeError as e:
         raise UserError(f"{path}:{e.lineno}:{e.colno}: not valid JSON: {e.msg}",
                         "`catalog expand` writes it; expand again") from None
+    except ValueError as e:          # NaN, Infinity, an integer of thousands of digits
+        raise UserError(f"{path}: not valid catalog JSON: {e}", "`catalog expand` writes it; expand again") from None
 
     def bad(what: str):
         return UserError(f"{path}: {what}", "`catalog expand` writes this file; expand again")

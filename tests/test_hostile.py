@@ -562,6 +562,8 @@ def _item(name="x-0001", **kw):
     ({"items": [_item()], "catalog": {"x": 1}}, "'catalog' must be text"),
     ('{"items": [', "catalog.json:1:12: not valid JSON"),
     ("\xff\xfe", "not valid JSON"),
+    ('{"items": [], "index": ' + "9" * 5000 + "}", "not valid catalog JSON: a number of 5000 digits"),
+    ('{"items": [], "x": NaN}', "not valid catalog JSON: NaN is not a number JSON allows"),
 ])
 def test_crafted_catalog_json_refused_and_nothing_written(tmp_path, doc, message):
     folder = tmp_path / "deep" / "er" / "cat"
