@@ -268,10 +268,11 @@ def _decode_mask(path: str) -> np.ndarray:
     import OpenImageIO as oiio
 
     from .diagnostics import UserError
-    from .imagefiles import MAX_TEXTURE_SIDE, ImageProblem, probe_png
+    from .imagefiles import MAX_TEXTURE_SAMPLES, MAX_TEXTURE_SIDE, ImageProblem, probe_png
 
     try:       # the declared size is bounded before anything is decoded
-        probe_png(path, max_side=MAX_TEXTURE_SIDE, max_pixels=MAX_TEXTURE_SIDE ** 2)
+        probe_png(path, max_side=MAX_TEXTURE_SIDE, max_pixels=MAX_TEXTURE_SIDE ** 2,
+                  max_samples=MAX_TEXTURE_SAMPLES)
     except ImageProblem as e:
         raise UserError(f"the texture {path} {e}") from None
     inp = oiio.ImageInput.open(path)

@@ -21,6 +21,7 @@ MAX_IMAGE_BYTES = 256 * 1024 * 1024     # a file
 MAX_SIDE = 16384                        # any image read: width and height
 MAX_PIXELS = 8192 * 8192                # any image read: width x height
 MAX_TEXTURE_SIDE = 8192                 # an opacity map (`file:` texture, library texture)
+MAX_TEXTURE_SAMPLES = 8192 * 8192       # ... and its pixels x channels (a grey 8192 px map, RGBA 4096 px)
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 _CHANNELS = {0: 1, 2: 3, 3: 1, 4: 2, 6: 4}          # PNG colour type -> samples per pixel
 _DEPTHS = {0: (1, 2, 4, 8, 16), 2: (8, 16), 3: (1, 2, 4, 8), 4: (8, 16), 6: (8, 16)}
@@ -78,7 +79,7 @@ def _raw_size(w: int, h: int, samples: int, bits: int, interlaced: bool) -> int:
 
 
 def probe_png(path: str, *, max_side: int = MAX_SIDE, max_pixels: int = MAX_PIXELS,
-              verify: bool = False) -> ImageInfo:
+              verify: bool = False, max_samples: int = 0) -> ImageInfo:
     """Check a PNG without decoding its pixels; raises ImageProblem. `verify` also inflates the
     image data (in pieces, never more than the declared size) and checks its length."""
     size = _regular(path)
@@ -101,6 +102,11 @@ def probe_png(path: str, *, max_side: int = MAX_SIDE, max_pixels: int = MAX_PIXE
         _check_size(w, h, max_side, max_pixels)
         if colour not in _CHANNELS or bits not in _DEPTHS[colour] or compression or filt or interlace > 1:
             raise ImageProblem(f"is not a valid PNG (bit depth {bits}, colour type {colour})")
+        channels = 3 if colour == 3 else _CHANNELS[colour]
+        if max_samples and w * h * channels > max_samples:
+            # decoded as float32 per channel: an RGBA 8192 x 8192 map would take 1 GB
+            raise ImageProblem(f"declares {w}x{h} pixels of {channels} channels "
+                               f"(at most {max_samples // 1_000_000} million samples)")
         expected = _raw_size(w, h, _CHANNELS[colour], bits, interlace == 1)
         inflater = zlib.decompressobj() if verify else None
         inflated = 0

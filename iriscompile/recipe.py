@@ -344,10 +344,11 @@ def check_texture_file(c: Checker, pos: Pos, rel: str, recipe_dir: str, allow_pa
     if not os.path.isfile(real):
         c.error(pos, f"texture file '{_clip(rel)}' does not exist", f"looked in {recipe_dir or '.'}")
         return False
-    from .imagefiles import MAX_TEXTURE_SIDE, ImageProblem, probe_png
+    from .imagefiles import MAX_TEXTURE_SAMPLES, MAX_TEXTURE_SIDE, ImageProblem, probe_png
 
     try:   # povray reads it as a PNG: refuse here what it (or the 2D compositing) would fail on
-        probe_png(real, max_side=MAX_TEXTURE_SIDE, max_pixels=MAX_TEXTURE_SIDE ** 2, verify=True)
+        probe_png(real, max_side=MAX_TEXTURE_SIDE, max_pixels=MAX_TEXTURE_SIDE ** 2, verify=True,
+                  max_samples=MAX_TEXTURE_SAMPLES)
     except ImageProblem as e:
         c.error(pos, f"texture file '{_clip(rel)}' {e}", "an opacity map is a grey PNG of at most "
                 f"{MAX_TEXTURE_SIDE} px a side; `iriscompile import-scan` makes one from a scan")
