@@ -119,7 +119,7 @@ def load_catalog(path: str) -> Catalog:
     """Read and validate CATALOG.yaml; raises RecipeError with every problem, positioned."""
     from .recipe import Checker
 
-    root = load_file(path)
+    root = load_file(path, "catalog")
     c = Checker(path)
     top = c.mapping(root, "the catalog", TOP_KEYS, required=("recipes",))
     if "catalog" in top:
@@ -529,6 +529,10 @@ class Job:
         return f"{self.prefix}truth/{self.name}-label.png"
 
     @property
+    def highlight(self) -> str:     # truth/NAME-highlight.png (the cornea's reflection dominates: 255)
+        return f"{self.prefix}truth/{self.name}-highlight.png"
+
+    @property
     def steps(self) -> Tuple[Step, ...]:
         p, name, recipe = self.prefix, self.name, self.recipe
         t = ("--threads", str(self.threads))
@@ -537,9 +541,11 @@ class Job:
         if self.with_nir:
             steps.append(Step(("iriscompile", "render", recipe, "--nir", "-o", self.nir,
                                "--deps", f"{p}deps/{name}.nir.d") + t, (recipe,), (self.nir,), f"{p}deps/{name}.nir.d"))
+        # the highlight mask is measured against the RGB render, made by the first step
         steps.append(Step(("iriscompile", "catalog", "truth", recipe, "-o", self.sidecar, "--mask", self.mask,
-                           "--label", self.label, "--deps", f"{p}deps/{name}.truth.d") + t, (recipe,),
-                          (self.mask, self.label, self.sidecar), f"{p}deps/{name}.truth.d"))
+                           "--label", self.label, "--highlight", self.highlight, "--image", self.image,
+                           "--deps", f"{p}deps/{name}.truth.d") + t, (recipe, self.image),
+                          (self.mask, self.highlight, self.label, self.sidecar), f"{p}deps/{name}.truth.d"))
         return tuple(steps)
 
     @property

@@ -341,7 +341,7 @@ def check_texture_file(c: Checker, pos: Pos, rel: str, recipe_dir: str, allow_pa
         c.error(pos, f"texture file '{_clip(rel)}' points outside the recipe's folder",
                 "a link leading out is refused; pass --allow-path DIR to allow it")
         return False
-    if not os.path.isfile(real):
+    if not os.path.exists(real):         # a folder or a FIFO exists: the probe says what it is
         c.error(pos, f"texture file '{_clip(rel)}' does not exist", f"looked in {recipe_dir or '.'}")
         return False
     from .imagefiles import MAX_TEXTURE_SAMPLES, MAX_TEXTURE_SIDE, ImageProblem, probe_png

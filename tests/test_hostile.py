@@ -255,6 +255,16 @@ def test_fifo_refused_at_once(tmp_path):
     assert f"{p}:1:1: error: cannot read the recipe: it is a FIFO" in err
     proc = cli("compile", p, timeout=20)
     assert proc.returncode == 1 and "it is a FIFO" in proc.stderr
+    # ... and as a texture file, a scan, an image to compare, a catalog
+    os.mkfifo(tmp_path / "t.png")
+    r = _recipe_with_file(tmp_path, "t.png")
+    assert "texture file 't.png' is not a regular file" in one_error(cli("check", r, timeout=20), r)
+    proc = cli("compare", tmp_path / "t.png", tmp_path / "t.png", timeout=20)
+    assert proc.returncode == 1 and "is not a regular file" in proc.stderr
+    proc = cli("import-scan", tmp_path / "t.png", "-o", tmp_path / "o.png", timeout=20)
+    assert proc.returncode == 1 and "is not a regular file" in proc.stderr
+    proc = cli("catalog", "expand", p, "-o", tmp_path / "out", timeout=20)
+    assert proc.returncode == 1 and "cannot read the catalog: it is a FIFO" in proc.stderr, proc.stderr
 
 
 def test_directory_and_missing_file(tmp_path):
