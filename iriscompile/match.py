@@ -371,7 +371,14 @@ def detect(image_linear: np.ndarray, pupil: Optional[Circle] = None, iris: Optio
         if ij < MIN_IRIS_JUMP:
             raise UserError("found no limbus: nothing round brightens into a sclera around the pupil",
                             "pass --iris X,Y,R in pixels")
-    check_circles(pupil, iris, w, h)
+    try:
+        check_circles(pupil, iris, w, h)
+    except UserError as e:
+        if len(given) == 2:
+            raise
+        # what the search found is no eye: say so, with what was wrong with it
+        raise UserError(f"found no eye: the best circles found ({pupil.text()} and {iris.text()}) are not one: "
+                        f"{e.message}", "pass --pupil X,Y,R and --iris X,Y,R in pixels if the photo does show an eye") from None
     return Detection(pupil, iris, pj, ij, given)
 
 
