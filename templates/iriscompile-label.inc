@@ -7,6 +7,7 @@
 //   sclera                                               IC_LabelScleraColour (blue)
 //   pupil (the eye's black interior seen through the hole in the iris), anything else: black
 // Needs iriscompile.inc (IC_Unit, IC_Revolution).
+// The same file has the highlight pass's black eye (IC_LabelBlack), under the real IC_Cornea.
 
 #ifndef (IC_Label)
   #declare IC_Label = true;
@@ -72,4 +73,14 @@
 // Behind the pupil: black, as in the eye (IC_PupilBackstop).
 #macro IC_LabelBackstop(Cones)
   IC_LabelFlat(Cones, rgb 0)
+#end
+
+// The highlight pass (groundtruth.emit_highlight): every surface of the eye black and matte under
+// the real IC_Cornea and the scene's lights, so what shows is the cornea's reflection of them.
+#macro IC_LabelBlack(Cones)
+  object {
+    IC_Revolution(Cones)
+    texture { pigment { rgb 0 } finish { ambient 0 diffuse 0 specular 0 phong 0 reflection 0 emission 0 } }
+    no_shadow
+  }
 #end

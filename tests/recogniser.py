@@ -1,14 +1,17 @@
 """A small iris recogniser for the tests (numpy only), in the manner of Daugman's:
 
-1. rubber-sheet normalisation: the iris between the pupil's and the iris's circles (from a render's
-   ground truth) sampled on a polar grid, linear in radius from the pupil's edge to the limbus;
+1. rubber-sheet normalisation: the iris between the pupil's and the iris's boundaries (from a
+   render's ground truth: the sidecar's ellipses when it has them, else its circles) sampled on a
+   polar grid, linear in radius from the pupil's edge to the limbus;
 2. a phase code: each ring of the normalised iris filtered along the angle by log-Gabor filters at
    a few scales, the signs of the real and imaginary parts as bits;
 3. the fractional Hamming distance between two codes over the bits both images can use (not in a
-   highlight), the smallest over a search of rotations.
+   highlight: the ground truth's highlight mask when given, and any sample too bright to be paint),
+   the smallest over a search of rotations.
 
 Independent irises give distances near 0.5; the same iris far less. It knows nothing of how the
-renders were made: it sees pixels and circles, as a deployed recogniser does.
+renders were made: it sees pixels, boundaries and a highlight mask, as a recogniser trained on a
+data set's annotations does.
 """
 from __future__ import annotations
 
@@ -36,22 +39,37 @@ def bilinear(img: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return top * (1 - ay) + bottom * ay
 
 
-def normalise(image: np.ndarray, pupil: dict, iris: dict):
+def boundary(shape: dict, t: np.ndarray):
+    """Points of a boundary in the directions t (radians, anticlockwise as seen, from +x) from its
+    centre: on its ellipse when it has one, else on its circle. Image y grows downwards, so the
+    direction t is (cos t, -sin t) in image coordinates."""
+    ellipse = shape.get("ellipse")
+    if ellipse:
+        (cx, cy), (a, b), phi = ellipse["center"], ellipse["axes"], np.radians(ellipse["angle"])
+        # the radius of the ellipse along the image direction -t, from its centre
+        d = -t - phi
+        r = 1.0 / np.sqrt((np.cos(d) / a) ** 2 + (np.sin(d) / b) ** 2)
+    else:
+        (cx, cy), r = shape["center"], shape["radius"]
+    return cx + r * np.cos(t), cy - r * np.sin(t)
+
+
+def normalise(image: np.ndarray, pupil: dict, iris: dict, highlight: np.ndarray = None):
     """The rubber sheet: RINGS x ANGLES samples of the grey image, and which of them lie in a
-    specular highlight (too bright to be paint)."""
+    specular highlight (in the highlight mask, when given, or too bright to be paint)."""
     g = grey(image)
     t = np.linspace(0, 2 * np.pi, ANGLES, endpoint=False)
     s = np.linspace(INNER, OUTER, RINGS)[:, None]
-    (px, py), pr = pupil["center"], pupil["radius"]
-    (ix, iy), ir = iris["center"], iris["radius"]
-    # image y grows downwards; the angle runs anticlockwise as seen
-    inner_x, inner_y = px + pr * np.cos(t), py - pr * np.sin(t)
-    outer_x, outer_y = ix + ir * np.cos(t), iy - ir * np.sin(t)
+    inner_x, inner_y = boundary(pupil, t)
+    outer_x, outer_y = boundary(iris, t)
     x = inner_x + s * (outer_x - inner_x)
     y = inner_y + s * (outer_y - inner_y)
     sheet = bilinear(g, x, y)
-    highlight = sheet > np.percentile(sheet, 50) + 4 * (np.percentile(sheet, 75) - np.percentile(sheet, 25) + 1e-3)
-    return sheet, highlight
+    bright = sheet > np.percentile(sheet, 50) + 4 * (np.percentile(sheet, 75) - np.percentile(sheet, 25) + 1e-3)
+    if highlight is not None:
+        # a sample is in the highlight if any of the four pixels it is read from is
+        bright |= bilinear(highlight.astype(np.float64), x, y) > 0
+    return sheet, bright
 
 
 def code(sheet: np.ndarray):
@@ -82,8 +100,10 @@ def hamming(a, b) -> float:
     return best
 
 
-def template(image: np.ndarray, pupil: dict, iris: dict):
-    sheet, highlight = normalise(image, pupil, iris)
+def template(image: np.ndarray, pupil: dict, iris: dict, highlight: np.ndarray = None):
+    """(code, usable) of an image, from its pupil and iris boundaries (sidecar dicts: an "ellipse"
+    when they have one, else "center" and "radius") and optionally its highlight mask (bool, HxW)."""
+    sheet, bright = normalise(image, pupil, iris, highlight)
     # a bit near a highlight is unusable (the filter spreads it along the ring)
-    usable = ~np.convolve(highlight.ravel(), np.ones(9), "same").reshape(highlight.shape).astype(bool)
+    usable = ~np.convolve(bright.ravel(), np.ones(9), "same").reshape(bright.shape).astype(bool)
     return code(sheet), usable

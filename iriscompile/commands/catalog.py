@@ -3,8 +3,9 @@
     catalog expand CATALOG.yaml -o DIR     one standalone recipe per item + DIR/build.mk (make -C DIR -f build.mk -j2)
     catalog build  CATALOG.yaml -o DIR     the same, rendered here: parallel, resumable, with progress
          ... --scheduler tcp://HOST:8786     or every item a task on a Dask cluster (docs/cluster.md)
-    catalog truth  RECIPE -o SIDECAR.json --mask MASK.png   one item's ground truth (a build step)
-    catalog index  DIR                     contact sheet + index.html of a built catalog
+    catalog truth  RECIPE -o SIDECAR.json --mask MASK.png [--highlight H.png --image IMAGE.png]
+                                           one item's ground truth (a build step)
+    catalog index  DIR                     contact sheet + index.html + annotations.json (COCO) of a built catalog
 """
 from __future__ import annotations
 
@@ -40,9 +41,12 @@ def configure(p) -> None:
     t.add_argument("-o", "--output", metavar="SIDECAR.json", required=True)
     t.add_argument("--mask", metavar="MASK.png", required=True)
     t.add_argument("--label", metavar="LABEL.png", help="also keep the label render")
+    t.add_argument("--highlight", metavar="HIGHLIGHT.png",
+                   help="also a highlight mask: where the cornea's reflection of the lights dominates --image")
+    t.add_argument("--image", metavar="IMAGE.png", help="the recipe's render, that --highlight is measured against")
     t.add_argument("--deps", metavar="FILE.d")
     t.add_argument("--threads", type=ranged(0, 1024), default=1)
-    i = sub.add_parser("index", help="contact sheet (sheet.png) and index.html of a built catalog folder")
+    i = sub.add_parser("index", help="contact sheet (sheet.png), index.html and annotations.json (COCO) of a built catalog folder")
     i.add_argument("folder", metavar="DIR")
 
 
@@ -56,22 +60,32 @@ def run(args) -> int:
     if cmd in ("expand", "build"):
         claim([args.catalog], [args.output])
     elif cmd == "truth":
+        from ..diagnostics import format_error
         from ..pipeline import load
         from .common import recipe_inputs
 
-        claim(recipe_inputs(load(args.recipe)), [args.output, args.mask, args.label, args.deps])
+        if bool(args.highlight) != bool(args.image):      # usage: one without the other means nothing
+            print(format_error("catalog truth: --highlight and --image go together",
+                               "the highlight mask is where the cornea's reflection dominates that render"),
+                  file=sys.stderr)
+            return 2
+        claim(recipe_inputs(load(args.recipe)) + ([args.image] if args.image else []),
+              [args.output, args.mask, args.label, args.highlight, args.deps])
     if cmd == "expand":
         return _expand(args)
     if cmd == "build":
         return _build(args)
     if cmd == "truth":
         from ..groundtruth import ground_truth
-        ground_truth(args.recipe, args.output, args.mask, args.label, threads=args.threads, deps=args.deps)
+        ground_truth(args.recipe, args.output, args.mask, args.label, highlight=args.highlight, image=args.image,
+                     threads=args.threads, deps=args.deps)
         return 0
     if cmd == "index":
+        from ..annotations import write_annotations
         from ..gallery import write_index
         sheet, html = write_index(args.folder)
-        print(f"wrote {sheet} and {html}")
+        path, n = write_annotations(args.folder)
+        print(f"wrote {sheet}, {html} and {path} (COCO, {n} images)")
         return 0
     raise UserError("catalog needs a subcommand: expand, build, truth or index",
                     "e.g. `iriscompile catalog expand recipes/catalogs/example.yaml -o build/catalog`")
@@ -124,6 +138,10 @@ def _report(args, res) -> int:
           f"({res.seconds:.1f} s)", file=sys.stderr)
     for f in res.failed:
         print(f"iriscompile: error: {f}", file=sys.stderr)
+    if not res.failed:
+        from ..annotations import write_annotations
+        path, n = write_annotations(args.output)
+        print(f"wrote {path} (COCO, {n} images)", file=sys.stderr)
     if not args.no_index and not res.failed:
         from ..gallery import write_index
         sheet, html = write_index(args.output)
