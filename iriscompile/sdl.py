@@ -15,7 +15,7 @@ import re
 from typing import Iterable, List, Sequence
 
 from . import __version__
-from .composite import limbus_ramp_start
+from .composite import PAINT_THRESHOLD, limbus_ramp_start
 from .geometry import PUPIL_MARGIN_MM
 from .model import RGB, SCLERA_SPAN_MM, Cone, Scene
 
@@ -60,7 +60,8 @@ def preamble(scene: Scene) -> str:
             "global_settings {\n  assumed_gamma 1.0\n"
             f"  max_trace_level {scene.max_trace_level}\n"
             "  adc_bailout 0   // the default 1/255 returns black behind many transparent layers\n}\n\n"
-            f"#declare IC_IrisRadius = {num(scene.iris_radius)};\n")
+            f"#declare IC_IrisRadius = {num(scene.iris_radius)};\n"
+            f"#declare IC_PaintThreshold = {num(PAINT_THRESHOLD)};   // composite.PAINT_THRESHOLD: equation (2)'s knee\n")
 
 
 def camera(c) -> str:

@@ -33,8 +33,9 @@
 // reduced by transmit), so layers carry no specular at all.
 // Paint at least this dense filters shadow rays by equation (2) exactly; thinner paint filters them
 // in proportion, down to clear varnish (a = 0), which passes them untouched (see IC_ShadowMap).
+// The scene declares it (sdl.py writes composite.PAINT_THRESHOLD, the one source of it).
 #ifndef (IC_PaintThreshold)
-  #declare IC_PaintThreshold = 0.1;
+  #error "declare IC_PaintThreshold before including iriscompile.inc (iriscompile writes it into every scene)"
 #end
 
 #declare IC_PaintFinish = finish { ambient IC_Ambient diffuse 1 specular 0 phong 0 }

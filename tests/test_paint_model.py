@@ -30,7 +30,8 @@ def uniform_mask(path: Path, value: float) -> None:
 def render(tmp: Path, body: str, size=9) -> np.ndarray:
     scene = tmp / "s.pov"
     scene.write_text('#version 3.7;\nglobal_settings { assumed_gamma 1.0 adc_bailout 0 }\n'
-                     '#declare IC_Unit = 1;\n#declare IC_IrisRadius = 5;\n#include "iriscompile.inc"\n'
+                     f'#declare IC_Unit = 1;\n#declare IC_IrisRadius = 5;\n#declare IC_PaintThreshold = {PAINT_THRESHOLD};\n'
+                     '#include "iriscompile.inc"\n'
                      'camera { orthographic location <0.03, 0.02, -20> look_at <0.03, 0.02, 0> right x * 0.2 up y * 0.2 }\n'
                      + body)
     out = tmp / "s.png"

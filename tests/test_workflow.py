@@ -336,11 +336,6 @@ def traced(tmp_path_factory):
     return scene, images.srgb_to_linear(px[..., :3])
 
 
-def limbus_ramp_start(scene):
-    """Where the limbus cone's opacity ramp begins (IC_Limbus in templates/iriscompile.inc)."""
-    return scene.limbus_outer - max(0.05, scene.limbus_softness * (scene.limbus_outer - scene.limbus_inner))
-
-
 def compare(scene, render_lin, flat_scene=None):
     """RMS and 99th percentile of |render - flatten| in sRGB 0..255 units, on the iris ring from the
     pupil margin + 0.5 mm out to where the limbus ramp starts (2.0 .. 5.46 mm for brown-12).
@@ -353,7 +348,7 @@ def compare(scene, render_lin, flat_scene=None):
     x, y, cosine = render_hits(scene, render_lin.shape[0])
     expected = flatten_at_render_pixels(flat_scene or scene, x, y, cosine)
     r = np.hypot(x, y)
-    ring = (r > scene.pupil_radius + 0.5) & (r < limbus_ramp_start(scene) - 0.05)
+    ring = (r > scene.pupil_radius + 0.5) & (r < composite.limbus_ramp_start(scene) - 0.05)
     diff = np.abs(images.linear_to_srgb(render_lin) - images.linear_to_srgb(expected))[ring] * 255
     return float(np.sqrt((diff ** 2).mean())), float(np.percentile(diff, 99))
 
