@@ -2,8 +2,8 @@
 
 The recipe has a fixed plan an ocularist would recognise (paper 2.2, 3.2): an opaque base in the
 eye's family, a stroma layer in the dominant colour, up to two accent layers in the next dominant
-colours, a collarette, a sphincter ring and a limbus ring, each in a colour mixed from two paints.
-What is fitted is each layer's colour and the pupil's size.
+colours, a collarette, a sphincter ring, a broad limbal shadow and a limbal ring, each in a colour
+mixed from two paints. What is fitted is each layer's paints and opacity, and the pupil's size.
 
 Why the fit is a loop, and why it is cheap. What the camera sees of a layer is not its paint: the
 paint model (equations 1 and 2) mixes it with the layers below and dims it by those above, the
@@ -13,11 +13,14 @@ studio light and the cornea change it again. So the colours are solved for, not 
   PROFILE_BINS rings from the pupil to the limbus, and the mean of the pixels nearest each of the
   photo's dominant colours;
 - a povray render of the current recipe gives its features as a photo would show them; `flatten`
-  (2D, ~0.05 s at FLAT_SIZE px) gives them lit flat. Their ratio, ring by ring, is the render's
-  light and cornea (the calibration);
+  (2D, FLAT_SIZE px) gives them lit flat; a render of the same eye painted black gives what no
+  paint changes (the cornea's reflections, the limbus blending into the sclera). Ring by ring,
+  render = black + gain x flatten is the calibration;
 - in flatten space the features are nearly linear in each layer's colour, channel by channel. A
-  Jacobian by finite differences (one flatten per layer) and a bounded least-squares step give the
-  colours that hit the calibrated targets; each is then turned into the nearest paint mix;
+  Jacobian by finite differences (one flatten per layer), measured in CIELAB through the Jacobian
+  of the colour conversion, gives a damped least-squares step (Levenberg-Marquardt);
+- paints are then chosen a layer at a time, the rest solved again around each choice, and the
+  opacities (continuous, unlike the mixes) take one more step to make up for the rounding;
 - a new render re-calibrates, and the best of ROUNDS renders is kept.
 """
 from __future__ import annotations
@@ -43,7 +46,7 @@ IRIS_DIAMETER_MM = 12.0
 DAMPING = 0.1              # Levenberg-Marquardt damping of a step
 MAX_STEP = 0.25            # at most this change of a linear colour channel per step
 QUANTISE_CHOICES = 20      # mixes tried for each layer when its paints are chosen
-RING_WEIGHT = 3.0          # the rings (zone colours) count this much more than the dominant colours
+RING_WEIGHT = 2.0          # the rings (zone colours) count this much more than the dominant colours
 
 # How thick each layer is painted. Thin: under equation (2) every layer dims the light reaching the
 # layers below by its colour, so a stack of thick layers cannot be light whatever its paints.
@@ -343,6 +346,16 @@ def measured_colours(m: match.Measurement) -> Dict[str, np.ndarray]:
     return out
 
 
+def dominant_errors(photo: match.Measurement, render: match.Measurement, least: float = 0.1) -> Dict[str, float]:
+    """For each dominant colour of the photo covering at least `least` of the iris, the CIEDE2000
+    to the nearest dominant colour of the render (each found by its own k-means)."""
+    out = {}
+    for i, d in enumerate(photo.dominant):
+        if d.coverage >= least and render.dominant:
+            out[f"dominant {i + 1}"] = min(float(delta_e(d.lab, g.lab)) for g in render.dominant)
+    return out
+
+
 def zone_errors(photo: match.Measurement, render: match.Measurement) -> Dict[str, float]:
     out = {}
     for group in (photo.thirds, photo.zones):
@@ -382,10 +395,9 @@ def fit(reading: match.Reading, palette: Sequence[Paint], name: str, seed: int,
                 black_rings, _ = features(black.annulus, black.mask.usable, np.zeros((0, 3)))
                 black_rings = np.nan_to_num(black_rings)
             errors = zone_errors(m, rendered.measurement)
-            if os.environ.get("IRISCOMPILE_MATCH_DEBUG"):
-                rf, _ = features(rendered.annulus, rendered.mask.usable, centres)
-                print("rendered rings", np.round(linear_to_lab(np.clip(rf[:n_rings], 0, 1)), 1).tolist())
+            # the kept render is the one with the best zones; the dominant colours are reported
             score = float(np.mean([errors[z] for z in errors]))
+            errors.update(dominant_errors(m, rendered.measurement))
             history.append(Round(_copy(plan), rendered, image, errors, score))
             if progress:
                 progress(f"round {k + 1}: render vs photo, mean dE00 of the zones {score:.2f}")
@@ -409,11 +421,6 @@ def fit(reading: match.Reading, palette: Sequence[Paint], name: str, seed: int,
             for _ in range(STEPS_PER_ROUND):
                 plan = _step(plan, scene, (ring_k, ring_b), cluster_k, centres, target, weights, palette, n_rings)
                 scene = with_colours(scene, plan.base_colour, [l.colour for l in plan.layers])
-            if os.environ.get("IRISCOMPILE_MATCH_DEBUG"):
-                flat, usable = flat_annulus(scene)
-                pf, _ = features(flat * ring_k + ring_b, usable, centres)
-                print("predicted rings", np.round(linear_to_lab(np.clip(pf[:n_rings], 0, 1)), 1).tolist())
-                print("target rings", np.round(linear_to_lab(np.clip(target[:n_rings], 0, 1)), 1).tolist())
         best = min(history, key=lambda r: r.score)
         return best.plan, history
     finally:
@@ -461,15 +468,10 @@ def _step(plan: Plan, scene, ring, cluster_k, centres, target, weights, palette,
     ok = np.isfinite(target).all(axis=1) & np.isfinite(f0).all(axis=1)
     x0 = np.array(colours)                                   # layers x 3
     system = _lab_system(jac[:, ok], f0[ok], target[ok], weights[ok], x0)
-    new, cost = _solve_with(system, x0, {})
+    new, _ = _solve_with(system, x0, {})
     out = _copy(plan)
     _quantise_in_turn(out, system, x0, new, palette, jac)
     _opacity_step(out, scene, predicted, target, weights, ok)
-    if os.environ.get("IRISCOMPILE_MATCH_DEBUG"):
-        fixed = {0: out.base_colour, **{k: l.colour for k, l in enumerate(out.layers, 1)}}
-        _, painted = _solve_with(system, x0, fixed)
-        _, before = _solve_with(system, x0, {i: x0[i] for i in range(len(x0))})
-        print(f"step cost: before {before:.3f}, solved {cost:.3f}, painted {painted:.3f}")
     return out
 
 

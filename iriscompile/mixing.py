@@ -108,7 +108,7 @@ def mix_table(palette: Sequence[Paint]) -> MixTable:
 
 @lru_cache(maxsize=8)
 def _mix_table(palette: Tuple[Tuple[str, Tuple[float, float, float]], ...]) -> MixTable:
-    names, rows, ratios, srgb = [], [], [], []
+    names, ratios, srgb = [], [], []
     for name, c in palette:
         names.append((name,))
         ratios.append(0.0)

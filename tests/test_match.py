@@ -215,8 +215,13 @@ def zone_lab(image, pupil=None, iris=None):
     return {z: mixing.linear_to_lab(c) for z, c in m.thirds.items()}, m
 
 
+# Both renders are read the same way, circles found: the label's pupil is the hole in the cones,
+# smaller than the pupil the picture shows (see the circle test), and rings measured from it would
+# start on the painted pupillary margin.
+
+
 def test_fitted_render_matches_the_clean_render_per_zone(photo_case):
-    want, _ = zone_lab(photo_case["clean"], photo_case["pupil"], photo_case["iris"])
+    want, _ = zone_lab(photo_case["clean"])
     got, _ = zone_lab(photo_case["fitted"])
     errors = {z: float(mixing.delta_e(want[z], got[z])) for z in want}
     print("zone dE00", errors)
@@ -224,7 +229,7 @@ def test_fitted_render_matches_the_clean_render_per_zone(photo_case):
 
 
 def test_fitted_render_matches_the_dominant_colours(photo_case):
-    _, want = zone_lab(photo_case["clean"], photo_case["pupil"], photo_case["iris"])
+    _, want = zone_lab(photo_case["clean"])
     _, got = zone_lab(photo_case["fitted"])
     errors = []
     for d in want.dominant:
