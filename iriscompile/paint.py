@@ -9,7 +9,7 @@ cast through green. (HSL saturation cannot tell this: a warm white has s = 0.3.)
 from __future__ import annotations
 
 import colorsys
-from typing import Dict, Tuple
+from typing import Tuple
 
 from .model import RGB, Paint
 
@@ -71,7 +71,3 @@ def mix_hsl(a: RGB, b: RGB, ratio: float) -> RGB:
     l = la + ratio * (lb - la)
     s = sa + ratio * (sb - sa)
     return tuple(round(c, 6) for c in colorsys.hls_to_rgb(h, l, s))  # type: ignore[return-value]
-
-
-def palette_dict(paints) -> Dict[str, Paint]:
-    return {p.name: p for p in paints}

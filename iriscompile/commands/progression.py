@@ -86,10 +86,6 @@ def render_frames(recipe, options, plan, folder: str, *, jobs: Optional[int] = N
     return paths
 
 
-def layers_in_frame(scene) -> int:
-    return len(scene.layers)
-
-
 def run(args) -> int:
     from .. import images
     from ..diagnostics import UserError
