@@ -385,7 +385,6 @@ class DaskRunner(Runner):
         self._threads = (0.0, 0)         # (when asked, worker threads)
         self._running = (0.0, 0)
         self._keys: set = set()
-        self._ready: List = []
 
     def window(self) -> int:
         if self.fixed_window:
@@ -410,11 +409,13 @@ class DaskRunner(Runner):
         return self._running[1]
 
     def run(self, jobs: Iterator, folder: str, finished: Finished) -> None:
-        distributed = _dask()
+        import queue
+
+        _dask()
         client_fp = fingerprint()
         batch = uuid.uuid4().hex[:8]
         in_flight: Dict[object, object] = {}
-        completed = distributed.as_completed(loop=self.client.loop)
+        ended: "queue.Queue" = queue.Queue()      # futures as they finish, err or are cancelled
 
         def fill() -> None:
             while len(in_flight) < self.window():
@@ -426,12 +427,12 @@ class DaskRunner(Runner):
                                          pure=False, retries=RETRIES)
                 self._keys.add(key)
                 in_flight[fut] = job
-                completed.add(fut)
+                fut.add_done_callback(ended.put)
 
         try:
             fill()
             while in_flight:
-                fut = self._next(completed)
+                fut = self._next(ended)
                 job = in_flight.pop(fut)
                 self._keys.discard(fut.key)
                 error = self._settle(fut, job, folder)
@@ -443,16 +444,16 @@ class DaskRunner(Runner):
             self._cancel(list(in_flight))
             raise
 
-    def _next(self, completed):
-        """The next finished future; a ClusterLost if the scheduler went away meanwhile."""
-        while not self._ready:
-            if completed.has_ready():
-                self._ready.extend(completed.next_batch(block=False))
-            elif self.client.status not in ("running", "connecting"):
-                raise self._lost()
-            else:
-                time.sleep(0.02)
-        return self._ready.pop(0)
+    def _next(self, ended):
+        """The next future to finish; a ClusterLost if the scheduler went away meanwhile."""
+        import queue
+
+        while True:
+            try:
+                return ended.get(timeout=0.5)
+            except queue.Empty:
+                if self.client.status not in ("running", "connecting"):
+                    raise self._lost() from None
 
     def _lost(self) -> ClusterLost:
         return ClusterLost(f"lost the Dask scheduler at {self.client.scheduler.address} mid-build",

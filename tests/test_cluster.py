@@ -154,7 +154,10 @@ def six_items(folder: Path) -> Path:
 
 
 def sidecars(out: Path):
-    return sorted(p.name for p in (out / "truth").glob("*.json")) if (out / "truth").is_dir() else []
+    """The finished sidecars (pathlib's glob also sees the hidden temporary files being written)."""
+    if not (out / "truth").is_dir():
+        return []
+    return sorted(p.name for p in (out / "truth").glob("*.json") if not p.name.startswith("."))
 
 
 def wait_for(predicate, timeout=120, what="") -> None:
@@ -188,8 +191,8 @@ def assert_nothing_half_written(out: Path) -> None:
 
 def assert_complete(out: Path, n: int) -> None:
     assert len(sidecars(out)) == n
-    for sc in (out / "truth").glob("*.json"):
-        name = sc.stem
+    for sc in sidecars(out):
+        name = sc[:-len(".json")]
         for rel in (f"images/{name}.png", f"truth/{name}-mask.png", f"truth/{name}-label.png"):
             assert (out / rel).is_file(), rel
     assert_nothing_half_written(out)
