@@ -23,6 +23,7 @@ The steps, each a function:
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from typing import Dict, Optional, Tuple
 
@@ -213,8 +214,9 @@ def value_of(image_linear: np.ndarray) -> np.ndarray:
 
 def _profiles(grey, cx, cy, radii, angles, robust=False):
     """Grey on circles: (centres, radii), the mean over the angles (when `robust`, a mean without the
-    brightest 35% and the darkest 10% of the angles, which catch-lights, an eyelid over the top of
-    the pupil or a lash do not move), and the share of each circle inside the image."""
+    darkest and brightest shares of the angles, by default 10% and 35%, which catch-lights, an
+    eyelid over the top of the pupil or a lash do not move; a (dark, bright) pair sets them), and
+    the share of each circle inside the image."""
     ca, sa = np.cos(angles), np.sin(angles)
     x = cx[:, None, None] + radii[None, :, None] * ca[None, None, :]
     y = cy[:, None, None] - radii[None, :, None] * sa[None, None, :]
@@ -223,7 +225,11 @@ def _profiles(grey, cx, cy, radii, angles, robust=False):
     if robust:
         n = len(angles)
         ordered = np.sort(np.where(inside, v, np.nan), axis=2)   # NaN (outside) sorts last
-        mean = np.nanmean(ordered[..., int(n * 0.10):max(int(n * 0.10) + 1, int(n * 0.65))], axis=2)
+        dark, bright = robust if isinstance(robust, tuple) else (0.10, 0.35)
+        lo = int(n * dark)
+        with warnings.catch_warnings():      # a circle wholly outside the image is NaN, then 0
+            warnings.simplefilter("ignore", RuntimeWarning)
+            mean = np.nanmean(ordered[..., lo:max(lo + 1, int(n * (1 - bright)))], axis=2)
         mean = np.nan_to_num(mean, nan=0.0)
     else:
         mean = np.where(inside, v, 0).sum(axis=2) / np.maximum(inside_n, 1)
@@ -319,13 +325,15 @@ def find_iris(grey: np.ndarray, pupil: Circle) -> Tuple[Circle, float]:
     clean = clean_grey(grey, k)
     side = np.radians(np.arange(-25, 26, 2.5))
     angles = np.concatenate([side, np.pi + side])
-    step = max(0.5, m * 0.005)
+    step = max(0.5, m * 0.0025)
     radii = np.arange(pupil.r * 1.3, max(pupil.r * 1.4, min(pupil.r * 5.0, m * 0.75)), step)
     cx = pupil.x + np.arange(-0.3, 0.31, 0.05) * pupil.r
-    x, _, r, _, _ = _search(clean, (cx, np.full_like(cx, pupil.y)), radii, angles, max(1.0, m * 0.006), 0)
+    # lashes lie dark across the sclera at the sides: the darkest quarter of the angles is left out
+    trim = (0.25, 0.10)
+    x, _, r, _, _ = _search(clean, (cx, np.full_like(cx, pupil.y)), radii, angles, max(1.0, m * 0.006), 0, trim)
     radii = np.arange(r - 3 * step, r + 3 * step, 0.25)
     cx = x + np.arange(-3 * step, 3 * step + 0.01, 0.5)
-    x, _, r, jump, _ = _search(clean, (cx, np.full_like(cx, pupil.y)), radii, angles, max(1.0, m * 0.006), 0)
+    x, _, r, jump, _ = _search(clean, (cx, np.full_like(cx, pupil.y)), radii, angles, max(1.0, m * 0.006), 0, trim)
     return Circle(float(x), pupil.y, float(r)), jump
 
 

@@ -12,6 +12,8 @@ from . import images, match
 from .mixing import delta_e, linear_to_lab
 
 FRAME = 200
+SHORT = {"pupillary zone": "pupillary", "ciliary zone": "ciliary", "limbal ring": "limbal ring",
+         "inner third": "inner 1/3", "middle third": "middle 1/3", "outer third": "outer 1/3"}
 
 
 def crop_to_iris(image: np.ndarray, reading: match.Reading, size: int = FRAME) -> np.ndarray:
@@ -55,19 +57,19 @@ def swatch(left, right, size: int = FRAME) -> np.ndarray:
 def frames_and_labels(photo_image, photo: match.Reading, best) -> Tuple[List[np.ndarray], List[str]]:
     render = best.reading
     frames = [crop_to_iris(photo_image, photo), crop_to_iris(best.image, render), annuli(photo, render)]
-    labels = ["photo", "render of the recipe", "unwrapped: photo / render"]
+    labels = ["photo", "render", "photo / render"]
     pm, rm = photo.measurement, render.measurement
     for z in list(pm.zones) + list(pm.thirds):
         a = pm.zones.get(z, pm.thirds.get(z))
         b = rm.zones.get(z, rm.thirds.get(z))
         frames.append(swatch(a, b))
-        labels.append(f"{z} dE {float(delta_e(linear_to_lab(a), linear_to_lab(b))):.1f}")
+        labels.append(f"{SHORT.get(z, z)} {float(delta_e(linear_to_lab(a), linear_to_lab(b))):.1f}")
     for i, d in enumerate(pm.dominant):
         if not rm.dominant:
             break
         near = min(rm.dominant, key=lambda g: float(delta_e(d.lab, g.lab)))
         frames.append(swatch(d.linear, near.linear))
-        labels.append(f"dominant {i + 1} {d.coverage:.0%} dE {float(delta_e(d.lab, near.lab)):.1f}")
+        labels.append(f"colour {i + 1} ({d.coverage:.0%}) {float(delta_e(d.lab, near.lab)):.1f}")
     return frames, labels
 
 
@@ -76,7 +78,7 @@ def write_sheet(path: str, photo_image, photo: match.Reading, best, title: str =
 
     frames, labels = frames_and_labels(photo_image, photo, best)
     sheet = images.contact_sheet(frames, labels, columns=5,
-                                 title=title + "   (swatches: photo left, render right)")
+                                 title=title + ": swatches photo | render, with their CIEDE2000")
     try:
         images.write_png(path, sheet, metadata={"Software": "iriscompile match"})
     except OSError as e:
