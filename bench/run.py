@@ -186,6 +186,11 @@ def main(argv=None) -> int:
 
         lines += ["", "## Catalog throughput", ""]
         catalog_bench.run(lines)
+        print("catalogs on Dask ...", file=sys.stderr, flush=True)
+        import cluster_bench
+
+        lines.append("")
+        cluster_bench.run(lines)
 
     text = "\n".join(lines) + "\n"
     print(text)
