@@ -342,9 +342,8 @@ def _why(e: BaseException) -> str:
 
 def describe(client) -> str:
     """One line for the user: where, how many workers and threads, the dashboard."""
-    workers = client.scheduler_info().get("workers", {})
-    threads = sum(w.get("nthreads", 0) for w in workers.values())
-    return (f"Dask scheduler {client.scheduler.address}: {len(workers)} workers, {threads} threads; "
+    threads = client.nthreads()          # worker address -> its threads
+    return (f"Dask scheduler {client.scheduler.address}: {len(threads)} workers, {sum(threads.values())} threads; "
             f"dashboard {client.dashboard_link}")
 
 
