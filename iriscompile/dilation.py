@@ -29,7 +29,7 @@ painting to look.
 from __future__ import annotations
 
 import math
-from typing import Tuple
+from typing import Optional, Tuple
 
 import numpy as np
 
@@ -56,6 +56,21 @@ def linear_radius(rho, p: float, p0: float, R: float):
     """The linear rubber sheet, for comparison: tissue keeps its fraction of the margin-root distance."""
     rho = np.asarray(rho, dtype=np.float64)
     return p + (R - p) * (rho - p0) / (R - p0)
+
+
+def shape_problem(pupil_diameter: float, offset: Tuple[float, float], ellipticity: float,
+                  iris_diameter: float) -> Optional[str]:
+    """Why a pupil cannot be rendered, or None. Tissue moves radially about the eye's axis, so the
+    pupil must hold the axis (within 80% of its radius, to keep the deformation gentle), and it
+    must leave at least 1 mm of iris all round."""
+    k = math.sqrt(1.0 - ellipticity)
+    a, b = pupil_diameter / 2 / k, pupil_diameter / 2 * k
+    if (offset[0] / a) ** 2 + (offset[1] / b) ** 2 >= 0.8 ** 2:
+        return f"a {pupil_diameter:g} mm pupil offset by [{offset[0]:g}, {offset[1]:g}] mm no longer covers the eye's axis"
+    if math.hypot(*offset) + a > iris_diameter / 2 - 1.0:
+        shaped = "an off-centre or elliptical" if offset != (0.0, 0.0) or ellipticity else "a"
+        return f"{shaped} {pupil_diameter:g} mm pupil comes within 1 mm of the {iris_diameter:g} mm iris's root"
+    return None
 
 
 def semi_axes(shape: PupilShape) -> Tuple[float, float]:

@@ -476,18 +476,14 @@ def _pupil_offset(c: Checker, node: Optional[Node]) -> Tuple[float, float]:
 
 
 def _check_pupil_shape(c: Checker, node: Node, pupil: float, offset, ellipticity: float, iris: float) -> None:
-    """An off-centre or elliptical pupil must still hold the eye's axis (the iris's tissue moves
-    radially about it) and leave at least 1 mm of iris all round."""
+    """An off-centre or elliptical pupil must still hold the eye's axis and leave 1 mm of iris."""
+    from .dilation import shape_problem
+
     if offset == (0.0, 0.0) and ellipticity == 0.0:
         return
-    k = math.sqrt(1.0 - ellipticity)
-    a, b = pupil / 2 / k, pupil / 2 * k
-    if (offset[0] / a) ** 2 + (offset[1] / b) ** 2 >= 0.8 ** 2:
-        c.error(node.pos, f"a {_num(pupil)} mm pupil offset by {list(offset)} mm no longer covers the eye's axis",
-                "keep the offset within 80% of the pupil's radius")
-    elif math.hypot(*offset) + a > iris / 2 - 1.0:
-        c.error(node.pos, "the off-centre or elliptical pupil comes within 1 mm of the iris's root",
-                "use a smaller pupil, offset or ellipticity")
+    problem = shape_problem(pupil, offset, ellipticity, iris)
+    if problem:
+        c.error(node.pos, problem, "use a smaller pupil, offset or ellipticity")
 
 
 def _profile(c: Checker, node: Node) -> Optional[Profile]:

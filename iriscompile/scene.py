@@ -232,9 +232,9 @@ def pupil_shape(g: GeometrySpec, options: Options, painted: geometry.EyeProfile)
     else:
         reference = painted.pupil_radius
         radius = options.pupil_diameter / 2 if options.pupil_diameter else reference
-    if radius > painted.iris_radius - 1.0:
-        raise UserError(f"a {2 * radius:g} mm pupil leaves less than 1 mm of this {2 * painted.iris_radius:g} mm iris",
-                        "use a smaller --pupil")
+    problem = dilation.shape_problem(2 * radius, g.pupil_offset, g.pupil_ellipticity, 2 * painted.iris_radius)
+    if problem:
+        raise UserError(problem, "use a smaller --pupil")
     nasal = 1.0 if g.eye == "right" else -1.0     # seen from the front, a right eye's nose is to the right
     dx, dy = g.pupil_offset
     return PupilShape(radius=round(radius, 6), reference_radius=round(reference, 6),

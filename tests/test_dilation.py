@@ -70,3 +70,18 @@ def test_off_centre_elliptical_pupil_edge():
     # inside the pupil the painting is read off the disc (nothing shows)
     sx, sy, _ = dilation.sampling_coordinates(shape, np.array([0.3]), np.array([-0.1]))
     assert np.hypot(sx[0], sy[0]) > 2 * R
+
+
+def test_a_pupil_too_wide_for_its_shape_is_refused_by_compile(tmp_path):
+    from conftest import ROOT, run_cli
+
+    recipe = tmp_path / "offset.yaml"
+    recipe.write_text((ROOT / "recipes" / "minimal.yaml").read_text().replace(
+        "render:", "geometry: {pupil_offset: [0.6, 0.3], pupil_ellipticity: 0.2}\nrender:"))
+    ok = run_cli("compile", recipe, "-o", tmp_path / "a.pov", "--pupil", "6")
+    assert ok.returncode == 0, ok.stderr
+    r = run_cli("compile", recipe, "-o", tmp_path / "b.pov", "--pupil", "8")
+    assert r.returncode == 1 and "Traceback" not in r.stderr
+    assert "off-centre or elliptical 8 mm pupil comes within 1 mm of the 12 mm iris's root" in r.stderr
+    assert not (tmp_path / "b.pov").exists()
+    assert run_cli("compile", recipe, "--pupil", "0.5").returncode == 2      # out of range: usage
