@@ -286,6 +286,13 @@ def with_colours(scene, base: np.ndarray, layers: Sequence[np.ndarray]):
     return replace(scene, base=replace(scene.base, colour=tuple(float(c) for c in base)), layers=new_layers)
 
 
+def with_plan(scene, plan: Plan):
+    """The scene with the plan's colours and opacities (its layers in the same order)."""
+    layers = tuple(replace(l, colour=tuple(float(c) for c in p.colour), opacity=float(p.opacity))
+                   for l, p in zip(scene.layers, plan.layers))
+    return replace(scene, base=replace(scene.base, colour=tuple(float(c) for c in plan.base_colour)), layers=layers)
+
+
 def flat_annulus(scene, size: int = FLAT_SIZE) -> Tuple[np.ndarray, np.ndarray]:
     from .composite import flatten
 
@@ -307,7 +314,8 @@ def render_reading(recipe, width: int, folder: str, circles: Optional[match.Dete
     out = os.path.join(folder, "render.png")
     render_scene(scene, emit(scene), out)
     image = match.read_photo(out)
-    # a render has no eyelids; a black iris has no pupil edge to find: the circles of another render
+    # a render has no eyelids, and once the first render's circles are known, the others' follow
+    # (see _expected): a dark sphincter in a later render cannot be taken for the pupil's edge
     if circles is not None:
         return match.read_iris(image, circles.pupil, circles.iris, minimum=0.0, eyelids=False), image
     return match.read_iris(image, minimum=0.0, eyelids=False), image
@@ -385,9 +393,13 @@ def fit(reading: match.Reading, palette: Sequence[Paint], name: str, seed: int,
     history: List[Round] = []
     try:
         n_rings = len(match.profile_zones())
+        most = MAX_STEP
+        first = None               # the first render's circles, and its pupil diameter
         for k in range(rounds):
             recipe = space.recipe(plan)
-            rendered, image = render_reading(recipe, width, space.folder)
+            rendered, image = render_reading(recipe, width, space.folder, _expected(first, plan))
+            if first is None:
+                first = (rendered.detection, plan.pupil_diameter)
             if k == 0 and rounds > 1:
                 # what the render shows of an iris painted black: the cornea's reflections and the
                 # limbus blending into the sclera, which no paint changes (the calibration's offset)
@@ -403,13 +415,15 @@ def fit(reading: match.Reading, palette: Sequence[Paint], name: str, seed: int,
                 progress(f"round {k + 1}: render vs photo, mean dE00 of the zones {score:.2f}")
             if k == rounds - 1:
                 break
-            # the pupil: the render's ratio to the photo's
-            r_ratio = rendered.detection.pupil.r / rendered.detection.iris.r
-            plan.pupil_diameter = round(float(np.clip(plan.pupil_diameter * photo_ratio / r_ratio, 1.0, 9.0)), 2)
-            recipe = space.recipe(plan)
-            scene = flat_scene(recipe)
+            # a trust region: a round that made things worse is undone, and the next steps are shorter
+            best = min(history, key=lambda r: r.score)
+            if best is not history[-1]:
+                plan, rendered, most = _copy(best.plan), best.reading, most / 2
+            else:
+                most = min(MAX_STEP, most * 1.5)
+            # calibration, on the plan as rendered: ring by ring, then per dominant colour
+            scene = flat_scene(space.recipe(plan))
             flat, usable = flat_annulus(scene)
-            # calibration: ring by ring, then per dominant colour on the predicted render
             r_feat, _ = features(rendered.annulus, rendered.mask.usable, centres)
             f_feat, _ = features(flat, usable, centres)
             ring_b = _spread(black_rings, flat.shape[0])
@@ -419,12 +433,27 @@ def fit(reading: match.Reading, palette: Sequence[Paint], name: str, seed: int,
             cluster_k = np.nan_to_num(r_feat[n_rings:] / np.maximum(pred_feat[n_rings:], 1e-4), nan=1.0)
             cluster_k = np.clip(cluster_k, 0.5, 2.0)
             for _ in range(STEPS_PER_ROUND):
-                plan = _step(plan, scene, (ring_k, ring_b), cluster_k, centres, target, weights, palette, n_rings)
-                scene = with_colours(scene, plan.base_colour, [l.colour for l in plan.layers])
+                plan = _step(plan, scene, (ring_k, ring_b), cluster_k, centres, target, weights, palette, n_rings,
+                             most)
+                scene = with_plan(scene, plan)
+            # the pupil: the render's ratio to the photo's
+            r_ratio = rendered.detection.pupil.r / rendered.detection.iris.r
+            plan.pupil_diameter = round(float(np.clip(plan.pupil_diameter * photo_ratio / r_ratio, 1.0, 9.0)), 2)
         best = min(history, key=lambda r: r.score)
         return best.plan, history
     finally:
         space.close()
+
+
+def _expected(first, plan: Plan) -> Optional[match.Detection]:
+    """The circles of a render of `plan`, from the first render's: the same iris, and the pupil
+    scaled by the pupil diameter (the camera and the cornea are the same for every plan)."""
+    if first is None:
+        return None
+    found, diameter = first
+    p = found.pupil
+    pupil = match.Circle(p.x, p.y, p.r * plan.pupil_diameter / diameter)
+    return replace(found, pupil=pupil, given=("pupil", "iris"))
 
 
 def _spread(per_ring: np.ndarray, rows: int) -> np.ndarray:
@@ -445,7 +474,8 @@ def _black(plan: Plan) -> Plan:
     return out
 
 
-def _step(plan: Plan, scene, ring, cluster_k, centres, target, weights, palette, n_rings) -> Plan:
+def _step(plan: Plan, scene, ring, cluster_k, centres, target, weights, palette, n_rings,
+          most: float = MAX_STEP) -> Plan:
     """One Gauss-Newton step on the layer colours in flatten space, then the nearest paints."""
     colours = [plan.base_colour] + [l.colour for l in plan.layers]
 
@@ -468,10 +498,10 @@ def _step(plan: Plan, scene, ring, cluster_k, centres, target, weights, palette,
     ok = np.isfinite(target).all(axis=1) & np.isfinite(f0).all(axis=1)
     x0 = np.array(colours)                                   # layers x 3
     system = _lab_system(jac[:, ok], f0[ok], target[ok], weights[ok], x0)
-    new, _ = _solve_with(system, x0, {})
+    new, _ = _solve_with(system, x0, {}, most)
     out = _copy(plan)
-    _quantise_in_turn(out, system, x0, new, palette, jac)
-    _opacity_step(out, scene, predicted, target, weights, ok)
+    _quantise_in_turn(out, system, x0, new, palette, jac, most)
+    _opacity_step(out, scene, predicted, target, weights, ok, most)
     return out
 
 
@@ -504,7 +534,7 @@ def _lab_system(jac: np.ndarray, f0: np.ndarray, target: np.ndarray, weights: np
     return a, b
 
 
-def _opacity_step(plan: Plan, scene, predicted, target, weights, ok) -> None:
+def _opacity_step(plan: Plan, scene, predicted, target, weights, ok, most: float = MAX_STEP) -> None:
     """With the paints chosen, the layers' opacities (continuous, unlike the paints) make up for
     what rounding to paint mixes lost: one damped least-squares step over all three channels."""
     scene = with_colours(scene, plan.base_colour, [l.colour for l in plan.layers])
@@ -529,14 +559,15 @@ def _opacity_step(plan: Plan, scene, predicted, target, weights, ok) -> None:
     a = np.array([np.concatenate([w[f] * lab[f] @ j[ok][f] for f in range(len(w))]) for j in jac]).T
     x0 = np.array(base)
     b = np.concatenate([w[f] * lab[f] @ (target[ok][f] - f0[ok][f]) for f in range(len(w))]) + a @ x0
-    x = _solve_bounded(a, b, 0.05, 1.0, x0, DAMPING, MAX_STEP)
+    x = _solve_bounded(a, b, 0.05, 1.0, x0, DAMPING, most)
     if not np.isfinite(x).all():
         return
     for layer, o in zip(plan.layers, x):
         layer.opacity = round(float(o), 2)
 
 
-def _solve_with(system, x0: np.ndarray, fixed: Dict[int, np.ndarray]) -> Tuple[np.ndarray, float]:
+def _solve_with(system, x0: np.ndarray, fixed: Dict[int, np.ndarray], most: float = MAX_STEP
+                ) -> Tuple[np.ndarray, float]:
     """The damped step for the layers not in `fixed` (layer -> linear colour), and its cost."""
     a, b = system
     x = x0.copy()
@@ -546,11 +577,11 @@ def _solve_with(system, x0: np.ndarray, fixed: Dict[int, np.ndarray]) -> Tuple[n
     flat = x.ravel()
     if free.any():
         rhs = b - a[:, ~free] @ flat[~free]
-        flat[free] = _solve_bounded(a[:, free], rhs, 0.001, 1.0, x0.ravel()[free], DAMPING, MAX_STEP)
+        flat[free] = _solve_bounded(a[:, free], rhs, 0.001, 1.0, x0.ravel()[free], DAMPING, most)
     return flat.reshape(x0.shape), float(np.sum((a @ flat - b) ** 2))
 
 
-def _quantise_in_turn(plan: Plan, system, x0, wanted: np.ndarray, palette, jac) -> None:
+def _quantise_in_turn(plan: Plan, system, x0, wanted: np.ndarray, palette, jac, most: float = MAX_STEP) -> None:
     """Paints for the solved colours one layer at a time, the most influential first: for each, of
     the few mixes nearest its wanted colour, the one that leaves the least error once the layers
     not yet painted are solved again around it. Rounding every layer to its nearest mix alone
@@ -563,7 +594,7 @@ def _quantise_in_turn(plan: Plan, system, x0, wanted: np.ndarray, palette, jac) 
         best = None
         for m in mixing.best_mixes(linear_to_lab(np.clip(wanted[i], 0.0005, 1.0)), paints, QUANTISE_CHOICES):
             colour = np.array(to_linear(m.srgb))
-            x, cost = _solve_with(system, x0, {**fixed, int(i): colour})
+            x, cost = _solve_with(system, x0, {**fixed, int(i): colour}, most)
             if best is None or cost < best[0]:
                 best = (cost, m, colour, x)
         _, mixes[int(i)], fixed[int(i)], wanted = best

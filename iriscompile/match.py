@@ -256,7 +256,8 @@ def _peak(values: np.ndarray, i: int) -> float:
     return float(i)
 
 
-def _search(grey, centres, radii, angles, gap, darkness_weight, robust=False, innermost=False):
+def _search(grey, centres, radii, angles, gap, darkness_weight, robust=False, innermost=False,
+            outside_weight=0.0):
     """The best circle over centres x radii by the outward jump of the mean grey (minus
     darkness_weight times the mean inside: a pupil is dark). With `innermost`, each centre's radius
     is its innermost strong edge (at least half its strongest), so a dark ring round the pupil (a
@@ -266,6 +267,11 @@ def _search(grey, centres, radii, angles, gap, darkness_weight, robust=False, in
     step = radii[1] - radii[0]
     jump = _edge(mean, step, gap)
     d = jump.copy()
+    if outside_weight:            # the limbus opens onto the sclera, the brightest thing round an eye
+        g = max(1, int(round(gap / step)))
+        outside = np.full_like(mean, 0.0)
+        outside[:, :-g] = mean[:, g:]
+        d = d + outside_weight * outside
     if darkness_weight:
         inner = np.cumsum(mean, axis=1) / np.arange(1, len(radii) + 1)   # ~ the disc's mean inside r
         d = d - darkness_weight * inner
@@ -330,7 +336,8 @@ def find_iris(grey: np.ndarray, pupil: Circle) -> Tuple[Circle, float]:
     cx = pupil.x + np.arange(-0.3, 0.31, 0.05) * pupil.r
     # lashes lie dark across the sclera at the sides: the darkest quarter of the angles is left out
     trim = (0.25, 0.10)
-    x, _, r, _, _ = _search(clean, (cx, np.full_like(cx, pupil.y)), radii, angles, max(1.0, m * 0.006), 0, trim)
+    x, _, r, _, _ = _search(clean, (cx, np.full_like(cx, pupil.y)), radii, angles, max(1.0, m * 0.006), 0, trim,
+                            outside_weight=0.5)
     radii = np.arange(r - 3 * step, r + 3 * step, 0.25)
     cx = x + np.arange(-3 * step, 3 * step + 0.01, 0.5)
     x, _, r, jump, _ = _search(clean, (cx, np.full_like(cx, pupil.y)), radii, angles, max(1.0, m * 0.006), 0, trim)

@@ -181,8 +181,10 @@ def photo_case(request, tmp_path_factory):
                    timeout=300)
     assert done.returncode == 0, done.stderr
     fitted_png = render(fitted, folder / "fitted.png")
+    fitted_circles = truth(fitted, folder)
     return dict(folder=folder, clean=clean, pupil=pupil, iris=iris, report=json.loads((folder / "match.json").read_text()),
-                fitted=match.read_photo(str(fitted_png)), stderr=done.stderr, stdout=done.stdout)
+                fitted=match.read_photo(str(fitted_png)), fitted_circles=fitted_circles, stderr=done.stderr,
+                stdout=done.stdout)
 
 
 def test_circles_found_within_2_percent_of_the_iris_radius(photo_case):
@@ -215,22 +217,21 @@ def zone_lab(image, pupil=None, iris=None):
     return {z: mixing.linear_to_lab(c) for z, c in m.thirds.items()}, m
 
 
-# Both renders are read the same way, circles found: the label's pupil is the hole in the cones,
-# smaller than the pupil the picture shows (see the circle test), and rings measured from it would
-# start on the painted pupillary margin.
+# Both renders are read the same way, through their label renders' circles (the ground truth, not
+# the matcher's own detector).
 
 
 def test_fitted_render_matches_the_clean_render_per_zone(photo_case):
-    want, _ = zone_lab(photo_case["clean"])
-    got, _ = zone_lab(photo_case["fitted"])
+    want, _ = zone_lab(photo_case["clean"], photo_case["pupil"], photo_case["iris"])
+    got, _ = zone_lab(photo_case["fitted"], *photo_case["fitted_circles"])
     errors = {z: float(mixing.delta_e(want[z], got[z])) for z in want}
     print("zone dE00", errors)
     assert max(errors.values()) <= 3.0, errors
 
 
 def test_fitted_render_matches_the_dominant_colours(photo_case):
-    _, want = zone_lab(photo_case["clean"])
-    _, got = zone_lab(photo_case["fitted"])
+    _, want = zone_lab(photo_case["clean"], photo_case["pupil"], photo_case["iris"])
+    _, got = zone_lab(photo_case["fitted"], *photo_case["fitted_circles"])
     errors = []
     for d in want.dominant:
         if d.coverage >= 0.1:
