@@ -1,5 +1,6 @@
 """`make bench` (second part): the living eye's figures, measured on real renders, and the plot of
-the pupil's deformation for the README. Writes bench/living-eye.md and docs/dilation.png.
+the pupil's deformation for the README. Writes bench/living-eye.md, docs/dilation.png and
+docs/pupils-green-30.png (one painting at four pupils).
 
 - the entrance pupil: the dark disc of a front-view render through the anterior chamber, against
   the same render without the cornea (Gullstrand's schematic eye: ~1.13x);
@@ -178,6 +179,19 @@ def plot(path: Path, width: int = 760, height: int = 500) -> None:
     store.write_png(str(path), buf.get_pixels(oiio.FLOAT), bits=8)
 
 
+def pupil_sheet(work: Path, path: Path, size: int = 200) -> None:
+    """The same painting at four pupils, as the README shows it: the tissue moves, the limbus stays."""
+    from iriscompile import store
+
+    recipe = pipeline.load(str(ROOT / "recipes" / "green-30.yaml"))
+    pupils = (2.0, 4.0, 6.0, 8.0)
+    frames = [render(recipe, Options(width=size, height=size, quality="final", pupil_diameter=p), work / f"p{p}.png")
+              for p in pupils]
+    labels = [f"{p:g} mm" + (" (as painted)" if p == 4.0 else "") for p in pupils]
+    sheet = images.contact_sheet(frames, labels, title="green-30 at four pupils (--pupil MM)")
+    store.write_png(str(path), sheet, bits=8)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--size", type=int, default=256, help="render size for the pupil and identity figures")
@@ -186,6 +200,7 @@ def main(argv=None) -> int:
     out = [f"# The living eye (bench/living_eye.py, {datetime.date.today()})", ""]
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
+        pupil_sheet(work, ROOT / "docs" / "pupils-green-30.png")
         out += ["## Entrance pupil (minimal, 400 px, preview, front view)", "",
                 "| chamber | pupil radius without cornea (px) | through the cornea (px) | magnification |",
                 "|---|---|---|---|"]
