@@ -176,7 +176,7 @@ def run(job: RenderJob, *, progress: Optional[Callable[[int, int], None]] = None
     finally:
         children.unregister(proc)
     text = err.decode("utf-8", "replace")
-    if rc != 0 and not text.strip():
+    if rc != 0 and 0 < rc < 128 and not text.strip():
         raise UserError(f"povray ({POVRAY}) failed with exit status {rc} and printed nothing",
                         "is IRISCOMPILE_POVRAY a POV-Ray 3.7? `povray --version` should name it")
     if rc != 0:
