@@ -35,6 +35,7 @@ from typing import Dict, List, Optional
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 DASK = str(Path(sys.executable).parent / "dask")
+IDLE_SECONDS = 10
 
 
 def rss_mb() -> float:
@@ -83,6 +84,23 @@ class LocalCluster:
                 p.wait()
 
 
+def cpu_here() -> float:
+    """CPU seconds of this process and of every child it has waited for (and theirs: povray)."""
+    return sum(getattr(resource.getrusage(who), f) for who in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN)
+               for f in ("ru_utime", "ru_stime"))
+
+
+def cpu_of(pids: List[int]) -> float:
+    """CPU seconds of other processes (the scheduler, the workers) and of the children they waited for."""
+    import psutil
+
+    total = 0.0
+    for pid in pids:
+        t = psutil.Process(pid).cpu_times()
+        total += t.user + t.system + t.children_user + t.children_system
+    return total
+
+
 def _catalog(folder: Path, seeds: int, size: int, quality: str) -> Path:
     p = folder / "bench.yaml"
     p.write_text(
@@ -119,8 +137,9 @@ def throughput(seeds: int = 4, size: int = 192, quality: str = "preview") -> Dic
         finally:
             restore()
         catalog = _catalog(tmp, seeds, size, quality)
-        rows = {}
-        for mode in ("local-1", "local-2", "cluster-1", "cluster-2"):
+        rows, idle = {}, {}
+        # each cluster run right after its local twin, so that the two see much the same load
+        for mode in ("local-1", "cluster-1", "local-2", "cluster-2"):
             kind, n = mode.split("-")
             env = dict(os.environ, IRISCOMPILE_TEXTURES=str(library), IRISCOMPILE_CACHE=str(tmp / f"cache-{mode}"))
             env.pop("PYTHONDONTWRITEBYTECODE", None)
@@ -130,24 +149,42 @@ def throughput(seeds: int = 4, size: int = 192, quality: str = "preview") -> Dic
                 ex = expand(str(catalog), str(out))
                 print(f"cluster bench: {mode}, {len(ex.jobs)} items ...", file=sys.stderr, flush=True)
                 if kind == "local":
+                    cpu0 = cpu_here()
                     res = build(ex.jobs, str(out), LocalRunner(int(n)))
+                    cpu = cpu_here() - cpu0
                 else:
                     with LocalCluster(tmp / f"cluster-{mode}", int(n), env) as c:
                         client = connect(c.address)
                         try:
                             client.wait_for_workers(int(n), timeout=60)
+                            pids = [p.pid for p in c.procs]
+                            # what the scheduler and workers burn with nothing to do (heartbeats,
+                            # monitors), per second: a cost of keeping a cluster, not of a task
+                            idle0, t_idle = cpu_of(pids), time.monotonic()
+                            time.sleep(IDLE_SECONDS)
+                            idle_rate = (cpu_of(pids) - idle0) / (time.monotonic() - t_idle)
+                            cpu0 = cpu_here() + cpu_of(pids)
                             res = build(ex.jobs, str(out), DaskRunner(client))
+                            cpu = cpu_here() + cpu_of(pids) - cpu0
+                            idle[mode] = idle_rate
                         finally:
                             client.close()
             finally:
                 restore()
             if res.failed:
                 raise RuntimeError("; ".join(res.failed))
+            background = idle.get(mode, 0.0) * res.seconds
             rows[mode] = {"items": len(ex.jobs), "seconds": res.seconds,
-                          "per_minute": 60 * len(ex.jobs) / res.seconds}
+                          "per_minute": 60 * len(ex.jobs) / res.seconds, "cpu_per_item": cpu / len(ex.jobs),
+                          "task_cpu_per_item": (cpu - background) / len(ex.jobs), "idle_rate": idle.get(mode, 0.0),
+                          "load": os.getloadavg()[0]}
         t = {m: r["seconds"] for m, r in rows.items()}
+        c = {m: r["task_cpu_per_item"] for m, r in rows.items()}
         return {"rows": rows, "size": size, "quality": quality,
                 "overhead": t["cluster-1"] / t["local-1"] - 1,
+                "cpu_overhead": c["cluster-1"] / c["local-1"] - 1,
+                "cpu_overhead_2": c["cluster-2"] / c["local-2"] - 1,
+                "all_cpu_overhead": rows["cluster-1"]["cpu_per_item"] / rows["local-1"]["cpu_per_item"] - 1,
                 "per_item_overhead_s": (t["cluster-1"] - t["local-1"]) / rows["cluster-1"]["items"],
                 "scaling": t["cluster-1"] / (2 * t["cluster-2"]),
                 "local_scaling": t["local-1"] / (2 * t["local-2"])}
@@ -178,14 +215,14 @@ def big_catalog(folder: Path, count: int) -> Path:
     return p
 
 
-def memory(count: int = 100_000) -> Dict:
+def memory(count: int = 100_000, folder: Optional[str] = None) -> Dict:
     import cloudpickle
 
     from iriscompile.catalog import expand
     from iriscompile.cluster import DaskRunner, connect
 
     cloudpickle.register_pickle_by_value(sys.modules[__name__])   # the workers need not import bench/
-    tmp = Path(tempfile.mkdtemp(prefix="cluster-bench-big-"))
+    tmp = Path(tempfile.mkdtemp(prefix="cluster-bench-big-", dir=folder))
     try:
         start_rss = rss_mb()
         t0 = time.monotonic()
@@ -210,7 +247,7 @@ def memory(count: int = 100_000) -> Dict:
             finally:
                 client.close()
         return {"items": len(ex.jobs), "start_mb": start_rss, "expand_s": expand_s, "expand_peak_mb": after_expand,
-                "submit_s": submit_s, "peak_mb": peak_mb(), "samples": samples, "answered": seen[0]}
+                "submit_s": submit_s, "peak_mb": peak_mb(), "samples": samples, "answered": seen[0], "folder": folder}
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
@@ -221,20 +258,28 @@ def table(t: Optional[Dict], m: Optional[Dict]) -> List[str]:
         r = t["rows"]
         lines += [f"The three paper recipes x {r['local-1']['items'] // 3} seeds, {t['size']} px {t['quality']}, "
                   "from an empty cache; `build` alone timed:", "",
-                  "| build | items | seconds | items/minute |", "|---|---|---|---|"]
+                  "| build | items | seconds | items/minute | CPU s per item | less idle Dask CPU | load average after |",
+                  "|---|---|---|---|---|---|---|"]
         names = {"local-1": "local, --jobs 1", "local-2": "local, --jobs 2", "cluster-1": "Dask, 1 worker x 1 thread",
                  "cluster-2": "Dask, 2 workers x 1 thread"}
         for mode, row in r.items():
-            lines.append(f"| {names[mode]} | {row['items']} | {row['seconds']:.1f} | {row['per_minute']:.1f} |")
+            lines.append(f"| {names[mode]} | {row['items']} | {row['seconds']:.1f} | {row['per_minute']:.1f} | "
+                         f"{row['cpu_per_item']:.2f} | {row['task_cpu_per_item']:.2f} | {row['load']:.1f} |")
         lines += ["",
-                  f"- Per-task overhead, 1 worker against 1 local job: {100 * t['overhead']:+.1f}% "
-                  f"({t['per_item_overhead_s']:+.2f} s per item; goal < 5%).",
+                  f"- Per-task overhead in CPU (every process of the build: client, scheduler, workers, "
+                  f"their renders; less what the scheduler and workers burn idle, "
+                  f"{r['cluster-1']['idle_rate']:.3f} CPU s per s with 1 worker, measured for {IDLE_SECONDS} s "
+                  f"before the build), 1 worker against 1 local job: {100 * t['cpu_overhead']:+.1f}%; 2 workers "
+                  f"against 2 jobs: {100 * t['cpu_overhead_2']:+.1f}% (goal < 5%). With the idle CPU counted: "
+                  f"{100 * t['all_cpu_overhead']:+.1f}%.",
+                  f"- The same in wall time, 1 worker against 1 local job: {100 * t['overhead']:+.1f}% "
+                  f"({t['per_item_overhead_s']:+.2f} s per item).",
                   f"- Scaling efficiency, 2 workers against 2x one worker: {t['scaling']:.2f} (goal >= 0.9); "
                   f"the local build's, 2 jobs against 2x one: {t['local_scaling']:.2f}."]
     if m:
         flat = ", ".join(f"{s}" for s in m["samples"])
         lines += ["", f"Client memory for {m['items']:,} items (recipes/catalogs/dataset-1000.yaml with count "
-                  f"{m['items']}): expanding (files written) took {m['expand_s']:.0f} s with a peak RSS of "
+                  f"{m['items']}): expanding (files written{' to ' + m['folder'] if m.get('folder') else ''}) took {m['expand_s']:.0f} s with a peak RSS of "
                   f"{m['expand_peak_mb']:.0f} MB; then submitting every item to 2 workers whose task answers at "
                   f"once, {WINDOW} in flight, took {m['submit_s']:.0f} s, and the peak RSS of the whole run was {m['peak_mb']:.0f} MB "
                   f"(goal < 500 MB). RSS every 10,000 answers (MB): {flat}."]
@@ -260,10 +305,12 @@ def main(argv=None) -> Dict:
     ap.add_argument("--big", type=int, default=100_000, help="items of the memory measurement")
     ap.add_argument("--no-big", action="store_true", help="skip the memory measurement")
     ap.add_argument("--only-big", action="store_true", help="only the memory measurement")
+    ap.add_argument("--big-dir", help="where the big catalog is expanded (e.g. /dev/shm: the store fsyncs "
+                                      "every file, which on a busy disk makes 100,000 items an hour)")
     a = ap.parse_args(argv)
     report: List[str] = []
     if a.only_big:
-        m = memory(a.big)
+        m = memory(a.big, a.big_dir)
         report += table(None, m)
         out = {"memory": m}
     else:
