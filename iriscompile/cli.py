@@ -86,14 +86,28 @@ def _on_signal(signum, frame):
 def main(argv: Optional[List[str]] = None) -> int:
     import signal
 
+    # SIGTERM (kill, systemd, a cluster pre-empting a node) cleans up like Ctrl-C does, then exits 143.
+    import threading
+
+    installed = []
+    if threading.current_thread() is not threading.main_thread():
+        pass                     # only the main thread may set handlers (and receives signals)
+    elif signal.getsignal(signal.SIGTERM) == signal.SIG_DFL:
+        installed.append((signal.SIGTERM, signal.signal(signal.SIGTERM, _on_signal)))
+    if threading.current_thread() is threading.main_thread() \
+            and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        installed.append((signal.SIGINT, signal.signal(signal.SIGINT, _on_signal)))
+    try:
+        return _main(argv)
+    finally:               # main() called in a process of its own (tests): leave its handlers as they were
+        for signum, previous in installed:
+            signal.signal(signum, previous)
+
+
+def _main(argv: Optional[List[str]]) -> int:
     from .diagnostics import (RecipeError, Terminated, UserError, format_diagnostic, format_error,
                               os_error_message)
 
-    # SIGTERM (kill, systemd, a cluster pre-empting a node) cleans up like Ctrl-C does, then exits 143.
-    if signal.getsignal(signal.SIGTERM) == signal.SIG_DFL:
-        signal.signal(signal.SIGTERM, _on_signal)
-    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
-        signal.signal(signal.SIGINT, _on_signal)
     argv = list(sys.argv[1:] if argv is None else argv)
     first = next((a for a in argv if not a.startswith("-")), None)
     parser = build_parser(only=first if first in COMMANDS else None)
