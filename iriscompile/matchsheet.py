@@ -69,7 +69,7 @@ def frames_and_labels(photo_image, photo: match.Reading, best) -> Tuple[List[np.
             break
         near = min(rm.dominant, key=lambda g: float(delta_e(d.lab, g.lab)))
         frames.append(swatch(d.linear, near.linear))
-        labels.append(f"colour {i + 1} ({d.coverage:.0%}) {float(delta_e(d.lab, near.lab)):.1f}")
+        labels.append(f"colour {i + 1} {d.coverage:.0%}: {float(delta_e(d.lab, near.lab)):.1f}")
     return frames, labels
 
 
