@@ -429,7 +429,7 @@ def fit(reading: match.Reading, palette: Sequence[Paint], name: str, seed: int,
             ring_b = _spread(black_rings, flat.shape[0])
             gain = (r_feat[:n_rings] - black_rings) / np.maximum(f_feat[:n_rings], 1e-4)
             ring_k = _spread(np.clip(np.nan_to_num(gain, nan=1.0), 0.05, 10.0), flat.shape[0])
-            pred_feat, assign = features(flat * ring_k + ring_b, usable, centres)
+            pred_feat, _ = features(flat * ring_k + ring_b, usable, centres)
             cluster_k = np.nan_to_num(r_feat[n_rings:] / np.maximum(pred_feat[n_rings:], 1e-4), nan=1.0)
             cluster_k = np.clip(cluster_k, 0.5, 2.0)
             for _ in range(STEPS_PER_ROUND):
@@ -545,7 +545,7 @@ def _opacity_step(plan: Plan, scene, predicted, target, weights, ok, most: float
         s = replace(scene, layers=tuple(replace(l, opacity=float(o)) for l, o in zip(scene.layers, opacities)))
         return predicted(cols, None, s)
 
-    f0, assign = at(base)
+    f0, _ = at(base)
     ok = ok & np.isfinite(f0).all(axis=1)
     delta = 0.05
     jac = []
