@@ -175,7 +175,10 @@ def resolve(recipe: Recipe, options: Options = Options(), texture_specs=None) ->
     iris_centre_z = geometry.iris_z_at(eye.profile.iris, eye.pupil_radius)
     camera = _camera(view, width, height, iris_centre_z)
     lights = _lights(quality, lighting, camera)
-    antialias = {"draft": 0.0, "preview": 0.0, "final": 0.3}[quality]
+    # Final: adaptive antialiasing at 0.6, so that it follows edges (the cornea's rim and
+    # catch-lights, vessels, the strongest paint) rather than every step of the filtered paint
+    # (issue 14: 0.3 traced 1.5 extra samples per pixel at 512 px, 0.6 traces 0.25).
+    antialias = {"draft": 0.0, "preview": 0.0, "final": 0.6}[quality]
     if options.antialias is not None:
         antialias = options.antialias
     cones_crossed = sum(len(x.cones) for x in layers) + len(base.cones) + 2
@@ -274,7 +277,11 @@ def _lights(quality: str, lighting: str, camera: Camera) -> Tuple[Light, ...]:
     if lighting == "flat":
         # Light from the camera: what flatten's "lit flat" means in the ray tracer.
         return (Light(camera.location, (1.0, 1.0, 1.0), 0.0, 1, panel=False),)
+    # Final: the key light is a 3 x 3 area light (adaptive, IC_Light), the dim fill a point light
+    # behind its 30 mm panel. Shadow rays are most of a final render's cost, and through the paint
+    # of an upper depth group every sample differs, so a 5 x 5 key light (and a 3 x 3 fill) traced
+    # all 34 for every point of a lower group (issue 14).
     return (
-        Light((-45.0, 40.0, -75.0), (1.35, 1.32, 1.28), 24.0 if area else 0.0, 5),
-        Light((50.0, -10.0, -80.0), (0.30, 0.31, 0.33), 30.0 if area else 0.0, 3),
+        Light((-45.0, 40.0, -75.0), (1.35, 1.32, 1.28), 24.0 if area else 0.0, 3),
+        Light((50.0, -10.0, -80.0), (0.30, 0.31, 0.33), 30.0 if area else 0.0, 1),
     )

@@ -240,6 +240,9 @@
     object { IC_Revolution(Back) texture { pigment { Clear } finish { ambient 0 diffuse 0 } } }
     object { IC_Revolution(Rim) texture { pigment { Clear } finish { ambient 0 diffuse 0 } } }
     interior { ior Ior }
+    // Clear (filter 1) to shadow rays, which POV-Ray never refracts: no_shadow gives the same light
+    // (pixel-identical renders) and spares every shadow ray from the iris the chamber's surfaces.
+    no_shadow
   }
 #end
 
@@ -252,6 +255,7 @@
     object { IC_Revolution(Rim) }
     texture { pigment { rgbf <1, 1, 1, 1> } finish { ambient 0 diffuse 0 } }
     interior { ior Ior }
+    no_shadow      // clear to shadow rays, as the chamber is
   }
 #end
 
@@ -267,16 +271,19 @@
 
 // -- lights and surroundings -------------------------------------------------------------------------
 
-// Location in mm; Size 0 = point light, else a square area light of Size mm with N x N samples,
-// adaptive, not jittered (jitter is not reproducible with two threads). A visible emissive panel
-// stands where the light is, so the cornea reflects a catch-light.
+// Location in mm; Size 0 = point light, else a square area light of Size mm with N x N samples
+// (N = 1: a point light at its centre; the panel keeps its Size). Not jittered (jitter is not
+// reproducible with two threads). Adaptive 0: the four corners first, more samples only where they
+// differ (a penumbra, or paint above the point that filters the corners differently); adaptive 1
+// would always trace the 3 x 3 grid. A visible emissive panel stands where the light is, so the
+// cornea reflects a catch-light.
 #macro IC_Light(Location, Colour, Size, N, Panel)
   light_source {
     Location * IC_Unit
     color Colour
-    #if (Size > 0)
+    #if (Size > 0 & N > 1)
       area_light <Size * IC_Unit, 0, 0>, <0, Size * IC_Unit, 0>, N, N
-      adaptive 1
+      adaptive 0
       circular
       orient
     #end
