@@ -1,9 +1,13 @@
-"""Catalog throughput: items per minute of `catalog build` at preview and final quality.
+"""Catalog throughput: items per minute of `catalog build` at preview and final quality, with the
+near-infrared render and the ground truth (sidecar, mask, label and highlight renders), and what
+each of an item's commands costs.
 
-    python bench/catalog_bench.py [--size 192] [--seeds 2] [--jobs 2]
+    python bench/catalog_bench.py [--size 192] [--seeds 2] [--jobs 2] [--no-nir] [--quality Q]
 
-An item is everything the build makes for it: the RGB render, the label render, mask and sidecar.
-The catalog is the three bundled paper recipes x N seeds, built from scratch in a temporary folder.
+An item is everything the build makes for it: the RGB render, the NIR render, the label render,
+mask and sidecar. The catalog is the three bundled paper recipes x N seeds, built from scratch in a
+temporary folder. Then one item of each recipe has its commands run again one at a time, each timed
+alone (Python's start included), which says what the image, the NIR and the truth each cost.
 `run(report)` is for bench/run.py: it appends markdown lines to `report` (a list) and returns the
 rows; `main()` prints the table.
 """
@@ -11,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import subprocess
 import sys
 import tempfile
 import time
@@ -19,6 +24,8 @@ from typing import Dict, List, Optional
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+
+STEP_NAMES = ("image", "NIR", "truth (label, highlight, mask, sidecar)")
 
 
 def _catalog(folder: Path, seeds: int) -> Path:
@@ -30,21 +37,50 @@ def _catalog(folder: Path, seeds: int) -> Path:
     return p
 
 
-def measure(quality: str, size: int = 192, seeds: int = 2, jobs: int = 2) -> Dict:
+def _step_times(jobs, folder: str, seeds: int) -> List[Dict]:
+    """Each command of the first item of each recipe (items go recipe by recipe, `seeds` each) run
+    again alone (outputs overwritten), wall seconds."""
+    from iriscompile.runner import command
+
+    rows = []
+    for job in list(jobs)[::seeds]:
+        times = []
+        for step in job.steps:
+            t0 = time.perf_counter()
+            r = subprocess.run(command(step.argv), cwd=folder, capture_output=True, text=True)
+            times.append(time.perf_counter() - t0)
+            if r.returncode != 0:
+                raise RuntimeError(f"{' '.join(step.argv)}: {r.stderr.strip()[-500:]}")
+        rows.append({"item": job.name, "recipe": _recipe_of(os.path.join(folder, job.recipe)), "steps": times})
+    return rows
+
+
+def _recipe_of(item: str) -> str:
+    """The item recipe's `name:` (items are named after the catalog, not their recipe)."""
+    with open(item, encoding="utf-8") as f:
+        for line in f:
+            if line.startswith("name:"):
+                return line.split(":", 1)[1].strip().strip("'\"")
+    return "?"
+
+
+def measure(quality: str, size: int = 192, seeds: int = 2, jobs: int = 2, nir: bool = True) -> Dict:
     from iriscompile.catalog import ensure_library, expand, run_jobs
 
     ensure_library()
     with tempfile.TemporaryDirectory(prefix="catalog-bench-") as tmp:
         c = _catalog(Path(tmp), seeds)
         t0 = time.monotonic()
-        ex = expand(str(c), os.path.join(tmp, "out"), width=size, height=size, quality=quality)
+        out = os.path.join(tmp, "out")
+        ex = expand(str(c), out, width=size, height=size, quality=quality, nir=nir)
         t_expand = time.monotonic() - t0
-        res = run_jobs(ex.jobs, os.path.join(tmp, "out"), workers=jobs)
+        res = run_jobs(ex.jobs, out, workers=jobs)
         if res.failed:
             raise RuntimeError("; ".join(res.failed))
+        steps = _step_times(ex.jobs, out, seeds)
     n = len(ex.jobs)
-    return {"quality": quality, "size": size, "items": n, "jobs": jobs, "seconds": round(res.seconds, 1),
-            "items_per_minute": round(60 * n / res.seconds, 2), "expand_s": round(t_expand, 3)}
+    return {"quality": quality, "size": size, "items": n, "jobs": jobs, "nir": nir, "seconds": round(res.seconds, 1),
+            "items_per_minute": round(60 * n / res.seconds, 2), "expand_s": round(t_expand, 3), "steps": steps}
 
 
 def measure_expand(count: int = 1000) -> float:
@@ -57,11 +93,20 @@ def measure_expand(count: int = 1000) -> float:
 
 
 def table(rows: List[Dict], expand_1000: Optional[float]) -> List[str]:
-    lines = ["| quality | size | items | parallel jobs | build time (s) | items/minute |",
-             "|---|---|---|---|---|---|"]
+    lines = ["| quality | size | NIR | items | parallel jobs | build time (s) | items/minute |",
+             "|---|---|---|---|---|---|---|"]
     for r in rows:
-        lines.append(f"| {r['quality']} | {r['size']}² | {r['items']} | {r['jobs']} | {r['seconds']} | "
-                     f"{r['items_per_minute']} |")
+        lines.append(f"| {r['quality']} | {r['size']}² | {'yes' if r['nir'] else 'no'} | {r['items']} | {r['jobs']} | "
+                     f"{r['seconds']} | {r['items_per_minute']} |")
+    lines += ["", "What one item's commands cost, each run alone afterwards (wall seconds, Python's start included; "
+              "`--threads 1` as the build gives them):", "",
+              "| quality | item | " + " | ".join(STEP_NAMES) + " | item |", "|---|---|---|---|---|---|"]
+    for r in rows:
+        for s in r["steps"]:
+            t = s["steps"]
+            cells = t if len(t) == 3 else [t[0], None, t[-1]]
+            lines.append(f"| {r['quality']} | {s['item']} ({s['recipe']}) | " +
+                         " | ".join("-" if x is None else f"{x:.2f}" for x in cells) + f" | {sum(t):.2f} |")
     if expand_1000 is not None:
         lines.append("")
         lines.append(f"Expanding recipes/catalogs/dataset-1000.yaml (1,000 items): {expand_1000:.2f} s.")
@@ -69,8 +114,8 @@ def table(rows: List[Dict], expand_1000: Optional[float]) -> List[str]:
 
 
 def run(report: Optional[list] = None, qualities=("preview", "final"), size: int = 192, seeds: int = 2,
-        jobs: int = 2) -> List[Dict]:
-    rows = [measure(q, size, seeds, jobs) for q in qualities]
+        jobs: int = 2, nir: bool = True) -> List[Dict]:
+    rows = [measure(q, size, seeds, jobs, nir) for q in qualities]
     lines = ["### Catalog build (bench/catalog_bench.py)", ""] + table(rows, measure_expand())
     if report is not None:
         report.extend(lines)
@@ -82,10 +127,11 @@ def main(argv=None) -> List[Dict]:
     ap.add_argument("--size", type=int, default=192)
     ap.add_argument("--seeds", type=int, default=2)
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 2)
+    ap.add_argument("--no-nir", action="store_true")
     ap.add_argument("--quality", action="append", choices=("draft", "preview", "final"))
     a = ap.parse_args(argv)
     report: List[str] = []
-    rows = run(report, tuple(a.quality or ("preview", "final")), a.size, a.seeds, a.jobs)
+    rows = run(report, tuple(a.quality or ("preview", "final")), a.size, a.seeds, a.jobs, not a.no_nir)
     print("\n".join(report))
     return rows
 

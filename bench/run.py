@@ -1,13 +1,13 @@
-"""`make bench`: how render cost grows with layers, exact and optimised, and the other timings
-issue 6 sets targets for. Prints one markdown table and writes it to bench/results.md.
+"""`make bench`: what final renders cost against their first layer, where that time goes, how the
+exact and optimised scenes grow with layers, the other timings issue 6 sets targets for, and catalog
+throughput. Prints one markdown report and writes it to bench/results.md.
 
-Render times are medians of several runs, reported as ratios to the recipe cut to its base and
-one layer (`--only 1`), measured side by side in one run: the machine is shared and noisy, so only
-ratios mean anything. The exact scene (every layer its own cone, ~N^2 shadow work) is far too slow
-at 512 px with area lights for 50-70 layers (hours), so it is timed at a small size; its picture is
-compared with the optimised one at that size.
+The machine is shared and noisy, so renders that are compared are timed side by side: every run
+renders each cut of a recipe once, in turn (alternating), and the report gives medians and ratios.
+POV-Ray's own statistics (pixels, antialiasing samples, rays, shadow-ray tests, CPU-seconds) come
+with every render; they do not depend on the load and say where the time goes.
 
-    python bench/run.py [--runs 3] [--size 512] [--exact-size 96] [--quick]
+    python bench/run.py [--runs 2] [--size 512] [--recipe NAME ...] [--no-layers] [--no-catalog] [--quick]
 """
 from __future__ import annotations
 
@@ -15,12 +15,14 @@ import argparse
 import datetime
 import os
 import platform
+import re
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Dict, List, Optional
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
@@ -29,26 +31,153 @@ from iriscompile import pipeline  # noqa: E402
 from iriscompile.compare import compare  # noqa: E402
 from iriscompile.model import Options, Selection  # noqa: E402
 
-RECIPE = ROOT / "bench" / "blue-70.yaml"
+LAYERS_RECIPE = ROOT / "bench" / "blue-70.yaml"
 LAYER_COUNTS = (1, 12, 30, 50, 70)
+TARGET_RATIO = 2.0
+
+
+def recipes() -> List[Path]:
+    """Every bundled recipe, and the 70-layer bench recipe."""
+    return sorted((ROOT / "recipes").glob("*.yaml")) + [LAYERS_RECIPE]
 
 
 def selection(n: int) -> Selection:
     return Selection(only=tuple(range(1, n + 1)))
 
 
-def render_time(opts: Options, out: str, runs: int) -> tuple:
-    """(median wall seconds of povray alone, scene): the compile (and 2D compositing, cached after
-    the first run) is done once, outside the timing."""
-    recipe = pipeline.load(str(RECIPE))
-    scene = pipeline.resolve(recipe, opts)
-    text = pipeline.emit(scene)
-    times = []
-    for _ in range(runs):
+# -- povray's statistics ---------------------------------------------------------------------------
+
+_STATS = {
+    "pixels": r"Pixels:\s+(\d+)",
+    "samples": r"Samples:\s+(\d+)",
+    "rays": r"Rays:\s+(\d+)",
+    "shadow": r"Shadow Ray Tests:\s+(\d+)",
+    "reflected": r"Reflected Rays:\s+(\d+)",
+    "refracted": r"Refracted Rays:\s+(\d+)",
+    "transmitted": r"Transmitted Rays:\s+(\d+)",
+    "trace_s": r"Trace Time:.*?\(\s*([\d.]+) seconds\)",
+    "cpu_s": r"Trace Time:.*?\n.*?with\s+([\d.]+)\s+CPU-seconds",
+}
+
+
+def povray_stats(log: str) -> Dict[str, float]:
+    """The render statistics povray prints at the end of every render (iriscompile keeps its log)."""
+    out = {}
+    for key, pattern in _STATS.items():
+        m = re.search(pattern, log)
+        out[key] = float(m.group(1)) if m else 0.0
+    return out
+
+
+class Case:
+    """One render to time: a recipe under some options, compiled once (2D composites cached)."""
+
+    def __init__(self, label: str, recipe: Path, opts: Options, out: str):
+        self.label, self.recipe, self.opts, self.out = label, recipe, opts, out
+        self.scene = pipeline.resolve(pipeline.load(str(recipe)), opts)
+        self.text = pipeline.emit(self.scene)
+        self.walls: List[float] = []
+        self.stats: List[Dict[str, float]] = []
+
+    def render(self) -> None:
         t0 = time.perf_counter()
-        pipeline.render_scene(scene, text, out)
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), scene
+        log = pipeline.render_scene(self.scene, self.text, self.out)
+        self.walls.append(time.perf_counter() - t0)
+        self.stats.append(povray_stats(log))
+
+    @property
+    def wall(self) -> float:
+        return statistics.median(self.walls)
+
+    @property
+    def cpu(self) -> float:
+        return statistics.median(s["cpu_s"] for s in self.stats)
+
+    def stat(self, key: str) -> float:
+        return self.stats[0][key]      # the same in every run: renders are deterministic
+
+    @property
+    def groups(self) -> int:
+        return len(self.scene.composites)
+
+
+def alternate(cases: List[Case], runs: int, say=None) -> None:
+    """`runs` rounds, each rendering every case once; the order turns by one each round, so no case
+    always runs first (or always right after the heaviest one)."""
+    for r in range(runs):
+        k = r % len(cases)
+        for c in cases[k:] + cases[:k]:
+            if say:
+                say(f"  {c.recipe.stem} {c.label} (run {r + 1}/{runs})")
+            c.render()
+
+
+# -- final renders against their first layer ---------------------------------------------------------
+
+def recipe_cases(recipe: Path, size: int, tmp: str, solos: int) -> List[Case]:
+    """floor (no paint layers), the first-layer cut, `solos` single layers spread over the stack,
+    and every layer."""
+    final = dict(width=size, height=size, quality="final")
+    stem = recipe.stem
+    numbers = [layer.number for layer in pipeline.load(str(recipe)).layers if layer.enabled]
+    n = len(numbers)
+    picks = sorted({numbers[min(len(numbers) - 1, round((i + 1) * (n - 1) / solos))] for i in range(solos)} - {1})
+    cases = [Case("floor", recipe, Options(selection=Selection(only=()), **final), f"{tmp}/{stem}-floor.png"),
+             Case("--only 1", recipe, Options(selection=Selection(only=(1,)), **final), f"{tmp}/{stem}-1.png")]
+    cases += [Case(f"--solo {k}", recipe, Options(selection=Selection(solo=k), **final), f"{tmp}/{stem}-s{k}.png")
+              for k in picks]
+    cases.append(Case("all layers", recipe, Options(**final), f"{tmp}/{stem}-all.png"))
+    return cases
+
+
+def final_section(size: int, runs: int, solos: int, names: Optional[List[str]], tmp: str, say) -> List[str]:
+    table = ["| recipe | layers | groups | floor s | `--only 1` s | all layers s | all / `--only 1` (wall) | "
+             "all / `--only 1` (CPU) | `--solo k` / `--only 1` (k) | target |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    where = ["| recipe | cut | povray CPU s | pixels | AA samples | samples per pixel | rays | rays per pixel | "
+             "shadow-ray tests | shadow tests per ray |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for recipe in recipes():
+        if names and recipe.stem not in names:
+            continue
+        say(f"final renders of {recipe.stem} at {size} px ...")
+        cases = recipe_cases(recipe, size, tmp, solos)
+        alternate(cases, runs, say)
+        floor, cut, full = cases[0], cases[1], cases[-1]
+        solo = cases[2:-1]
+        ratio = full.wall / cut.wall
+        cpu_ratio = full.cpu / cut.cpu
+        spread = (f"{min(c.wall / cut.wall for c in solo):.2f}-{max(c.wall / cut.wall for c in solo):.2f} "
+                  f"({', '.join(c.label.split()[-1] for c in solo)})") if solo else "-"
+        layers = len([layer for layer in pipeline.load(str(recipe)).layers if layer.enabled])
+        table.append(f"| {recipe.stem} | {layers} | {full.groups} | {floor.wall:.1f} | {cut.wall:.1f} | "
+                     f"{full.wall:.1f} | {ratio:.2f} | {cpu_ratio:.2f} | {spread} | "
+                     f"{'pass' if max(ratio, cpu_ratio) <= TARGET_RATIO else 'FAIL'} (<= {TARGET_RATIO:g}) |")
+        for c in cases:
+            px, rays = c.stat("pixels"), c.stat("rays")
+            where.append(f"| {recipe.stem} | {c.label} | {c.cpu:.1f} | {px:.0f} | {c.stat('samples'):.0f} | "
+                         f"{c.stat('samples') / px:.2f} | {rays:.0f} | {rays / px:.2f} | {c.stat('shadow'):.0f} | "
+                         f"{c.stat('shadow') / rays:.1f} |")
+    return ["## Final renders: all layers against the first layer", "",
+            f"`render RECIPE --width {size} --height {size}` (final quality) of each bundled recipe and "
+            "bench/blue-70.yaml, cut four ways: the floor (the base alone, no paint layers), `--only 1` (the base and "
+            "the first layer), `--solo k` (the base and layer k alone) and all layers. Wall seconds of povray "
+            f"(the compile, cached, is outside), median of {runs} alternating runs; CPU is povray's own CPU-seconds. "
+            f"Target: all layers <= {TARGET_RATIO:g}x `--only 1`.", ""] + table + [
+            "", "### Where the time goes (povray's statistics; the same in every run)", "",
+            "Pixels include antialiasing's extra row and column; AA samples are the extra camera rays "
+            "antialiasing shot; rays are every ray traced (camera, AA, reflected, refracted, transmitted); "
+            "shadow-ray tests are what the area lights cost.", ""] + where
+
+
+# -- exact and optimised against layers -----------------------------------------------------------------
+
+def render_once(opts: Options, out: str) -> float:
+    scene = pipeline.resolve(pipeline.load(str(LAYERS_RECIPE)), opts)
+    text = pipeline.emit(scene)
+    t0 = time.perf_counter()
+    pipeline.render_scene(scene, text, out)
+    return time.perf_counter() - t0
 
 
 def composite_time(n: int, size: int) -> float:
@@ -57,7 +186,7 @@ def composite_time(n: int, size: int) -> float:
         old = os.environ.get("IRISCOMPILE_CACHE")
         os.environ["IRISCOMPILE_CACHE"] = cache
         try:
-            recipe = pipeline.load(str(RECIPE))
+            recipe = pipeline.load(str(LAYERS_RECIPE))
             t0 = time.perf_counter()
             pipeline.resolve(recipe, Options(width=size, height=size, selection=selection(n)))
             return time.perf_counter() - t0
@@ -67,6 +196,36 @@ def composite_time(n: int, size: int) -> float:
             else:
                 os.environ["IRISCOMPILE_CACHE"] = old
 
+
+def layers_section(size: int, exact_size: int, tmp: str, say) -> tuple:
+    small = dict(width=exact_size, height=exact_size, quality="preview", antialias=0.3)
+    rows = []
+    for n in LAYER_COUNTS:
+        say(f"layers {n}: preview 400 px, exact and optimised at {exact_size} px ...")
+        prev = render_once(Options(selection=selection(n), width=400, height=400, quality="preview"),
+                           f"{tmp}/prev-{n}.png")
+        ex = render_once(Options(selection=selection(n), exact=True, **small), f"{tmp}/ex-{n}.png")
+        so = render_once(Options(selection=selection(n), **small), f"{tmp}/so-{n}.png")
+        diff = compare(f"{tmp}/so-{n}.png", f"{tmp}/ex-{n}.png")
+        rows.append(dict(n=n, prev=prev, exact=ex, small_opt=so, rms=diff.rms, fail=diff.fail_fraction,
+                         passed=diff.passed, comp=composite_time(n, size)))
+    one = rows[0]
+    lines = ["## Exact and optimised scenes against layers", "",
+             f"bench/blue-70.yaml cut with `--only 1-N`, one run each. Exact (every layer its own cone) and optimised "
+             f"at {exact_size} px, point lights, antialiasing 0.3: the exact scene at {size} px final takes hours. "
+             "Difference: optimised against exact (golden limits: rms 0.01, 0.5% of pixels past 0.1). Composite: "
+             f"building the {size} px optimised scene's 2D composites from an empty cache.", "",
+             "| layers | preview 400 px s | exact s | exact x 1 layer | optimised s | exact / optimised | rms | "
+             "pixels past 0.1 | golden limits | composite s |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['n']} | {r['prev']:.2f} | {r['exact']:.2f} | {r['exact'] / one['exact']:.1f} | "
+                     f"{r['small_opt']:.2f} | {r['exact'] / r['small_opt']:.1f} | {r['rms']:.4f} | "
+                     f"{100 * r['fail']:.2f}% | {'pass' if r['passed'] else 'FAIL'} | {r['comp']:.2f} |")
+    return lines, rows
+
+
+# -- the other targets -----------------------------------------------------------------------------
 
 def command_time(args, runs=5, **env) -> float:
     """Median wall seconds of `iriscompile ARGS` as a user's shell runs it: Python's start and
@@ -87,64 +246,9 @@ def command_time(args, runs=5, **env) -> float:
     return statistics.median(times)
 
 
-def povray_version() -> str:
-    err = subprocess.run(["povray", "--version"], capture_output=True, text=True).stderr
-    return next((ln.strip() for ln in err.splitlines() if ln.startswith("POV-Ray")), "POV-Ray")
-
-
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=int, default=3)
-    ap.add_argument("--size", type=int, default=512)
-    ap.add_argument("--exact-size", type=int, default=96)
-    ap.add_argument("--quick", action="store_true", help="fewer runs, smaller images, no catalog (a smoke test)")
-    ap.add_argument("--no-catalog", action="store_true")
-    a = ap.parse_args(argv)
-    if a.quick:
-        a.runs, a.size, a.exact_size, a.no_catalog = 1, 128, 64, True
-    tmp = tempfile.mkdtemp(prefix="bench-")
-    lines = [f"# Benchmark ({datetime.date.today().isoformat()})", "",
-             f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
-             f"{povray_version()}.",
-             f"Recipe: bench/blue-70.yaml cut with --only 1-N. Load average at start: "
-             f"{os.getloadavg()[0]:.2f}.", ""]
-
-    # -- render cost against layers --------------------------------------------------------------
-    final = dict(width=a.size, height=a.size, quality="final")
-    small = dict(width=a.exact_size, height=a.exact_size, quality="preview", antialias=0.3)
-    rows = []
-    for n in LAYER_COUNTS:
-        print(f"layers {n}: optimised {a.size} px final ...", file=sys.stderr, flush=True)
-        opt_t, opt_scene = render_time(Options(selection=selection(n), **final), f"{tmp}/opt-{n}.png", a.runs)
-        print(f"layers {n}: preview 400 px ...", file=sys.stderr, flush=True)
-        prev_t, _ = render_time(Options(selection=selection(n), width=400, height=400, quality="preview"),
-                                f"{tmp}/prev-{n}.png", a.runs)
-        print(f"layers {n}: exact and optimised at {a.exact_size} px ...", file=sys.stderr, flush=True)
-        ex_t, _ = render_time(Options(selection=selection(n), exact=True, **small), f"{tmp}/ex-{n}.png", 1)
-        so_t, _ = render_time(Options(selection=selection(n), **small), f"{tmp}/so-{n}.png", 1)
-        diff = compare(f"{tmp}/so-{n}.png", f"{tmp}/ex-{n}.png")
-        rows.append(dict(n=n, opt=opt_t, groups=len(opt_scene.composites), prev=prev_t, exact=ex_t, small_opt=so_t,
-                         rms=diff.rms, fail=diff.fail_fraction, passed=diff.passed,
-                         comp=composite_time(n, a.size)))
-    one = rows[0]
-    lines += ["## Render time against layers", "",
-              f"Optimised: {a.size} px, final quality (5x5 adaptive area light, antialiasing 0.3, cornea), "
-              f"median of {a.runs}. Exact and its optimised twin: {a.exact_size} px, point lights, antialiasing 0.3, "
-              "one run. Difference: optimised against exact at that size (golden limits: rms 0.01, 0.5% of pixels "
-              "past 0.1). Composite: building the optimised scene's 2D composites from an empty cache.", "",
-              "| layers | optimised s | x 1 layer | groups | preview 400 px s | exact s | exact x 1 layer | "
-              "optimised (small) s | exact / optimised | rms | pixels past 0.1 | golden limits | composite s |",
-              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    for r in rows:
-        lines.append(f"| {r['n']} | {r['opt']:.2f} | {r['opt'] / one['opt']:.2f} | {r['groups']} | {r['prev']:.2f} | "
-                     f"{r['exact']:.2f} | {r['exact'] / one['exact']:.1f} | {r['small_opt']:.2f} | "
-                     f"{r['exact'] / r['small_opt']:.1f} | {r['rms']:.4f} | {100 * r['fail']:.2f}% | "
-                     f"{'pass' if r['passed'] else 'FAIL'} | {r['comp']:.2f} |")
-
-    # -- the other targets ---------------------------------------------------------------------
-    print("check / compile / flatten / textures ...", file=sys.stderr, flush=True)
-    check_t = command_time(["check", str(RECIPE)])
-    compile_t = command_time(["compile", str(RECIPE), "-o", f"{tmp}/c.pov"])
+def other_section(tmp: str, preview_50: Optional[float]) -> List[str]:
+    check_t = command_time(["check", str(LAYERS_RECIPE)])
+    compile_t = command_time(["compile", str(LAYERS_RECIPE), "-o", f"{tmp}/c.pov"])
     from iriscompile import composite, kernel
 
     engine = "compiled kernel" if kernel.why_not() is None else f"numpy ({kernel.why_not()})"
@@ -167,38 +271,81 @@ def main(argv=None) -> int:
         core[name] = statistics.median(times)
     with tempfile.TemporaryDirectory() as tex:
         textures_t = command_time(["textures", "--force", "--out", tex], runs=1)
-    lines += ["", "## Other timings (wall, Python start included, median of 5 unless noted)", "",
-              f"2D compositing here: {engine}.", "",
-              "| what | seconds | target |", "|---|---|---|",
-              f"| `check` of a 70-layer recipe | {check_t:.3f} | < 0.3 |",
-              f"| `compile` of a 70-layer recipe (textures exist) | {compile_t:.3f} | < 0.5 |",
-              f"| `flatten` of 50 layers at 1024 px, whole command (16-bit PNG written) | {flatten_t:.2f} | < 1 |",
-              f"| the same with IRISCOMPILE_ENGINE=numpy, the fallback (median of 3) | {flatten_numpy_t:.2f} | |"]
+    lines = ["## Other timings (wall, Python start included, median of 5 unless noted)", "",
+             f"2D compositing here: {engine}.", "",
+             "| what | seconds | target |", "|---|---|---|",
+             f"| `check` of a 70-layer recipe | {check_t:.3f} | < 0.3 |",
+             f"| `compile` of a 70-layer recipe (textures exist) | {compile_t:.3f} | < 0.5 |",
+             f"| `flatten` of 50 layers at 1024 px, whole command (16-bit PNG written) | {flatten_t:.2f} | < 1 |",
+             f"| the same with IRISCOMPILE_ENGINE=numpy, the fallback (median of 3) | {flatten_numpy_t:.2f} | |"]
     for name, t in core.items():
         lines.append(f"| `flatten` of 50 layers at 1024 px, compositing alone, {name} (median of 3) | {t:.3f} | |")
-    lines += [f"| the whole texture library (`textures --force`, one run) | {textures_t:.2f} | < 10 |",
-              f"| preview of 50 layers at 400 px (render alone) | {rows[3]['prev']:.2f} | < 3 |"]
+    lines.append(f"| the whole texture library (`textures --force`, one run) | {textures_t:.2f} | < 10 |")
+    if preview_50 is not None:
+        lines.append(f"| preview of 50 layers at 400 px (render alone, one run) | {preview_50:.2f} | < 3 |")
+    return lines
 
+
+def povray_version() -> str:
+    err = subprocess.run(["povray", "--version"], capture_output=True, text=True).stderr
+    return next((ln.strip() for ln in err.splitlines() if ln.startswith("POV-Ray")), "POV-Ray")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=2, help="alternating runs of each final render (default 2)")
+    ap.add_argument("--size", type=int, default=512)
+    ap.add_argument("--solos", type=int, default=3, help="how many single layers (--solo k) per recipe")
+    ap.add_argument("--recipe", action="append", metavar="NAME", help="only this recipe (repeatable)")
+    ap.add_argument("--exact-size", type=int, default=96)
+    ap.add_argument("--quick", action="store_true", help="one run, small images, no catalog (a smoke test)")
+    ap.add_argument("--no-final", action="store_true")
+    ap.add_argument("--no-layers", action="store_true")
+    ap.add_argument("--no-other", action="store_true")
+    ap.add_argument("--no-catalog", action="store_true")
+    ap.add_argument("--output", default=str(ROOT / "bench" / "results.md"))
+    a = ap.parse_args(argv)
+    if a.quick:
+        a.runs, a.size, a.exact_size, a.solos, a.no_catalog = 1, 128, 64, 1, True
+
+    def say(msg: str) -> None:
+        print(msg, file=sys.stderr, flush=True)
+
+    tmp = tempfile.mkdtemp(prefix="bench-")
+    lines = [f"# Benchmark ({datetime.date.today().isoformat()})", "",
+             f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
+             f"{povray_version()}. Load average at start: {os.getloadavg()[0]:.2f}.", ""]
+    if not a.no_final:
+        lines += final_section(a.size, a.runs, a.solos, a.recipe, tmp, say) + [""]
+    preview_50 = None
+    if not a.no_layers:
+        section, rows = layers_section(a.size, a.exact_size, tmp, say)
+        lines += section + [""]
+        preview_50 = next(r["prev"] for r in rows if r["n"] == 50)
+    if not a.no_other:
+        say("check / compile / flatten / textures ...")
+        lines += other_section(tmp, preview_50) + [""]
     if not a.no_catalog:
-        print("catalog ...", file=sys.stderr, flush=True)
+        say("catalog ...")
         sys.path.insert(0, str(ROOT / "bench"))
         import catalog_bench
 
-        lines += ["", "## Catalog throughput", ""]
+        lines += ["## Catalog throughput", ""]
         catalog_bench.run(lines)
-        print("catalogs on Dask ...", file=sys.stderr, flush=True)
+        lines.append("")
+        say("catalogs on Dask ...")
         import cluster_bench
 
-        lines.append("")
         cluster_bench.run(lines)
-
+        lines.append("")
+    lines.append(f"Load average at the end: {os.getloadavg()[0]:.2f}.")
     text = "\n".join(lines) + "\n"
     print(text)
-    out = ROOT / "bench" / "results.md"
+    out = Path(a.output)
     tmp_out = out.with_suffix(".md.tmp")
     tmp_out.write_text(text)
     os.replace(tmp_out, out)
-    print(f"wrote {out}", file=sys.stderr)
+    say(f"wrote {out}")
     return 0
 
 
