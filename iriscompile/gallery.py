@@ -69,7 +69,9 @@ def _load(folder: str) -> Dict:
 
     if not isinstance(doc, dict) or not isinstance(doc.get("items"), list):
         raise bad("expected an object with an 'items' list")
-    for key in ("catalog", "source", "order"):
+    if not doc["items"]:
+        raise bad("it lists no items")
+    for key in ("catalog", "source", "order", "description"):
         if not isinstance(doc.get(key, ""), str):
             raise bad(f"'{key}' must be text")
     if not isinstance(doc.get("axes", []), list) or not all(isinstance(a, str) for a in doc.get("axes", [])):
@@ -92,6 +94,8 @@ def _load(folder: str) -> Dict:
                 raise bad(f"item '{name}': {key} {str(v)[:60]!r} is not a path inside the catalog folder")
         if not isinstance(it.get("base", ""), str) or not isinstance(it.get("axes", {}), dict):
             raise bad(f"item '{name}': 'base' must be text and 'axes' an object")
+        it.setdefault("base", "")
+        it.setdefault("axes", {})
     doc.setdefault("catalog", "catalog")
     doc.setdefault("source", "")
     doc.setdefault("order", "")

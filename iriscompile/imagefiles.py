@@ -78,6 +78,21 @@ def _raw_size(w: int, h: int, samples: int, bits: int, interlaced: bool) -> int:
     return total
 
 
+def _row_starts(w: int, h: int, samples: int, bits: int, interlaced: bool):
+    """Offsets, in the inflated image data, of each row's filter-type byte."""
+    passes = ((0, 0, 8, 8), (4, 0, 8, 8), (0, 4, 4, 8), (2, 0, 4, 4), (0, 2, 2, 4), (1, 0, 2, 2),
+              (0, 1, 1, 2)) if interlaced else ((0, 0, 1, 1),)
+    pos = 0
+    for x0, y0, dx, dy in passes:
+        pw, ph = (w - x0 + dx - 1) // dx, (h - y0 + dy - 1) // dy
+        if pw == 0 or ph == 0:
+            continue
+        step = 1 + (pw * samples * bits + 7) // 8
+        for _ in range(ph):
+            yield pos
+            pos += step
+
+
 def probe_png(path: str, *, max_side: int = MAX_SIDE, max_pixels: int = MAX_PIXELS,
               verify: bool = False, max_samples: int = 0) -> ImageInfo:
     """Check a PNG without decoding its pixels; raises ImageProblem. `verify` also inflates the
@@ -108,6 +123,8 @@ def probe_png(path: str, *, max_side: int = MAX_SIDE, max_pixels: int = MAX_PIXE
             raise ImageProblem(f"declares {w}x{h} pixels of {channels} channels "
                                f"(at most {max_samples // 1_000_000} million samples)")
         expected = _raw_size(w, h, _CHANNELS[colour], bits, interlace == 1)
+        rows = _row_starts(w, h, _CHANNELS[colour], bits, interlace == 1) if verify else iter(())
+        next_row = next(rows, None)
         inflater = zlib.decompressobj() if verify else None
         inflated = 0
         seen_idat = idat_done = seen_plte = False
@@ -116,7 +133,7 @@ def probe_png(path: str, *, max_side: int = MAX_SIDE, max_pixels: int = MAX_PIXE
             if len(head) < 8:
                 raise ImageProblem(f"is truncated (it ends after {size} bytes, before its IEND chunk)")
             length, kind = struct.unpack(">I4s", head)
-            if length > size or not kind.isalpha():
+            if length > size or not kind.isalpha() or not kind[2:3].isupper():   # the 3rd letter's case is reserved
                 raise ImageProblem("is corrupt (a chunk with a bad length or name)")
             # the order libpng insists on: one IHDR first, PLTE before the image data, the IDAT
             # chunks in one run, no critical chunk it does not know
@@ -147,9 +164,14 @@ def probe_png(path: str, *, max_side: int = MAX_SIDE, max_pixels: int = MAX_PIXE
                 try:
                     while data and not inflater.eof:
                         out = inflater.decompress(data, 1 << 20)
-                        inflated += len(out)
-                        if inflated > expected:
+                        if inflated + len(out) > expected:
                             raise ImageProblem("is corrupt (more image data than its size declares)")
+                        # every row starts with its filter type, 0 to 4 (libpng: "bad adaptive filter value")
+                        while next_row is not None and next_row < inflated + len(out):
+                            if out[next_row - inflated] > 4:
+                                raise ImageProblem("is corrupt (a row with an unknown filter type)")
+                            next_row = next(rows, None)
+                        inflated += len(out)
                         data = inflater.unconsumed_tail
                 except zlib.error:
                     raise ImageProblem("is corrupt (its compressed image data is damaged)") from None

@@ -502,6 +502,8 @@ def test_fuzz_catalog_json(tmp_path):
         try:
             try:
                 gallery.write_index(str(folder))
+                from iriscompile.annotations import write_annotations   # what `catalog index` writes too
+                write_annotations(str(folder))
                 stats["indexed"] += 1
             except UserError as e:
                 stats["refused"] += 1
