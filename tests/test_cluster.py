@@ -324,19 +324,29 @@ def test_a_failing_item_is_reported_by_name_not_retried_and_the_others_complete(
         exec {shutil.which("povray")} "$@"
         """))
     fake.chmod(0o755)
+    # and a base recipe with a texture file of its own: its items render on the workers too (the
+    # file travels with the task; no filesystem is shared)
+    from iriscompile.store import library_dir
+    base = tmp_path / "bases"
+    (base / "scans").mkdir(parents=True)
+    shutil.copy(sorted(library_dir().glob("stroma-*.png"))[0], base / "scans" / "mine.png")
+    text = (ROOT / "recipes" / "minimal.yaml").read_text()
+    (base / "own.yaml").write_text(text.replace("name: minimal", "name: own").replace("\nrender:", "\n#render:") +
+                                   "  - component: {file: scans/mine.png}\n    colour: burnt_umber\n")
     catalog = tmp_path / "fails.yaml"
-    catalog.write_text(f"catalog: 1\nname: fails\nrecipes: [{ROOT}/recipes/minimal.yaml]\n"
-                       "axes: {seed: [5, 6, 7]}\nrender: {width: 64, height: 64, quality: draft}\n")
+    catalog.write_text(f"catalog: 1\nname: fails\nrecipes: [{ROOT}/recipes/minimal.yaml, {base}/own.yaml]\n"
+                       "axes: {seed: [5, 6]}\nrender: {width: 64, height: 64, quality: draft}\n")
     out = tmp_path / "out"
     with cluster(tmp_path, env, worker_env={"IRISCOMPILE_POVRAY": str(fake)}) as c:
         r = build(catalog, out, env, "--scheduler", c.address, "--no-index", timeout=300)
     assert r.returncode == 1, r.stderr
-    assert "2 rendered, 0 already up to date, 1 failed" in r.stderr, r.stderr
+    assert "3 rendered, 0 already up to date, 1 failed" in r.stderr, r.stderr
     errors = [line for line in r.stderr.splitlines() if line.startswith("iriscompile: error: ")]
     assert errors[0].startswith("iriscompile: error: fails-0002: `iriscompile render items/fails-0002.yaml"), r.stderr
     assert "Parse Error: this item's scene cannot be rendered" in r.stderr and "on worker tcp://127.0.0.1:" in r.stderr
     assert attempts.read_text().count("x") == 1, "a deterministic failure is not retried"
-    assert sidecars(out) == ["fails-0001.json", "fails-0003.json"]
+    assert sidecars(out) == ["fails-0001.json", "fails-0003.json", "fails-0004.json"]
+    assert "files/" in (out / "items" / "fails-0003.yaml").read_text(), "the item names a file of its own"
     assert_nothing_half_written(out)
 
 
