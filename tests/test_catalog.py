@@ -104,13 +104,11 @@ def test_example_catalogs_validate_and_example_has_24_items():
     assert len({i.axes for i in items if i.recipe == "../brown-12.yaml"}) == len(items) // 3
 
 
-def test_expand_1000_items_in_seconds_and_each_is_a_valid_standalone_recipe(tmp_path):
+def test_expand_1000_items_each_a_valid_standalone_recipe(tmp_path):
+    """(How long expansion takes is measured by make bench, not here: a shared machine's time is noise.)"""
     from iriscompile.pipeline import load
 
-    start = time.monotonic()
     ex = cat.expand(str(CATALOGS / "dataset-1000.yaml"), str(tmp_path / "ds"))
-    took = time.monotonic() - start
-    assert took < 15, f"expanding 1000 items took {took:.1f} s"
     files = sorted((tmp_path / "ds" / "items").glob("*.yaml"))
     assert len(files) == 1000 == len(ex.items) == len(ex.jobs)
     combos = {(i.recipe, json.dumps(i.axes, sort_keys=True)) for i in ex.items}
