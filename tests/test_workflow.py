@@ -247,14 +247,12 @@ def test_flatten_png_metadata_and_alpha(tmp_path):
     assert np.abs(back - lin[..., :3])[lin[..., 3] > 0.01].max() < 2e-3
 
 
-def test_flatten_size_and_speed(tmp_path):
+def test_flatten_at_full_size(tmp_path):
+    """(Its speed is measured by make bench, never timed in a test.)"""
     _, scene = scene_of(RECIPES / "blue-50.yaml", cornea=False, lighting="flat")
-    composite.flatten(scene, 64)                                        # masks read and cached
-    start = time.perf_counter()
-    composite.flatten(scene, 1024)
-    took = time.perf_counter() - start
-    print(f"flatten blue-50 at 1024 px: {took:.2f} s")
-    assert took < 6.0       # ~0.8 s on 2 idle cores; generous for a loaded CI machine
+    out = composite.flatten(scene, 1024)
+    assert out.shape == (1024, 1024, 4) and out.dtype == np.float32
+    assert 0.3 < float((out[..., 3] > 0.99).mean()) < 0.7                # the iris ring, opaque
 
 
 # The key test: flatten (equation 1 in 2D) against the ray tracer, front view, no cornea, flat light.
