@@ -145,6 +145,8 @@ def load_catalog(path: str) -> Catalog:
         for n in items:
             rel = c.text(n, "a base recipe path")
             if not rel:
+                if isinstance(n.value, str):
+                    c.error(n.pos, "a base recipe path is empty", "e.g. `recipes: [../brown-12.yaml]`")
                 continue
             full = os.path.join(folder, rel)
             if not os.path.isfile(full):

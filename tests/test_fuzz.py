@@ -299,8 +299,17 @@ def _seed_png(size: int = 48) -> bytes:
 
 
 def mutate_png(r: random.Random, data: bytes) -> bytes:
+    try:
+        return _mutate_png(r, data)
+    except (IndexError, struct.error):            # an edit that assumes more than a damaged file has
+        return data + os.urandom(r.choice([1, 8, 100]))
+
+
+def _mutate_png(r: random.Random, data: bytes) -> bytes:
     chunks = _chunks(data)
     op = r.randrange(12)
+    if not chunks or not data:                    # already cut to nothing: only byte edits apply
+        return data + os.urandom(r.choice([1, 8, 100]))
     if op == 0:                                   # flip bytes anywhere
         b = bytearray(data)
         for _ in range(r.choice([1, 2, 8])):

@@ -733,3 +733,23 @@ def test_control_characters_in_file_names_are_escaped(tmp_path):
     assert "\\x1b[2J\\x1b[1;1H folder\\x0d" in proc.stderr, proc.stderr
     proc = cli("check", tmp_path / "bell\x07.yaml")
     assert "\x07" not in proc.stderr and "bell\\x07.yaml:1:1: error: cannot read the recipe" in proc.stderr
+
+
+@pytest.mark.parametrize("text,message", [
+    ("recipes: ''\n", "2:10: error: a base recipe path is empty"),
+    ("recipes: ['', ../minimal.yaml]\n", "2:11: error: a base recipe path is empty"),
+    ("recipes: [../minimal.yaml]\naxes: {seed: [1, -5]}\n", "3:18: error: axis 'seed' value -5 is out of range"),
+    ("recipes: [../minimal.yaml]\naxes: {pupil_diameter: [1.2]}\n",
+     "3:24: error: item cat-0001 (pupil_diameter=1.2) would not be a valid recipe: pupil_diameter (mm) 1.2 is out "
+     "of range"),
+    ("recipes: [../minimal.yaml]\naxes: {paints: [{cobalt_blue: nope}]}\n",
+     "3:16: error: item cat-0001 (paints=cobalt_blue>nope) would not be a valid recipe: base colour: unknown "
+     "paint 'nope'"),
+])
+def test_catalog_yaml_errors_found_by_fuzzing(tmp_path, text, message):
+    p = _catalog(tmp_path / "c")
+    p.write_text("catalog: 1\n" + text)
+    proc = cli("catalog", "expand", p, "-o", tmp_path / "out")
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr, proc.stderr
+    assert message in proc.stderr, proc.stderr
+    assert not (tmp_path / "out" / "items").exists() or not list((tmp_path / "out" / "items").glob("*.yaml"))
