@@ -76,24 +76,27 @@ def _on_signal(signum, frame):
     from . import children
     from .diagnostics import Terminated
 
-    if signum == signal.SIGTERM:
+    if signum in (signal.SIGTERM, signal.SIGHUP):
         children.stop_all(signal.SIGTERM)
-        raise Terminated()
+        raise Terminated(signum)
     children.stop_all(signal.SIGINT, groups_only=True)
     raise KeyboardInterrupt()
 
 
 def main(argv: Optional[List[str]] = None) -> int:
     import signal
-
-    # SIGTERM (kill, systemd, a cluster pre-empting a node) cleans up like Ctrl-C does, then exits 143.
     import threading
+
+    # SIGTERM (kill, systemd, a cluster pre-empting a node) and SIGHUP (the terminal closed) clean up
+    # like Ctrl-C does, then exit 143 and 129.
 
     installed = []
     if threading.current_thread() is not threading.main_thread():
         pass                     # only the main thread may set handlers (and receives signals)
-    elif signal.getsignal(signal.SIGTERM) == signal.SIG_DFL:
-        installed.append((signal.SIGTERM, signal.signal(signal.SIGTERM, _on_signal)))
+    else:
+        for signum in (signal.SIGTERM, signal.SIGHUP):
+            if signal.getsignal(signum) == signal.SIG_DFL:      # not when started with it ignored (nohup)
+                installed.append((signum, signal.signal(signum, _on_signal)))
     if threading.current_thread() is threading.main_thread() \
             and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
         installed.append((signal.SIGINT, signal.signal(signal.SIGINT, _on_signal)))
@@ -105,6 +108,8 @@ def main(argv: Optional[List[str]] = None) -> int:
 
 
 def _main(argv: Optional[List[str]]) -> int:
+    import signal
+
     from .diagnostics import (RecipeError, Terminated, UserError, format_diagnostic, format_error,
                               os_error_message)
 
@@ -136,9 +141,10 @@ def _main(argv: Optional[List[str]]) -> int:
     except KeyboardInterrupt:
         print("iriscompile: interrupted; nothing half-written was kept", file=sys.stderr)
         return 130
-    except Terminated:
-        print("iriscompile: terminated; nothing half-written was kept", file=sys.stderr)
-        return 143
+    except Terminated as e:
+        name = "SIGHUP" if e.signum == signal.SIGHUP else "SIGTERM"
+        print(f"iriscompile: terminated ({name}); nothing half-written was kept", file=sys.stderr)
+        return 128 + e.signum
     except BrokenPipeError:
         _quiet_stdout()
         return 1

@@ -81,8 +81,13 @@ class UserError(Exception):
 
 
 class Terminated(BaseException):
-    """SIGTERM, raised in the main thread like KeyboardInterrupt is for SIGINT, so that every
-    `finally` and `except BaseException` cleans up (work folders, povray's process group)."""
+    """SIGTERM (or SIGHUP: the terminal closed), raised in the main thread like KeyboardInterrupt is
+    for SIGINT, so that every `finally` and `except BaseException` cleans up (work folders, povray's
+    process group). The exit status is 128 + the signal's number, as a shell reports it."""
+
+    def __init__(self, signum: int = 15):
+        super().__init__(signum)
+        self.signum = signum
 
 
 def did_you_mean(word: str, choices: Iterable[str]) -> str:

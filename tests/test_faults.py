@@ -74,7 +74,8 @@ def start_slow_render(out: Path, *popen_args, **popen_kw):
                             **popen_kw)
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGKILL], ids=["SIGINT", "SIGTERM", "SIGKILL"])
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP, signal.SIGKILL],
+                         ids=["SIGINT", "SIGTERM", "SIGHUP", "SIGKILL"])
 def test_killed_mid_render_leaves_no_png_and_rerun_works(tmp_path, sig):
     out = tmp_path / "eye.png"
     proc = start_slow_render(out)
@@ -88,8 +89,8 @@ def test_killed_mid_render_leaves_no_png_and_rerun_works(tmp_path, sig):
         assert proc.returncode == 130
         assert "interrupted" in err
         assert not list(tmp_path.glob(".iriscompile-*")), "the work folder was left behind"
-    elif sig == signal.SIGTERM:       # kill, systemd, a pre-empted cluster node: clean up, exit 143
-        assert proc.returncode == 143, (proc.returncode, err)
+    elif sig in (signal.SIGTERM, signal.SIGHUP):    # kill, systemd, a pre-empted node, a closed terminal
+        assert proc.returncode == 128 + sig, (proc.returncode, err)
         assert "terminated" in err
         assert not list(tmp_path.glob(".iriscompile-*")), "the work folder was left behind"
     else:
