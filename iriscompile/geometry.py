@@ -17,6 +17,7 @@ from .model import Cone, GeometrySpec, Profile
 Point = Tuple[float, float]
 AXIS_EPSILON = 1e-3     # mm: a radius of exactly 0 puts a NaN normal at a cone's apex
 SCLERA_OVERLAP_MM = 0.12
+CORNEA_UNDER_SCLERA_MM = 0.08   # how far the corneal front runs on under the sclera (along the axis)
 
 
 def cones_from_profile(points: Sequence[Point]) -> Tuple[Cone, ...]:
@@ -82,7 +83,11 @@ def default_profile(g: GeometrySpec) -> EyeProfile:
 
     # The front of the cornea shows its facets in every reflection; its back face (no reflection)
     # and the sclera (diffuse) hide them at coarser steps, and each cone costs render time.
+    # The front runs on a little past the junction, under the sclera (the cornea's sphere lies
+    # inside the sclera's there): ending exactly where the two surfaces meet left a seam of
+    # coincident edges that rays slipped through, a dotted dark line round the limbus.
     cornea_front = sphere_arc(cornea_centre, g.cornea_radius, 0.0, zj, seg)
+    cornea_front += sphere_arc(cornea_centre, g.cornea_radius, zj, zj + CORNEA_UNDER_SCLERA_MM, seg)[1:]
     back_radius = g.cornea_radius - g.cornea_thickness
     rim_back_z = zj + 0.1
     cornea_back = sphere_arc(cornea_centre, back_radius, g.cornea_thickness, rim_back_z, seg * 2.5)
@@ -144,15 +149,22 @@ def limbus_cones(eye: EyeProfile, top_points: Sequence[Point], width: float, spa
     reflection, a black band along the limbus); beyond the rim, under the sclera, it rises to meet
     the sclera's inside."""
     zj, rj = eye.junction
+    r_rim = rim_radius(eye)
     r_in = max(rj - width, max(eye.pupil_radius, eye.outer_pupil) + 0.5)
     z_in = iris_z_at(top_points, r_in) - spacing
     z_out = zj + 0.15
-    r_out = sclera_radius_at(eye, z_out) + 0.02
-    if r_in >= rj - 0.05:
+    r_out = max(sclera_radius_at(eye, z_out) - 0.02, r_rim + 0.05)   # just under the sclera
+    if r_in >= r_rim - 0.05:
         return (Cone(round(z_in, 6), round(r_in, 6), round(z_out, 6), round(r_out, 6)),)
-    z_rim = iris_z_at(top_points, rj) - spacing
-    return (Cone(round(z_in, 6), round(r_in, 6), round(z_rim, 6), round(rj, 6)),
-            Cone(round(z_rim, 6), round(rj, 6), round(z_out, 6), round(r_out, 6)))
+    z_rim = iris_z_at(top_points, r_rim) - spacing
+    return (Cone(round(z_in, 6), round(r_in, 6), round(z_rim, 6), round(r_rim, 6)),
+            Cone(round(z_rim, 6), round(r_rim, 6), round(z_out, 6), round(r_out, 6)))
+
+
+def rim_radius(eye: EyeProfile) -> float:
+    """Where the anterior chamber's rim stands: the corneal front's last radius (a little past the
+    junction, under the sclera, in the default profile)."""
+    return eye.profile.cornea_front[-1][1]
 
 
 PUPIL_MARGIN_MM = 0.15   # how wide the softened pupillary margin is
@@ -176,16 +188,16 @@ def chamber_back(eye: EyeProfile, top_points: Sequence[Point], limbus: Sequence[
 
     Over the pupil it closes towards the axis (slightly convex: a flat disc would be a degenerate
     cone); across the iris it follows the layer stack; from the limbus cone's inner edge it follows
-    that cone out to the junction, where the rim meets the corneal front."""
-    zj, rj = eye.junction
+    that cone out to the rim, where it meets the corneal front (`rim_radius`)."""
+    r_rim = rim_radius(eye)
     first = limbus[0]
     front = [(z - spacing - gap, r) for z, r in top_points if r < first.r0 - 1e-6]
     z_at_inner = iris_z_at(top_points, eye.inner_radius) - spacing - gap
     pts = [(round(z_at_inner - 0.002, 6), AXIS_EPSILON)]
     pts += [(round(z, 6), r) for z, r in front]
-    t = (rj - first.r0) / (first.r1 - first.r0)
+    t = (r_rim - first.r0) / (first.r1 - first.r0)
     pts.append((round(first.z0 - gap, 6), first.r0))
-    pts.append((round(first.z0 + t * (first.z1 - first.z0) - gap, 6), rj))
+    pts.append((round(first.z0 + t * (first.z1 - first.z0) - gap, 6), round(r_rim, 6)))
     return tuple(pts)
 
 

@@ -162,8 +162,7 @@ def resolve(recipe: Recipe, options: Options = Options(), texture_specs=None) ->
     # leaves the aqueous out because its index is nearly the cornea's: one dielectric, not a shell).
     gap = g.layer_spacing
     back_pts = geometry.chamber_back(eye, top_pts, limbus, g.layer_spacing, gap)
-    zj, rj = eye.junction
-    chamber_rim = ((zj, rj), back_pts[-1])
+    chamber_rim = (eye.profile.cornea_front[-1], back_pts[-1])
     aqueous = None
     aqueous_ior = g.cornea_ior if g.aqueous_ior is None else g.aqueous_ior
     if aqueous_ior != g.cornea_ior:

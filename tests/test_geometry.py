@@ -74,7 +74,8 @@ def test_limbus_lies_on_the_stack_inside_the_chamber_then_meets_the_sclera():
     top = geometry.iris_layer_points(eye, 51, g.layer_spacing)
     inner, outer = geometry.limbus_cones(eye, top, g.limbus_width, g.layer_spacing)
     zj, rj = eye.junction
-    assert inner.r0 < rj == inner.r1 == outer.r0 < outer.r1
+    rim = geometry.rim_radius(eye)
+    assert inner.r0 < rj < rim == inner.r1 == outer.r0 < outer.r1
     for c in (inner,):    # one layer in front of the top layer, parallel to it
         for z, r in ((c.z0, c.r0), (c.z1, c.r1)):
             assert abs(geometry.iris_z_at(top, r) - g.layer_spacing - z) < 1e-6
@@ -89,11 +90,15 @@ def test_the_chamber_is_closed_and_stays_in_front_of_every_paint_surface():
     margin = geometry.pupil_margin_cone(eye, top, g.layer_spacing)
     back = geometry.chamber_back(eye, top, limbus, g.layer_spacing, g.layer_spacing)
     zj, rj = eye.junction
-    assert back[0][1] == geometry.AXIS_EPSILON and back[-1][1] == rj    # from the axis to the rim
+    rim = geometry.rim_radius(eye)
+    assert back[0][1] == geometry.AXIS_EPSILON and back[-1][1] == rim    # from the axis to the rim
+    # the rim stands under the sclera: the corneal front runs on past the junction inside it
+    assert rim > rj and eye.profile.cornea_front[-1][0] > zj
+    assert geometry.sclera_radius_at(eye, eye.profile.cornea_front[-1][0]) > rim
     paint = list(top) + [(margin.z0, margin.r0), (margin.z1, margin.r1), (limbus[0].z0, limbus[0].r0),
                          (limbus[0].z1, limbus[0].r1)]
     for z, r in paint:
-        if r <= rj:
+        if r <= rim:
             gap = z - geometry.iris_z_at(back, r)
             assert gap >= g.layer_spacing - 1e-6, (z, r, gap)   # paint stays behind it, outside the solid
     front = eye.profile.cornea_front
