@@ -316,10 +316,13 @@ def main(argv=None) -> int:
              f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
              f"{povray_version()}. Load average at start: {os.getloadavg()[0]:.2f}.", ""]
     if not a.no_final:
-        lines += final_section(a.size, a.runs, a.solos, a.recipe, tmp, say) + [""]
+        section = final_section(a.size, a.runs, a.solos, a.recipe, tmp, say)
+        say("\n".join(section))        # each section as soon as it is measured: the whole takes long
+        lines += section + [""]
     preview_50 = None
     if not a.no_layers:
         section, rows = layers_section(a.size, a.exact_size, tmp, say)
+        say("\n".join(section))
         lines += section + [""]
         preview_50 = next(r["prev"] for r in rows if r["n"] == 50)
     if not a.no_other:
