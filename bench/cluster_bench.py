@@ -289,7 +289,9 @@ def table(t: Optional[Dict], m: Optional[Dict]) -> List[str]:
 def run(report: Optional[list] = None, seeds: int = 4, size: int = 192, quality: str = "preview",
         big: Optional[int] = 100_000) -> Dict:
     t = throughput(seeds, size, quality)
-    m = memory(big) if big else None
+    # tmpfs when there is one: the store flushes each of the 100,000 recipes to the disk, an hour on
+    # a busy one; tmpfs pages are no more in the process's RSS than the page cache is
+    m = memory(big, "/dev/shm" if os.path.isdir("/dev/shm") else None) if big else None
     lines = ["### Catalogs on Dask (bench/cluster_bench.py)", "",
              f"Load average at start: {os.getloadavg()[0]:.2f}.", ""] + table(t, m)
     if report is not None:
