@@ -2,10 +2,11 @@
 
     catalog = load_catalog("recipes/catalogs/example.yaml")   # validated, every node positioned
     items   = expand_items(catalog)                            # Item per picture: base + axis values
-    write_expansion(catalog, items, "out/")                    # out/items/*.yaml, catalog.json, build.mk
-    jobs    = plan(catalog, items, "out/")                     # a list of independent Jobs
-    run_jobs(jobs, "out/", workers=2)                          # or: make -C out -f build.mk -j2
-                                                               # or on Dask: runner.py, cluster.py
+    jobs    = plan(items, nir=False)                           # a list of independent Jobs
+    ex      = expand("recipes/catalogs/example.yaml", "out/")  # all three, and writes out/items/*.yaml,
+                                                               # catalog.json, build.mk
+    runner.run_jobs(ex.jobs, "out/", workers=2)                # or: make -C out -f build.mk -j2
+                                                               # or on Dask: cluster.DaskRunner
 
 The build is a plain list of independent `Job`s: each names its recipe, its outputs and the command
 lines (`Step.argv`, paths relative to the catalog folder, `iriscompile` meaning this package's CLI)
@@ -35,7 +36,7 @@ import yaml
 
 from .diagnostics import Diagnostic, RecipeError, UserError
 from .model import LIGHTINGS, QUALITIES, STYLES, VIEWS, Pos
-from .yamlnodes import Node, load_file
+from .yamlnodes import Node, load_file, plain
 
 CATALOG_VERSION = 1
 MAX_ITEMS = 100_000
@@ -331,15 +332,6 @@ class BaseRecipes:
             self.data[rel] = plain(load_file(full))     # already validated: mappings, lists, scalars
             self.palette[rel] = {p.name: _paint_yaml(p) for p in recipe.palette}
             self.files[rel] = _user_files(recipe, full)
-
-
-def plain(node: Node):
-    """A positioned YAML node as plain Python data."""
-    if isinstance(node.value, dict):
-        return {k: plain(v) for k, v in node.value.items()}
-    if isinstance(node.value, list):
-        return [plain(v) for v in node.value]
-    return node.value
 
 
 ITEM_FILES = "files"            # items/files/: the base recipes' own `file:` textures, copied

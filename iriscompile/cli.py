@@ -136,7 +136,7 @@ def _main(argv: Optional[List[str]]) -> int:
             print(format_diagnostic(d), file=sys.stderr)
         return 1
     except UserError as e:
-        print(format_error(e.message, e.hint), file=sys.stderr)
+        print(e.formatted(), file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print("iriscompile: interrupted; nothing half-written was kept", file=sys.stderr)

@@ -72,12 +72,19 @@ class RecipeError(Exception):
 
 class UserError(Exception):
     """A problem with the environment or the command line (missing povray, unwritable folder):
-    printed as one clear `error:` line, never a traceback."""
+    printed as one clear `error:` line, never a traceback. With a `pos` (a problem at a place in
+    a file, such as the texture manifest) it prints as a recipe's diagnostics do."""
 
-    def __init__(self, message: str, hint: str = ""):
+    def __init__(self, message: str, hint: str = "", pos: Optional[Pos] = None):
         self.message = message
         self.hint = hint
+        self.pos = pos
         super().__init__(message + (f" ({hint})" if hint else ""))
+
+    def formatted(self) -> str:
+        if self.pos is not None:
+            return format_diagnostic(Diagnostic(self.pos, self.message, self.hint))
+        return format_error(self.message, self.hint)
 
 
 class Terminated(BaseException):

@@ -126,6 +126,15 @@ def load_text(text: str, path: str) -> Node:
     return _convert(root, path, counter, 0)
 
 
+def plain(node: Node):
+    """A positioned YAML node as plain Python data."""
+    if isinstance(node.value, dict):
+        return {k: plain(v) for k, v in node.value.items()}
+    if isinstance(node.value, list):
+        return [plain(v) for v in node.value]
+    return node.value
+
+
 def load_file(path: str, what: str = "recipe") -> Node:
     """Read a YAML file within the limits: a regular file (a FIFO would block for ever, a device
     never ends), at most MAX_FILE_BYTES read, UTF-8, no NUL, no line separators YAML 1.1 counts

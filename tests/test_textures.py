@@ -11,6 +11,7 @@ import pytest
 
 from iriscompile.commands import import_scan as import_scan_command
 from iriscompile.commands import textures as textures_command
+from iriscompile.cli import main
 from iriscompile.textures import (TextureError, find_texture, generate_library,
                                   generate_texture, load_manifest, read_opacity_png,
                                   texture_path, write_opacity_png)
@@ -272,9 +273,9 @@ def test_textures_command(tmp_path, capsys):
     args = parser.parse_args(["--out", str(tmp_path), "--size", "32", "pupil-disc-detail-1"])
     assert textures_command.run(args) == 0
     assert (tmp_path / "pupil-disc-detail-1.png").is_file()
-    args = parser.parse_args(["--out", str(tmp_path), "--size", "32", "no-such-texture"])
-    assert textures_command.run(args) == 1
-    assert capsys.readouterr().err.startswith("error: no texture named")
+    # errors go through the one error handler of cli.main, as every command's do
+    assert main(["textures", "--out", str(tmp_path), "--size", "32", "no-such-texture"]) == 1
+    assert capsys.readouterr().err.startswith("iriscompile: error: no texture named")
 
 
 # --- import-scan ----------------------------------------------------------------------------
@@ -313,14 +314,25 @@ def test_import_scan_command_errors_are_one_line(tmp_path, capsys):
     import_scan_command.configure(parser)
     (tmp_path / "garbage.png").write_text("not an image")
     for source in ("missing.tif", "garbage.png"):
-        args = parser.parse_args([str(tmp_path / source), "-o", str(tmp_path / "out.png")])
-        assert import_scan_command.run(args) == 1
+        assert main(["import-scan", str(tmp_path / source), "-o", str(tmp_path / "out.png")]) == 1
         err = capsys.readouterr().err
-        assert err.startswith("error: cannot read scan") and err.count("\n") == 1
+        assert err.startswith("iriscompile: error: cannot read scan") and err.count("\n") == 1
     write_scan(tmp_path / "wide.tif", np.ones((10, 20, 3)))
-    args = parser.parse_args([str(tmp_path / "wide.tif"), "-o", str(tmp_path / "out.png")])
-    assert import_scan_command.run(args) == 1
+    assert main(["import-scan", str(tmp_path / "wide.tif"), "-o", str(tmp_path / "out.png")]) == 1
     assert "not square" in capsys.readouterr().err
+
+
+def test_a_bad_manifest_is_a_positioned_diagnostic(tmp_path, capsys):
+    manifest = tmp_path / "manifest.yaml"
+    manifest.write_text("textures:\n  - name: a-2\n    component: stroma\n    style: detail\n"
+                        "    generator: stroma_dots\n    params: {radiuss: 0.1}\n    seed: 1\n")
+    assert main(["textures", "--manifest", str(manifest), "--out", str(tmp_path / "t")]) == 1
+    assert capsys.readouterr().err == (f"{manifest}:6:13: error: texture 'a-2': stroma_dots has no "
+                                       "parameter(s) radiuss\n")
+    manifest.write_text("textures: [\n")
+    assert main(["textures", "--manifest", str(manifest), "--out", str(tmp_path / "t")]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith(f"{manifest}:2:1: error: YAML syntax") and err.count("\n") == 1
 
 
 def test_import_scan_register_appends_a_usable_entry(tmp_path):

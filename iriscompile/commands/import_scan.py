@@ -11,7 +11,6 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import sys
 from pathlib import Path
 
 from .. import store
@@ -63,38 +62,34 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     manifest = args.manifest or store.manifest_path()
-    try:
-        name = args.output.stem
-        if args.output.suffix.lower() != ".png":
-            raise TextureError(f"output must be a .png file, got {args.output}")
-        # Everything is checked before anything is written: the output is not the scan (or the
-        # manifest), and with --register the manifest it will become is valid and writable.
-        store.claim([args.scan], [args.output] + ([manifest] if args.register else []))
-        new_manifest = None
-        if args.register:
-            if not NAME_PATTERN.match(name):
-                raise TextureError(f"texture name {name!r} (from the output file) must be [a-z0-9-]")
-            if not args.component or not args.style:
-                raise TextureError("--register needs --component and --style")
-            if find_texture(name, load_manifest(manifest)) is not None:
-                raise TextureError(f"the manifest already has a texture named {name!r}")
-            try:
-                relative = args.output.resolve().relative_to(manifest.resolve().parent)
-            except ValueError:
-                raise TextureError(f"{args.output} is not under {manifest.parent}; "
-                                   "put scans in textures/scans/") from None
-            if not os.access(manifest, os.W_OK) or not os.access(manifest.parent, os.W_OK):
-                raise TextureError(f"the texture manifest {manifest} is not writable (an installed "
-                                   "library is read-only: register into a checkout's textures/, or "
-                                   "use the scan as a file: texture)")
-            new_manifest = registered_manifest(manifest, manifest_entry_text(
-                name, relative.as_posix(), args.component, args.style, args.description, args.family))
-        written = import_scan(args.scan, args.output, crop=args.crop, centre=args.centre,
-                              black=args.black, white=args.white, size=args.size)
-        if new_manifest is not None:
-            register_scan(manifest, new_manifest)
-    except (TextureError, OSError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 1
+    name = args.output.stem
+    if args.output.suffix.lower() != ".png":
+        raise TextureError(f"output must be a .png file, got {args.output}")
+    # Everything is checked before anything is written: the output is not the scan (or the
+    # manifest), and with --register the manifest it will become is valid and writable.
+    store.claim([args.scan], [args.output] + ([manifest] if args.register else []))
+    new_manifest = None
+    if args.register:
+        if not NAME_PATTERN.match(name):
+            raise TextureError(f"texture name {name!r} (from the output file) must be [a-z0-9-]")
+        if not args.component or not args.style:
+            raise TextureError("--register needs --component and --style")
+        if find_texture(name, load_manifest(manifest)) is not None:
+            raise TextureError(f"the manifest already has a texture named {name!r}")
+        try:
+            relative = args.output.resolve().relative_to(manifest.resolve().parent)
+        except ValueError:
+            raise TextureError(f"{args.output} is not under {manifest.parent}; "
+                               "put scans in textures/scans/") from None
+        if not os.access(manifest, os.W_OK) or not os.access(manifest.parent, os.W_OK):
+            raise TextureError(f"the texture manifest {manifest} is not writable (an installed "
+                               "library is read-only: register into a checkout's textures/, or "
+                               "use the scan as a file: texture)")
+        new_manifest = registered_manifest(manifest, manifest_entry_text(
+            name, relative.as_posix(), args.component, args.style, args.description, args.family))
+    written = import_scan(args.scan, args.output, crop=args.crop, centre=args.centre,
+                          black=args.black, white=args.white, size=args.size)
+    if new_manifest is not None:
+        register_scan(manifest, new_manifest)
     print(f"import-scan: wrote {written}" + (" and registered it" if args.register else ""))
     return 0

@@ -7,11 +7,10 @@ whatever is missing or out of date first.
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 from .. import store
-from ..textures.library import TextureError, generate_library, load_manifest
+from ..textures.library import generate_library, load_manifest
 from ..textures.sheet import contact_sheet
 from .common import ranged
 
@@ -27,14 +26,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    try:
-        specs = load_manifest(args.manifest)
-        store.claim([], [args.out])
-        paths = generate_library(args.textures or store.cache_dir("textures"), specs)
-        sheet = contact_sheet(zip(paths, (spec.name for spec in specs)), args.out,
-                              thumb=args.thumb, columns=args.columns)
-    except (TextureError, OSError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 1
+    specs = load_manifest(args.manifest)
+    store.claim([], [args.out])
+    paths = generate_library(args.textures or store.cache_dir("textures"), specs)
+    sheet = contact_sheet(zip(paths, (spec.name for spec in specs)), args.out,
+                          thumb=args.thumb, columns=args.columns)
     print(f"texture-sheet: wrote {sheet} ({len(specs)} textures)")
     return 0

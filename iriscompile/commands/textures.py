@@ -7,7 +7,6 @@ Generate the standard texture library from textures/manifest.yaml; only textures
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from pathlib import Path
 
@@ -30,25 +29,21 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    try:
-        if args.size is not None and args.size < 16:
-            raise TextureError(f"--size must be at least 16, got {args.size}")
-        specs = load_manifest(args.manifest)
-        args.out = args.out or store.cache_dir("textures")
-        if args.list:
-            for spec in specs:
-                kind = spec.family or spec.style
-                print(f"{spec.name:32s} {spec.component:10s} {kind:8s} {spec.description}")
-            return 0
-        generated = []
-        start = time.perf_counter()
-        paths = generate_library(args.out, specs, names=args.names or None, size=args.size,
-                                 force=args.force, jobs=args.jobs,
-                                 on_generated=lambda spec, path: generated.append(path))
-        elapsed = time.perf_counter() - start
-    except (TextureError, OSError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 1
+    if args.size is not None and args.size < 16:
+        raise TextureError(f"--size must be at least 16, got {args.size}")
+    specs = load_manifest(args.manifest)
+    args.out = args.out or store.cache_dir("textures")
+    if args.list:
+        for spec in specs:
+            kind = spec.family or spec.style
+            print(f"{spec.name:32s} {spec.component:10s} {kind:8s} {spec.description}")
+        return 0
+    generated = []
+    start = time.perf_counter()
+    paths = generate_library(args.out, specs, names=args.names or None, size=args.size,
+                             force=args.force, jobs=args.jobs,
+                             on_generated=lambda spec, path: generated.append(path))
+    elapsed = time.perf_counter() - start
     print(f"textures: {len(generated)} generated, {len(paths) - len(generated)} up to date "
           f"in {args.out} ({elapsed:.1f} s)")
     return 0

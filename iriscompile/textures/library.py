@@ -42,7 +42,7 @@ import json
 import os
 import re
 from pathlib import Path
-from typing import Callable, Iterable, Sequence
+from typing import Callable, Iterable, Optional, Sequence
 
 import numpy as np
 import OpenImageIO as oiio
@@ -50,7 +50,9 @@ import yaml
 
 from . import generators
 from .. import store
-from ..diagnostics import UserError
+from ..diagnostics import RecipeError, UserError
+from ..model import Pos
+from ..yamlnodes import Node, load_text, plain
 
 
 COMPONENTS = ("stroma", "collarette", "sphincter", "limbus", "pupil", "base", "sclera")
@@ -63,7 +65,12 @@ DEFAULT_SIZE = 1024
 
 
 class TextureError(UserError):
-    """A problem with the manifest, a texture name, or a texture file; message is user-facing."""
+    """A problem with the manifest, a texture name, or a texture file. A manifest problem carries
+    its place, and the CLI's one error handler prints it as `path:line:col: error: message`, as a
+    recipe's are printed."""
+
+    def __init__(self, message: str, pos: Optional[Pos] = None, hint: str = ""):
+        super().__init__(message, hint, pos)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -101,7 +108,7 @@ def load_manifest(path: str | os.PathLike | None = None) -> list[TextureSpec]:
     try:
         mtime = path.stat().st_mtime_ns
     except OSError as exc:
-        raise TextureError(f"cannot read texture manifest {path}: {exc.strerror}") from None
+        raise TextureError(f"cannot read the texture manifest: {exc.strerror}", Pos(str(path), 1, 1)) from None
     return list(_load_manifest_cached(str(path), mtime))
 
 
@@ -111,88 +118,114 @@ def _load_manifest_cached(path_text: str, mtime: int) -> tuple:
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
-        raise TextureError(f"cannot read texture manifest {path}: {exc.strerror}") from None
+        raise TextureError(f"cannot read the texture manifest: {exc.strerror}", Pos(str(path), 1, 1)) from None
     return parse_manifest(text, path)
 
 
 def parse_manifest(text: str, path: Path) -> tuple:
     """Validate manifest text as if it were the file `path` (import-scan --register checks the
-    manifest it is about to write with this, before writing anything)."""
+    manifest it is about to write with this, before writing anything). LibYAML reads it fast; when
+    something is wrong it is read again by the positioned reader, so the error says where."""
     try:
         document = yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
-    except yaml.YAMLError as exc:
-        raise TextureError(f"{path}: not valid YAML: {exc}".splitlines()[0]) from None
+        return _validate(document, path, None)
+    except (yaml.YAMLError, TextureError):
+        try:
+            root = load_text(text, str(path))
+        except RecipeError as e:                   # not YAML: the reader's positioned message
+            d = e.diagnostics[0]
+            raise TextureError(d.message, d.pos, d.hint) from None
+        return _validate(plain(root), path, root)   # the same rule, now with its place
+
+
+def _at(node: Optional[Node], *keys) -> Optional[Pos]:
+    """Where a key (or an item, or the node itself) was written, when positions are known."""
+    for key in keys:
+        if node is None:
+            return None
+        if isinstance(node.value, dict) and key in node.value:
+            node = node.value[key]
+        elif isinstance(node.value, list) and isinstance(key, int) and key < len(node.value):
+            node = node.value[key]
+        else:
+            return node.pos
+    return node.pos if node is not None else None
+
+
+def _validate(document, path: Path, root: Optional[Node]) -> tuple:
     if isinstance(document, dict) and document.get("textures", []) is None:
         document["textures"] = []  # "textures:" with nothing under it yet
     if not isinstance(document, dict) or not isinstance(document.get("textures"), list):
-        raise TextureError(f"{path}: expected a mapping with a 'textures' list")
+        raise TextureError("the texture manifest must be a mapping with a 'textures' list",
+                           _at(root) or Pos(str(path), 1, 1))
     size = document.get("size", DEFAULT_SIZE)
     if not isinstance(size, int) or size < 16:
-        raise TextureError(f"{path}: size must be an integer >= 16, not {size!r}")
+        raise TextureError(f"size must be an integer >= 16, not {size!r}", _at(root, "size"))
     specs: list[TextureSpec] = []
     seen: set[str] = set()
     for index, entry in enumerate(document["textures"]):
-        spec = _parse_entry(entry, index, size, path)
+        node = None if root is None else root.value["textures"].value[index]
+        spec = _parse_entry(entry, index, size, path, node)
         if spec.name in seen:
-            raise TextureError(f"{path}: texture name {spec.name!r} appears twice")
+            raise TextureError(f"texture name {spec.name!r} appears twice", _at(node, "name"))
         seen.add(spec.name)
         specs.append(spec)
     return tuple(specs)
 
 
-def _parse_entry(entry, index: int, size: int, manifest_path: Path) -> TextureSpec:
-    where = f"{manifest_path}: textures[{index}]"
+def _parse_entry(entry, index: int, size: int, manifest_path: Path, node: Optional[Node] = None) -> TextureSpec:
+    where = f"textures[{index}]"
     if not isinstance(entry, dict):
-        raise TextureError(f"{where}: expected a mapping")
+        raise TextureError(f"{where}: expected a mapping", _at(node))
     name = entry.get("name")
     if isinstance(name, str):
-        where = f"{manifest_path}: texture {name!r}"
+        where = f"texture {name!r}"
     unknown = set(entry) - _ENTRY_KEYS
     if unknown:
-        raise TextureError(f"{where}: unknown keys {sorted(unknown)}")
+        raise TextureError(f"{where}: unknown keys {sorted(unknown)}", _at(node))
     if not isinstance(name, str) or not NAME_PATTERN.match(name):
-        raise TextureError(f"{where}: name must match [a-z0-9-]+, got {name!r}")
+        raise TextureError(f"{where}: name must match [a-z0-9-]+, got {name!r}", _at(node, 'name'))
     component = entry.get("component")
     if component not in COMPONENTS:
-        raise TextureError(f"{where}: component must be one of {', '.join(COMPONENTS)}")
+        raise TextureError(f"{where}: component must be one of {', '.join(COMPONENTS)}", _at(node, 'component'))
     style = entry.get("style")
     allowed_styles = STYLES if component in IRIS_COMPONENTS else ("any",) + STYLES
     if style not in allowed_styles:
-        raise TextureError(f"{where}: style must be one of {', '.join(allowed_styles)}")
+        raise TextureError(f"{where}: style must be one of {', '.join(allowed_styles)}", _at(node, 'style'))
     family = entry.get("family")
     if component == "base":
         if family not in BASE_FAMILIES:
-            raise TextureError(f"{where}: base family must be one of {', '.join(BASE_FAMILIES)}")
+            raise TextureError(f"{where}: base family must be one of {', '.join(BASE_FAMILIES)}", _at(node, 'family'))
     elif family is not None:
-        raise TextureError(f"{where}: only base textures have a family")
+        raise TextureError(f"{where}: only base textures have a family", _at(node, 'family'))
     generator = entry.get("generator")
     params = entry.get("params") or {}
     if not isinstance(params, dict):
-        raise TextureError(f"{where}: params must be a mapping")
+        raise TextureError(f"{where}: params must be a mapping", _at(node, 'params'))
     seed = entry.get("seed")
     file = None
     if generator == SCAN_GENERATOR:
         if not isinstance(entry.get("file"), str):
-            raise TextureError(f"{where}: a scan needs file: scans/NAME.png")
+            raise TextureError(f"{where}: a scan needs file: scans/NAME.png", _at(node, 'file'))
         file = (manifest_path.parent / entry["file"]).resolve()
         if params or seed is not None:
-            raise TextureError(f"{where}: a scan has no params or seed")
+            raise TextureError(f"{where}: a scan has no params or seed", _at(node, 'generator'))
     else:
         if generator not in generators.GENERATORS:
             raise TextureError(f"{where}: unknown generator {generator!r} (known: "
-                               f"{', '.join(sorted(generators.GENERATORS))}, scan)")
+                               f"{', '.join(sorted(generators.GENERATORS))}, scan)", _at(node, 'generator'))
         if "file" in entry:
-            raise TextureError(f"{where}: only scans have a file")
+            raise TextureError(f"{where}: only scans have a file", _at(node, 'file'))
         if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
-            raise TextureError(f"{where}: seed must be a non-negative integer")
+            raise TextureError(f"{where}: seed must be a non-negative integer", _at(node, 'seed'))
         # Catch misspelt parameters now, with the manifest location, not deep inside generation.
         accepted = inspect.signature(generators.GENERATORS[generator]).parameters
         bad = [key for key in params if key not in accepted or key in ("rng", "size")]
         if bad:
-            raise TextureError(f"{where}: {generator} has no parameter(s) {', '.join(bad)}")
+            raise TextureError(f"{where}: {generator} has no parameter(s) {', '.join(bad)}", _at(node, 'params'))
     description = entry.get("description", "")
     if not isinstance(description, str):
-        raise TextureError(f"{where}: description must be text")
+        raise TextureError(f"{where}: description must be text", _at(node, 'description'))
     return TextureSpec(name=name, component=component, style=style, family=family,
                        generator=generator, params=dict(params), seed=seed,
                        description=description.strip(), size=size, file=file)
