@@ -7,6 +7,7 @@ writes one file; nothing depends on the recipe or scene types.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 import os
 from typing import Dict, Optional, Sequence, Tuple, Union
 
@@ -103,6 +104,46 @@ def find_font() -> str:
     return ""
 
 
+@dataclass(frozen=True)
+class SheetLayout:
+    """Where a contact sheet puts things (pixels, origin top left): one place for the sums, used by
+    contact_sheet and by whoever reads a frame back."""
+    columns: int
+    rows: int
+    frame_w: int
+    frame_h: int
+    gap: int
+    fontsize: int
+    label_height: int
+    title_height: int
+
+    @property
+    def width(self) -> int:
+        return self.columns * (self.frame_w + self.gap) + self.gap
+
+    @property
+    def height(self) -> int:
+        return self.rows * (self.frame_h + self.label_height + self.gap) + self.gap + self.title_height
+
+    def frame_origin(self, i: int) -> Tuple[int, int]:
+        """(x, y) of frame i's top-left pixel."""
+        row, col = divmod(i, self.columns)
+        return (self.gap + col * (self.frame_w + self.gap),
+                self.title_height + self.gap + row * (self.frame_h + self.label_height + self.gap))
+
+
+def sheet_layout(n: int, frame_h: int, frame_w: int, *, columns: Optional[int] = None, gap: int = 8,
+                 label_height: Optional[int] = None, title: str = "") -> SheetLayout:
+    """The grid for n frames: with no `columns`, one row up to 6 frames, otherwise near square."""
+    if columns is None:
+        columns = n if n <= 6 else math.ceil(math.sqrt(n * 1.5))
+    columns = max(1, min(columns, n))
+    fontsize = max(11, min(22, frame_w // 10))
+    label_height = label_height or int(fontsize * 1.8)
+    return SheetLayout(columns, math.ceil(n / columns), frame_w, frame_h, gap, fontsize, label_height,
+                       int(fontsize * 2.0) if title else 0)
+
+
 def contact_sheet(frames: Sequence[np.ndarray], labels: Sequence[str], *, columns: Optional[int] = None,
                   gap: int = 8, label_height: Optional[int] = None, title: str = "",
                   background: Tuple[float, float, float] = (0.08, 0.08, 0.085),
@@ -117,16 +158,10 @@ def contact_sheet(frames: Sequence[np.ndarray], labels: Sequence[str], *, column
     if len(labels) != len(frames):
         raise ValueError("one label per frame")
     fh, fw = frames[0].shape[:2]
-    n = len(frames)
-    if columns is None:
-        columns = n if n <= 6 else math.ceil(math.sqrt(n * 1.5))
-    columns = max(1, min(columns, n))
-    rows = math.ceil(n / columns)
-    fontsize = max(11, min(22, fw // 10))
-    label_height = label_height or int(fontsize * 1.8)
-    title_h = int(fontsize * 2.0) if title else 0
-    cell_w, cell_h = fw + gap, fh + label_height + gap
-    width, height = columns * cell_w + gap, rows * cell_h + gap + title_h
+    layout = sheet_layout(len(frames), fh, fw, columns=columns, gap=gap, label_height=label_height, title=title)
+    columns, fontsize, label_height = layout.columns, layout.fontsize, layout.label_height
+    title_h, cell_w, cell_h = layout.title_height, fw + gap, fh + label_height + gap
+    width, height = layout.width, layout.height
     canvas = np.empty((height, width, 3), np.float32)
     canvas[:] = np.asarray(background, np.float32)
     bg = np.asarray(background, np.float32)
@@ -140,8 +175,7 @@ def contact_sheet(frames: Sequence[np.ndarray], labels: Sequence[str], *, column
         if f.shape[2] in (2, 4):        # straight alpha over the background
             a = f[..., -1:]
             rgb = rgb * a + bg * (1 - a)
-        row, col = divmod(i, columns)
-        x, y = gap + col * cell_w, title_h + gap + row * cell_h
+        x, y = layout.frame_origin(i)
         canvas[y:y + fh, x:x + fw] = rgb
     buf = oiio.ImageBuf(oiio.ImageSpec(width, height, 3, oiio.FLOAT))
     buf.set_pixels(oiio.ROI(0, width, 0, height, 0, 1, 0, 3), canvas)

@@ -24,7 +24,8 @@ def update_goldens(request) -> bool:
 
 @pytest.fixture(scope="session", autouse=True)
 def _need_povray():
-    # In CI, a missing povray is an error, never a skip: `make test` installs it.
+    # A missing povray is an error, never a skip (`make test` installs it); so no test needs a
+    # "povray is not installed" skip of its own.
     if shutil.which(os.environ.get("IRISCOMPILE_POVRAY", "povray")) is None:
         pytest.exit("povray is not installed: run `make test`, which installs it", returncode=3)
 
@@ -40,11 +41,14 @@ def pytest_runtest_makereport(item, call):
 
 
 def run_cli(*args, cwd=None, env=None, timeout=600):
-    """Run `python -m iriscompile ARGS` as a user would; returns the CompletedProcess."""
+    """Run `python -m iriscompile ARGS` as a user would, from any folder (this checkout's package
+    first on the path); returns the CompletedProcess, its output as text (undecodable bytes
+    replaced: a hostile case may print a file name that is not UTF-8). The one CLI runner of the
+    tests."""
     import subprocess
 
-    e = dict(os.environ)
+    e = dict(os.environ, PYTHONPATH=str(ROOT))
     if env:
         e.update(env)
     return subprocess.run([sys.executable, "-m", "iriscompile", *map(str, args)], cwd=cwd or ROOT, env=e,
-                          capture_output=True, text=True, timeout=timeout)
+                          capture_output=True, text=True, errors="replace", timeout=timeout)

@@ -27,8 +27,6 @@ from iriscompile.model import Options
 ROOT = Path(__file__).resolve().parent.parent
 CATALOGS = ROOT / "recipes" / "catalogs"
 PY = sys.executable
-needs_povray = pytest.mark.skipif(shutil.which("povray") is None, reason="povray is not installed")
-needs_make = pytest.mark.skipif(shutil.which("make") is None, reason="make is not installed")
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
 
@@ -78,8 +76,6 @@ def textures(tmp_path_factory):
 @pytest.fixture(scope="module")
 def built(tmp_path_factory, textures):
     """The tiny catalog expanded and built with make -j2 (64-96 px draft, 3 items)."""
-    if shutil.which("povray") is None or shutil.which("make") is None:
-        pytest.skip("povray and make are needed")
     work = tmp_path_factory.mktemp("catalog")
     c = _tiny_catalog(work)
     out = work / "out"
@@ -312,7 +308,6 @@ def test_nir_render_makes_a_brown_iris_light(built):
 # make: exact rebuilds
 
 
-@needs_make
 def test_make_is_up_to_date_then_touching_a_texture_rebuilds_only_its_users(built, textures):
     ex, out = built
     mk = out / "build.mk"
@@ -346,7 +341,6 @@ def test_make_is_up_to_date_then_touching_a_texture_rebuilds_only_its_users(buil
 # catalog build: resume after interruption
 
 
-@needs_povray
 def test_build_resumes_after_being_killed_and_leaves_no_partial_files(tmp_path, textures):
     c = _tiny_catalog(tmp_path, width=64)
     out = tmp_path / "out"

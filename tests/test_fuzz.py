@@ -19,7 +19,6 @@ one error or indexes it, writing nothing outside its folder.
 """
 from __future__ import annotations
 
-import importlib.util
 import math
 import os
 import random
@@ -34,9 +33,7 @@ from iriscompile import pipeline
 from iriscompile.diagnostics import RecipeError
 from iriscompile.model import Options
 
-_spec = importlib.util.spec_from_file_location("_hostile_helpers", Path(__file__).with_name("test_hostile.py"))
-_h = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(_h)
+import casecheck as _h
 
 ROOT = Path(__file__).resolve().parent.parent
 RECIPES = sorted((ROOT / "recipes").glob("*.yaml"))

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import itertools
 import json
-import shutil
 import subprocess
 import sys
 import textwrap
@@ -29,7 +28,6 @@ from iriscompile.model import Options
 ROOT = Path(__file__).resolve().parent.parent
 GREEN = ROOT / "recipes" / "green-30.yaml"
 PY = sys.executable
-needs_povray = pytest.mark.skipif(shutil.which("povray") is None, reason="povray is not installed")
 # pycocotools 2.0 with numpy 2 warns about its own __array__ use; not ours to fix
 pytestmark = pytest.mark.filterwarnings("ignore:__array__ implementation:DeprecationWarning")
 
@@ -115,7 +113,6 @@ def shoot(recipe: Path, options: Options, folder: Path, name: str):
     return images.read_image(image)[0][..., :3], sc, hl
 
 
-@needs_povray
 @pytest.mark.parametrize("view", ["front", "oblique"])
 def test_ellipses_fit_the_label_render_in_both_views(view, tmp_path):
     recipe = pipeline.load(str(ROOT / "recipes" / "minimal.yaml"))
@@ -138,7 +135,6 @@ def test_ellipses_fit_the_label_render_in_both_views(view, tmp_path):
             assert fit[name]["boundary_rms"] > 5 * e["boundary_rms"], (name, fit[name])
 
 
-@needs_povray
 def test_the_highlights_are_the_catch_lights_of_the_render(tmp_path):
     recipe = seeded(1, tmp_path)
     for view, lighting in (("front", "studio"), ("oblique", "flat")):
@@ -172,7 +168,6 @@ def test_the_highlights_are_the_catch_lights_of_the_render(tmp_path):
     assert not hl.any() and sc["highlight"]["pixels"] == 0
 
 
-@needs_povray
 def test_truth_refuses_a_highlight_without_its_render_and_a_render_of_another_size(tmp_path):
     recipe = tmp_path / "r.yaml"
     recipe.write_text((ROOT / "recipes" / "minimal.yaml").read_text().replace(
@@ -194,7 +189,6 @@ def test_truth_refuses_a_highlight_without_its_render_and_a_render_of_another_si
 # A catalog as a data set: annotations.json through pycocotools
 
 
-@needs_povray
 def test_catalog_build_writes_coco_annotations_that_match_the_masks(tmp_path):
     from pycocotools.coco import COCO
 
@@ -247,7 +241,6 @@ def test_catalog_build_writes_coco_annotations_that_match_the_masks(tmp_path):
 # Identity holds in every view
 
 
-@needs_povray
 def test_different_eyes_stay_apart_in_the_oblique_view_as_in_the_front_view(tmp_path):
     """Four eyes (green-30 painted from four seeds), NIR at 256 px: every pair of different eyes at
     Hamming distance >= 0.40 in both views, the recogniser normalising with the sidecar ellipses and

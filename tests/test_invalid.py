@@ -7,15 +7,12 @@ Regenerate the expected files with IRISCOMPILE_UPDATE_EXPECTED=1 (see tests/test
 from __future__ import annotations
 
 import ast
-import importlib.util
 import re
 from pathlib import Path
 
 import pytest
 
-_spec = importlib.util.spec_from_file_location("_hostile_helpers", Path(__file__).with_name("test_hostile.py"))
-_h = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(_h)
+import casecheck as _h
 
 ROOT = _h.ROOT
 CASES = ROOT / "tests" / "cases" / "invalid"

@@ -19,17 +19,14 @@ import pytest
 
 from iriscompile import store
 from iriscompile.diagnostics import UserError
+from conftest import run_cli
 
 ROOT = Path(__file__).resolve().parent.parent
 MINIMAL = ROOT / "recipes" / "minimal.yaml"
 SMALL = ["--width", "32", "--height", "32", "--quality", "draft"]
 
 
-def iris(*args, cwd=None, env=None, timeout=600):
-    e = dict(os.environ, PYTHONPATH=str(ROOT))
-    e.update(env or {})
-    return subprocess.run([sys.executable, "-m", "iriscompile", *map(str, args)], cwd=cwd or ROOT, env=e,
-                          capture_output=True, text=True, timeout=timeout)
+iris = run_cli     # the tests' one CLI runner (conftest)
 
 
 def snapshot(folder: Path) -> dict:

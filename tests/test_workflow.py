@@ -49,14 +49,21 @@ def test_progression_sheet_has_its_frames(tmp_path):
     assert rc == 0
     sheet, meta = images.read_image(out)
     assert meta["iriscompile:frames"] == "4"          # base, 1-5, 1-10, all 12
-    h, w = sheet.shape[:2]
-    assert w == 4 * (128 + 8) + 8                      # one row of 4 frames
-    # every frame cell holds a rendered eye (bright sclera), and the frames differ from each other
-    cells = [sheet[h - 128 - 8 - int(18 * 1.8) + 0: h - 8 - int(18 * 1.8), 8 + i * 136: 8 + i * 136 + 128, :3]
-             for i in range(4)]
-    for c in cells:
-        assert c.max() > 0.5
-    assert np.abs(cells[0] - cells[-1]).mean() > 0.01
+    layout = images.sheet_layout(4, 128, 128, title="the sheet has a title")
+    assert sheet.shape[:2] == (layout.height, layout.width) and layout.columns == 4   # one row of 4
+    cells = []
+    for i in range(4):
+        x, y = layout.frame_origin(i)
+        cells.append(sheet[y:y + 128, x:x + 128, :3])
+        # the gap round each frame is the sheet's background: the slice is the frame, no more
+        for edge in (sheet[y - 1, x:x + 128, :3], sheet[y:y + 128, x - 1, :3], sheet[y:y + 128, x + 128, :3]):
+            assert np.allclose(edge, sheet[0, 0, :3], atol=2 / 255)
+    # the last frame is the whole painting: the same pixels as a render of it alone
+    alone = tmp_path / "alone.png"
+    assert main(["render", str(RECIPES / "brown-12.yaml"), "-o", str(alone), "--width", "128", "--height",
+                 "128", "--quality", "draft"]) == 0
+    assert np.abs(cells[-1] - images.read_image(alone)[0][..., :3]).max() <= 1 / 255
+    assert np.abs(cells[0] - cells[-1]).mean() > 0.01       # the base alone differs
     assert not [p for p in os.listdir(tmp_path) if p.startswith(".")]   # no temporary folders left
 
 
