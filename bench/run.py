@@ -315,40 +315,51 @@ def main(argv=None) -> int:
     lines = [f"# Benchmark ({datetime.date.today().isoformat()})", "",
              f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
              f"{povray_version()}. Load average at start: {os.getloadavg()[0]:.2f}.", ""]
+
+    def write(text_lines) -> None:
+        out = Path(a.output)
+        tmp_out = out.with_suffix(".md.tmp")
+        tmp_out.write_text("\n".join(text_lines) + "\n")
+        os.replace(tmp_out, out)
+
+    def section(name, make):
+        """One section of the report, printed as soon as it is measured (the whole takes long); a
+        section that fails (another change half made in a shared checkout) is reported, not fatal."""
+        try:
+            body = make()
+        except Exception as e:       # noqa: BLE001 - the report is still written
+            body = [f"## {name}", "", f"Not measured: {type(e).__name__}: {e}"]
+        say("\n".join(body))
+        lines.extend(body + [""])
+        write(lines)            # what is measured so far, in case the rest is stopped
+
     if not a.no_final:
-        section = final_section(a.size, a.runs, a.solos, a.recipe, tmp, say)
-        say("\n".join(section))        # each section as soon as it is measured: the whole takes long
-        lines += section + [""]
-    preview_50 = None
+        section("Final renders", lambda: final_section(a.size, a.runs, a.solos, a.recipe, tmp, say))
+    if not a.no_catalog:
+        def catalog():
+            say("catalog ...")
+            sys.path.insert(0, str(ROOT / "bench"))
+            import catalog_bench
+
+            out = ["## Catalog throughput", ""]
+            catalog_bench.run(out)
+            return out
+        section("Catalog throughput", catalog)
+    rows: list = []
     if not a.no_layers:
-        section, rows = layers_section(a.size, a.exact_size, tmp, say)
-        say("\n".join(section))
-        lines += section + [""]
-        preview_50 = next(r["prev"] for r in rows if r["n"] == 50)
+        def layers():
+            body, found = layers_section(a.size, a.exact_size, tmp, say)
+            rows.extend(found)
+            return body
+        section("Exact and optimised scenes against layers", layers)
     if not a.no_other:
         say("check / compile / flatten / textures ...")
-        lines += other_section(tmp, preview_50) + [""]
-    if not a.no_catalog:
-        say("catalog ...")
-        sys.path.insert(0, str(ROOT / "bench"))
-        import catalog_bench
-
-        lines += ["## Catalog throughput", ""]
-        catalog_bench.run(lines)
-        lines.append("")
-        say("catalogs on Dask ...")
-        import cluster_bench
-
-        cluster_bench.run(lines)
-        lines.append("")
+        preview_50 = next((r["prev"] for r in rows if r["n"] == 50), None)
+        section("Other timings", lambda: other_section(tmp, preview_50))
     lines.append(f"Load average at the end: {os.getloadavg()[0]:.2f}.")
-    text = "\n".join(lines) + "\n"
-    print(text)
-    out = Path(a.output)
-    tmp_out = out.with_suffix(".md.tmp")
-    tmp_out.write_text(text)
-    os.replace(tmp_out, out)
-    say(f"wrote {out}")
+    print("\n".join(lines))
+    write(lines)
+    say(f"wrote {a.output}")
     return 0
 
 
