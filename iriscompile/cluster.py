@@ -41,7 +41,8 @@ from typing import Dict, Iterator, List, Optional, Tuple
 
 from . import __version__
 from .diagnostics import RecipeError, UserError
-from .runner import Finished, Runner, read_deps, run_job
+from .deps import read_deps
+from .runner import Finished, Runner, run_job
 
 CONNECT_TIMEOUT = 5          # seconds; with Python's start the error comes well within 10 s
 TASKS_PER_THREAD = 2         # in flight per worker thread: one running, one queued behind it
@@ -210,7 +211,7 @@ def render_item(task: dict) -> dict:
     "worker", "seconds"}, or {"status": "failed", "message"} for an item that cannot be made (not
     retried: it would fail again), or {"status": "mismatch", "message"} for a worker that must
     not render for this client."""
-    from .catalog import make_job
+    from .jobs import make_job
 
     start = time.monotonic()
     problem = _worker_ready(task["fingerprint"])

@@ -3,6 +3,8 @@ template re-renders exactly the items that use it. The list is the build's recor
 (store.record), the one `watch` and the bundle read too."""
 from __future__ import annotations
 
+import re
+from pathlib import Path
 from typing import List
 
 from .model import Recipe, Scene
@@ -63,3 +65,16 @@ def write_dep_file(deps_file: str, target: str, deps: List[str]) -> None:
     # Empty rules for each prerequisite: a deleted texture or recipe must not break make.
     lines += [f"{_escape(d)}:" for d in deps] + [""]
     write_text(deps_file, "\n".join(lines))
+
+
+def read_deps(path: str) -> List[str]:
+    """The prerequisites of the first rule of a make dependency file written by deps.write_deps."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except OSError:
+        return []
+    rule = text.split("\n\n", 1)[0].replace("\\\n", " ")
+    parts = re.split(r"(?<!\\):", rule, maxsplit=1)       # the first colon make would read as one
+    if len(parts) < 2:
+        return []
+    return [make_unescape(t) for t in re.split(r"(?<!\\)\s+", parts[1].strip()) if t]

@@ -38,7 +38,7 @@ def _load(folder: str) -> Dict:
     expand` writes, every item name is a catalog item name, and every path in it is a plain
     relative path inside DIR (`images/NAME.png`), so that the index writes and links nothing
     outside DIR, whatever the file says. Any problem is one error naming the file (and its line)."""
-    from .catalog import NAME
+    from .catalogspec import NAME
     from .diagnostics import UserError
 
     path = os.path.join(folder, "catalog.json")

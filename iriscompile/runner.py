@@ -13,33 +13,17 @@ from __future__ import annotations
 
 import json
 import os
-import re
 import sys
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import TYPE_CHECKING, Callable, Iterator, List, Optional, Sequence
 
 from . import children
+from .deps import read_deps
 from .diagnostics import RecipeError, UserError
 
-if TYPE_CHECKING:  # catalog.py imports this module at its end; only its types are needed here
-    from .catalog import Job
-
-
-def read_deps(path: str) -> List[str]:
-    """The prerequisites of the first rule of a make dependency file written by deps.write_deps."""
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except OSError:
-        return []
-    from .deps import make_unescape
-
-    rule = text.split("\n\n", 1)[0].replace("\\\n", " ")
-    parts = re.split(r"(?<!\\):", rule, maxsplit=1)       # the first colon make would read as one
-    if len(parts) < 2:
-        return []
-    return [make_unescape(t) for t in re.split(r"(?<!\\)\s+", parts[1].strip()) if t]
+if TYPE_CHECKING:  # only its type is needed here
+    from .jobs import Job
 
 
 def up_to_date(job: "Job", folder: str) -> bool:

@@ -596,7 +596,7 @@ def test_catalog_in_a_folder_with_spaces_colons_and_hashes_builds_with_make(tmp_
     n = subprocess.run(["make", "-n", "-f", "build.mk"], cwd=folder, env=env, capture_output=True, text=True,
                        timeout=60)
     assert "render" in n.stdout, "the dependency on the item's recipe was lost"
-    from iriscompile.runner import read_deps
+    from iriscompile.deps import read_deps
     assert str(folder / "items" / "cat-0001.yaml") in read_deps(str(folder / "deps" / "cat-0001.d"))
 
 
