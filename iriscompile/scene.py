@@ -276,11 +276,12 @@ def _lights(quality: str, lighting: str, camera: Camera) -> Tuple[Light, ...]:
     if lighting == "flat":
         # Light from the camera: what flatten's "lit flat" means in the ray tracer.
         return (Light(camera.location, (1.0, 1.0, 1.0), 0.0, 1, panel=False),)
-    # Final: the key light is a 3 x 3 area light (adaptive, IC_Light), the dim fill a point light
-    # behind its 30 mm panel. Shadow rays are most of a final render's cost, and through the paint
-    # of an upper depth group every sample differs, so a 5 x 5 key light (and a 3 x 3 fill) traced
-    # all 34 for every point of a lower group (issue 14).
+    # Final: the key light is a 2 x 2 area light (its four corners, IC_Light), the dim fill a point
+    # light behind its 30 mm panel. Shadow rays are most of a final render's cost, and through the
+    # paint of an upper depth group every sample differs, so an adaptive light subdivides all the
+    # way: a 5 x 5 key light and a 3 x 3 fill traced all 34 for every point of a lower group, a
+    # 3 x 3 key light 9 (issue 14: all layers 2.3x the first at 512 px, 1.75x with 2 x 2).
     return (
-        Light((-45.0, 40.0, -75.0), (1.35, 1.32, 1.28), 24.0 if area else 0.0, 3),
+        Light((-45.0, 40.0, -75.0), (1.35, 1.32, 1.28), 24.0 if area else 0.0, 2),
         Light((50.0, -10.0, -80.0), (0.30, 0.31, 0.33), 30.0 if area else 0.0, 1),
     )
