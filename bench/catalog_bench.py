@@ -28,11 +28,14 @@ sys.path.insert(0, str(ROOT))
 STEP_NAMES = ("image", "NIR", "truth (label, highlight, mask, sidecar)")
 
 
+RECIPES = ("brown-12", "green-30", "blue-50")
+
+
 def _catalog(folder: Path, seeds: int) -> Path:
     p = folder / "bench.yaml"
     p.write_text(
         "catalog: 1\nname: bench\n"
-        f"recipes: [{ROOT}/recipes/brown-12.yaml, {ROOT}/recipes/green-30.yaml, {ROOT}/recipes/blue-50.yaml]\n"
+        f"recipes: [{', '.join(f'{ROOT}/recipes/{r}.yaml' for r in RECIPES)}]\n"
         f"axes: {{seed: [{', '.join(str(100 + k) for k in range(seeds))}]}}\n")
     return p
 
@@ -43,7 +46,7 @@ def _step_times(jobs, folder: str, seeds: int) -> List[Dict]:
     from iriscompile.runner import command
 
     rows = []
-    for job in list(jobs)[::seeds]:
+    for recipe, job in zip(RECIPES, list(jobs)[::seeds]):
         times = []
         for step in job.steps:
             t0 = time.perf_counter()
@@ -51,17 +54,8 @@ def _step_times(jobs, folder: str, seeds: int) -> List[Dict]:
             times.append(time.perf_counter() - t0)
             if r.returncode != 0:
                 raise RuntimeError(f"{' '.join(step.argv)}: {r.stderr.strip()[-500:]}")
-        rows.append({"item": job.name, "recipe": _recipe_of(os.path.join(folder, job.recipe)), "steps": times})
+        rows.append({"item": job.name, "recipe": recipe, "steps": times})
     return rows
-
-
-def _recipe_of(item: str) -> str:
-    """The item recipe's `name:` (items are named after the catalog, not their recipe)."""
-    with open(item, encoding="utf-8") as f:
-        for line in f:
-            if line.startswith("name:"):
-                return line.split(":", 1)[1].strip().strip("'\"")
-    return "?"
 
 
 def measure(quality: str, size: int = 192, seeds: int = 2, jobs: int = 2, nir: bool = True) -> Dict:
