@@ -97,6 +97,12 @@ def chamber_calls(scene: Scene, cornea: str = "IC_Cornea", aqueous: str = "IC_Aq
     return out
 
 
+def light_calls(scene: Scene) -> str:
+    """The scene's lights (and their emissive panels), as IC_Light places them."""
+    return "".join(f"IC_Light({vec(light.location)}, {rgb(light.colour)}, {num(light.size)}, {light.samples}, "
+                   f"{'true' if light.panel else 'false'})\n" for light in scene.lights)
+
+
 def emit(scene: Scene) -> str:
     out: List[str] = []
     w = out.append
@@ -106,9 +112,7 @@ def emit(scene: Scene) -> str:
     w(preamble(scene))
     w("#include \"iriscompile.inc\"\n\n")
     w(camera(scene.camera))
-    for light in scene.lights:
-        w(f"IC_Light({vec(light.location)}, {rgb(light.colour)}, {num(light.size)}, {light.samples}, "
-          f"{'true' if light.panel else 'false'})\n")
+    w(light_calls(scene))
     w("IC_Environment()\n\n")
 
     w(eye_arrays(scene))

@@ -3,15 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-
-def erode(region: np.ndarray) -> np.ndarray:
-    """One pixel off every edge of a boolean region (4-neighbourhood)."""
-    e = region.copy()
-    e[1:] &= region[:-1]
-    e[:-1] &= region[1:]
-    e[:, 1:] &= region[:, :-1]
-    e[:, :-1] &= region[:, 1:]
-    return e
+from iriscompile.groundtruth import erode
 
 
 def dark_disc_radius(rgb: np.ndarray, threshold: float = 0.06) -> float:
