@@ -171,10 +171,10 @@ def _highlight_path(item: Dict, sidecar: Dict, folder: str) -> Optional[str]:
 
 def coco(folder: str) -> Dict:
     """The COCO document of a built catalog folder (items whose sidecar is missing are left out)."""
-    from .gallery import _load
+    from .gallery import load_catalog_json
     from .groundtruth import MASK_VALUES
 
-    doc = _load(folder)               # checked: every path in it is a plain path inside the folder
+    doc = load_catalog_json(folder)               # checked: every path in it is a plain path inside the folder
     cats = dict(CATEGORIES)
     images, annotations = [], []
     for it in doc["items"]:

@@ -33,7 +33,7 @@ def _bounded_int(text: str) -> int:
     return int(text)
 
 
-def _load(folder: str) -> Dict:
+def load_catalog_json(folder: str) -> Dict:
     """DIR/catalog.json, checked as a file from elsewhere: it is JSON of the shape `catalog
     expand` writes, every item name is a catalog item name, and every path in it is a plain
     relative path inside DIR (`images/NAME.png`), so that the index writes and links nothing
@@ -247,7 +247,7 @@ def write_index(folder: str, size: int = THUMB) -> Tuple[str, str]:
     """Write DIR/thumbs/*.png, DIR/sheet.png and DIR/index.html; returns (sheet, html) paths."""
     from .store import write_png, write_text
 
-    doc = _load(folder)
+    doc = load_catalog_json(folder)
     items = doc["items"]
     os.makedirs(os.path.join(folder, "thumbs"), exist_ok=True)
     for it in items:

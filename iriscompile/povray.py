@@ -210,12 +210,6 @@ def _kill(proc: subprocess.Popen) -> None:
     proc.wait()
 
 
-def trace_time(stderr: str) -> Optional[float]:
-    """'Trace Time:    0 hours  0 minutes  1 seconds (1.234 seconds)' -> 1.234"""
-    m = re.search(r"Trace Time:.*?\(([\d.]+) seconds\)", stderr)
-    return float(m.group(1)) if m else None
-
-
 def terminal_progress(label: str) -> Optional[Callable[[int, int], None]]:
     """A one-line progress meter on a terminal; nothing when stderr is a file or pipe."""
     if not sys.stderr.isatty():
