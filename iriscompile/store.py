@@ -121,20 +121,14 @@ def claim(inputs: Iterable[Optional[PathLike]], outputs: Iterable[Optional[PathL
     outs = [os.fspath(p) for p in outputs if p and os.fspath(p) != "-"]
     known = {}
     for p in ins:
-        ident = _identity(p)
-        if ident is not None:
-            known[ident] = p
-        known[("path", os.path.realpath(p))] = p
+        for k in _file_keys(p):
+            known[k] = p
     seen: Dict[object, str] = {}
     for out in outs:
-        keys = [("path", os.path.realpath(out))]
-        ident = _identity(out)
-        if ident is not None:
-            keys.append(ident)
+        keys = _file_keys(out)
         for k in keys:
             if k in known:
-                raise UserError(f"{out} is an input ({known[k]}): refusing to overwrite it",
-                                "write the output somewhere else")
+                raise _is_an_input(out, known[k])
             if k in seen:
                 raise UserError(f"{out} and {seen[k]} are the same file: two outputs cannot share it")
         for k in keys:
@@ -144,16 +138,24 @@ def claim(inputs: Iterable[Optional[PathLike]], outputs: Iterable[Optional[PathL
     _claimed_inputs.update(known)
 
 
-def _refuse_input(path: str) -> None:
-    _refuse_special(path)
+def _file_keys(path: str) -> list:
+    """What makes two names one file: the real path, and (when it exists) device and inode."""
     keys = [("path", os.path.realpath(path))]
     ident = _identity(path)
     if ident is not None:
         keys.append(ident)
-    for k in keys:
+    return keys
+
+
+def _is_an_input(path: str, source: str) -> UserError:
+    return UserError(f"{path} is an input ({source}): refusing to overwrite it", "write the output somewhere else")
+
+
+def _refuse_input(path: str) -> None:
+    _refuse_special(path)
+    for k in _file_keys(path):
         if k in _claimed_inputs:
-            raise UserError(f"{path} is an input ({_claimed_inputs[k]}): refusing to overwrite it",
-                            "write the output somewhere else")
+            raise _is_an_input(path, _claimed_inputs[k])
 
 
 def _refuse_special(path: str) -> None:
