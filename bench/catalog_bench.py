@@ -2,7 +2,7 @@
 near-infrared render and the ground truth (sidecar, mask, label and highlight renders), and what
 each of an item's commands costs.
 
-    python bench/catalog_bench.py [--size 192] [--seeds 2] [--jobs 2] [--no-nir] [--quality Q]
+    python bench/catalog_bench.py [--size 192] [--seeds 2] [--jobs N ...] [--no-nir] [--quality Q]
 
 An item is everything the build makes for it: the RGB render, the NIR render, the label render,
 mask and sidecar. The catalog is the three bundled paper recipes x N seeds, built from scratch in a
@@ -20,10 +20,12 @@ import sys
 import tempfile
 import time
 from pathlib import Path
-from typing import Dict, List, Optional
+from typing import Dict, List, Optional, Sequence
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+
+from iriscompile.runner import JOBS_PER_CORE  # noqa: E402
 
 STEP_NAMES = ("image", "NIR", "truth (label, highlight, mask, sidecar)")
 
@@ -58,7 +60,8 @@ def _step_times(jobs, folder: str, seeds: int) -> List[Dict]:
     return rows
 
 
-def measure(quality: str, size: int = 192, seeds: int = 2, jobs: int = 2, nir: bool = True) -> Dict:
+def measure(quality: str, size: int = 192, seeds: int = 2, jobs: int = 2, nir: bool = True,
+            time_steps: bool = True) -> Dict:
     from iriscompile.catalog import ensure_library, expand, run_jobs
 
     ensure_library()
@@ -71,7 +74,7 @@ def measure(quality: str, size: int = 192, seeds: int = 2, jobs: int = 2, nir: b
         res = run_jobs(ex.jobs, out, workers=jobs)
         if res.failed:
             raise RuntimeError("; ".join(res.failed))
-        steps = _step_times(ex.jobs, out, seeds)
+        steps = _step_times(ex.jobs, out, seeds) if time_steps else []
     n = len(ex.jobs)
     return {"quality": quality, "size": size, "items": n, "jobs": jobs, "nir": nir, "seconds": round(res.seconds, 1),
             "items_per_minute": round(60 * n / res.seconds, 2), "expand_s": round(t_expand, 3), "steps": steps}
@@ -86,12 +89,39 @@ def measure_expand(count: int = 1000) -> float:
         return time.monotonic() - t0
 
 
-def table(rows: List[Dict], expand_1000: Optional[float]) -> List[str]:
-    lines = ["| quality | size | NIR | items | parallel jobs | build time (s) | items/minute |",
-             "|---|---|---|---|---|---|---|"]
+def povray_idle(runs: int = 3) -> Dict:
+    """What one povray run costs whatever the scene: a 16 px sphere, wall and CPU seconds (median)."""
+    import resource
+
+    walls, cpus = [], []
+    with tempfile.TemporaryDirectory(prefix="catalog-bench-") as tmp:
+        Path(tmp, "t.pov").write_text("camera { location -5*z look_at 0 }\n"
+                                      "light_source { <0, 0, -10> rgb 1 }\nsphere { 0, 1 pigment { rgb 1 } }\n")
+        for _ in range(runs):
+            before = resource.getrusage(resource.RUSAGE_CHILDREN)
+            t0 = time.perf_counter()
+            subprocess.run(["povray", "+It.pov", "+W16", "+H16", "-D", "-GA", "+WT1", "+Ot.png"], cwd=tmp,
+                           check=True, capture_output=True)
+            walls.append(time.perf_counter() - t0)
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)
+            cpus.append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
+    return {"wall": sorted(walls)[runs // 2], "cpu": sorted(cpus)[runs // 2]}
+
+
+def table(rows: List[Dict], expand_1000: Optional[float], idle: Optional[Dict] = None) -> List[str]:
+    lines = ["| quality | size | NIR | items | parallel jobs | build time (s) | items/minute | against jobs = cores |",
+             "|---|---|---|---|---|---|---|---|"]
+    base = {r["quality"]: r["items_per_minute"] for r in rows if r["jobs"] == _cores()}
     for r in rows:
+        b = base.get(r["quality"])
+        against = f"{r['items_per_minute'] / b:.2f}x" if b else "-"
         lines.append(f"| {r['quality']} | {r['size']}² | {'yes' if r['nir'] else 'no'} | {r['items']} | {r['jobs']} | "
-                     f"{r['seconds']} | {r['items_per_minute']} |")
+                     f"{r['seconds']} | {r['items_per_minute']} | {against} |")
+    if idle is not None:
+        lines += ["", f"One povray run of a 16 px sphere (`povray +W16 +H16 -D +WT1`, median of 3): {idle['wall']:.2f} s wall, "
+                      f"{idle['cpu']:.2f} s CPU. An item runs povray four times (image, NIR, label, highlight), so a build "
+                      f"with one job per core leaves the cores mostly idle; `catalog build` runs "
+                      f"{JOBS_PER_CORE} jobs per core by default (iriscompile/runner.py)."]
     lines += ["", "What one item's commands cost, each run alone afterwards (wall seconds, Python's start included; "
               "`--threads 1` as the build gives them):", "",
               "| quality | item | " + " | ".join(STEP_NAMES) + " | item |", "|---|---|---|---|---|---|"]
@@ -107,10 +137,24 @@ def table(rows: List[Dict], expand_1000: Optional[float]) -> List[str]:
     return lines
 
 
+def _cores() -> int:
+    from iriscompile.runner import usable_cores
+    return usable_cores()
+
+
+def job_counts(jobs: Optional[Sequence[int]] = None) -> List[int]:
+    from iriscompile.runner import default_jobs
+    return list(jobs) if jobs else sorted({_cores(), default_jobs()})
+
+
 def run(report: Optional[list] = None, qualities=("preview", "final"), size: int = 192, seeds: int = 2,
-        jobs: int = 2, nir: bool = True) -> List[Dict]:
-    rows = [measure(q, size, seeds, jobs, nir) for q in qualities]
-    lines = ["### Catalog build (bench/catalog_bench.py)", ""] + table(rows, measure_expand())
+        jobs: Optional[Sequence[int]] = None, nir: bool = True) -> List[Dict]:
+    rows = []
+    for q in qualities:
+        for j in job_counts(jobs):
+            first = not rows or rows[-1]["quality"] != q       # the same commands: timed once per quality
+            rows.append(measure(q, size, seeds, j, nir, time_steps=first))
+    lines = ["### Catalog build (bench/catalog_bench.py)", ""] + table(rows, measure_expand(), povray_idle())
     if report is not None:
         report.extend(lines)
     return rows
@@ -120,7 +164,8 @@ def main(argv=None) -> List[Dict]:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--size", type=int, default=192)
     ap.add_argument("--seeds", type=int, default=2)
-    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 2)
+    ap.add_argument("--jobs", type=int, action="append",
+                    help="parallel jobs (repeatable; default: one per core, then the build's default)")
     ap.add_argument("--no-nir", action="store_true")
     ap.add_argument("--quality", action="append", choices=("draft", "preview", "final"))
     a = ap.parse_args(argv)

@@ -10,7 +10,7 @@ The names of the first three are importable from here too.
     jobs    = plan(items, nir=False)                           # a list of independent Jobs
     ex      = expand("recipes/catalogs/example.yaml", "out/")  # all three, and writes out/items/*.yaml,
                                                                # catalog.json, build.mk
-    runner.run_jobs(ex.jobs, "out/", workers=2)                # or: make -C out -f build.mk -j2
+    runner.run_jobs(ex.jobs, "out/", workers=6)                # or: make -C out -f build.mk -j6
                                                                # or on Dask: cluster.DaskRunner
 
 The build is a plain list of independent `Job`s: each names its recipe, its outputs and the command
@@ -246,7 +246,8 @@ def build_mk(cat: Catalog, items: Sequence[Item], threads: int = 1, folder: Opti
     here_sh = (f"HERE_SH := \"{(full + '/').replace('#', chr(92) + '#')}\"\n" if literal else "HERE_SH := $(HERE)\n")
     iris = shlex.quote(sys.executable).replace("$", "$$").replace("#", "\\#")
     out = [f"# build.mk for catalog '{cat.name}' ({len(items)} items), written by `iriscompile catalog expand`.\n",
-           "# make -C DIR -f build.mk -j2     (or make -f DIR/build.mk -j2 from anywhere)\n",
+           "# make -C DIR -f build.mk -j6     (or make -f DIR/build.mk -j6 from anywhere): 3 jobs per core,\n",
+           "# as each povray run spends most of its time waiting (iriscompile/runner.py, JOBS_PER_CORE)\n",
            "# Each render writes a dependency file (deps/*.d: recipe, textures, templates, package version),\n",
            "# so a changed texture or template re-renders exactly the items that use it.\n",
            ".DELETE_ON_ERROR:\n.SUFFIXES:\n",

@@ -55,17 +55,50 @@ def up_to_date(job: "Job", folder: str) -> bool:
     return True
 
 
+# How many items a local build renders at once, per core. An item runs povray four times (image,
+# NIR, label, highlight), and each run spends about 0.6 s waiting in POV-Ray 3.7's own start-up and
+# message loop whatever the scene: a 16 px sphere takes 0.69 s wall for 0.01 s of CPU
+# (bench/catalog_bench.py measures it). Items beyond the cores fill that idle time. Measured there on
+# 2 cores, 12 items of 192 px with NIR, at 2 / 4 / 6 jobs: preview 25 / 49 / 59 items per minute,
+# final 23 / 38 / 42.
+JOBS_PER_CORE = 3
+
+
+def usable_cores() -> int:
+    """The cores this process may run on (a container's or taskset's share, not the machine's)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def default_jobs() -> int:
+    return JOBS_PER_CORE * usable_cores()
+
+
 def command(argv: Sequence[str]) -> List[str]:
     return [sys.executable, "-m", "iriscompile"] + list(argv[1:]) if argv and argv[0] == "iriscompile" else list(argv)
 
 
+def job_command(job: "Job") -> List[str]:
+    """The one process that runs all of a job's commands in order (iriscompile/jobprocess.py)."""
+    return [sys.executable, "-m", "iriscompile.jobprocess", json.dumps([list(s.argv[1:]) for s in job.steps])]
+
+
 def run_job(job: "Job", folder: str, timeout: float = 3600) -> None:
-    """Run one job's commands in `folder` (the catalog folder, or a worker's private copy of it)."""
-    for s in job.steps:
-        # registered, so that a SIGTERM to the build reaches it; and it dies with the build
-        proc = children.run(command(s.argv), cwd=folder, timeout=timeout)
-        if proc.returncode != 0:
-            raise UserError(f"{job.name}: `{' '.join(s.argv)}` failed:\n{proc.stderr.strip()[-1500:]}")
+    """Run one job's commands in `folder` (the catalog folder, or a worker's private copy of it),
+    in one Python process; `timeout` is per command."""
+    from .jobprocess import FAILED_STEP
+
+    # registered, so that a SIGTERM to the build reaches it; and it dies with the build
+    proc = children.run(job_command(job), cwd=folder, timeout=timeout * len(job.steps))
+    if proc.returncode != 0:
+        lines = proc.stderr.rstrip().splitlines()
+        failed = job.steps[-1]
+        if lines and lines[-1].startswith(FAILED_STEP) and lines[-1][len(FAILED_STEP):].isdigit():
+            failed = job.steps[min(int(lines.pop()[len(FAILED_STEP):]), len(job.steps) - 1)]
+        message = "\n".join(lines).strip()[-1500:] or f"exit status {proc.returncode}"
+        raise UserError(f"{job.name}: `{' '.join(failed.argv)}` failed:\n{message}")
 
 
 # ---------------------------------------------------------------------------------------------

@@ -415,3 +415,25 @@ def test_gallery_loads_in_headless_chromium_and_shows_every_item(built, tmp_path
                    capture_output=True, timeout=120)
     img = _read(shot)
     assert img.shape[:2] == (800, 1000) and img.std() > 0.05, "the page drew something"
+
+
+def test_a_jobs_commands_run_in_one_process_and_the_failing_one_is_named(tmp_path):
+    """runner.run_job runs an item's commands in one Python process (iriscompile/jobprocess.py):
+    they stop at the first that fails, with its status, and the build names that command."""
+    from iriscompile.jobprocess import FAILED_STEP
+
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    good, missing = str(ROOT / "recipes" / "minimal.yaml"), str(tmp_path / "missing.yaml")
+    steps = [["check", good], ["check", missing], ["check", good]]
+    r = subprocess.run([PY, "-m", "iriscompile.jobprocess", json.dumps(steps)], cwd=tmp_path, env=env,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 1, r.stderr
+    assert r.stderr.rstrip().splitlines()[-1] == f"{FAILED_STEP}1"
+    assert "missing.yaml" in r.stderr and "Traceback" not in r.stderr
+    assert r.stdout.count(": ok") == 1, "the first command ran, the one after the failing one did not"
+    ok = subprocess.run([PY, "-m", "iriscompile.jobprocess", json.dumps([["check", good]] * 2)], cwd=tmp_path,
+                        env=env, capture_output=True, text=True, timeout=120)
+    assert ok.returncode == 0 and FAILED_STEP not in ok.stderr, ok.stderr
+    bad = subprocess.run([PY, "-m", "iriscompile.jobprocess", "not json"], cwd=tmp_path, env=env,
+                         capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and bad.stderr.startswith("usage:"), bad.stderr

@@ -1,6 +1,6 @@
 """`iriscompile catalog expand|build|truth|index`: many distinct irises from a CATALOG.yaml.
 
-    catalog expand CATALOG.yaml -o DIR     one standalone recipe per item + DIR/build.mk (make -C DIR -f build.mk -j2)
+    catalog expand CATALOG.yaml -o DIR     one standalone recipe per item + DIR/build.mk (make -C DIR -f build.mk -j6: 3 per core)
     catalog build  CATALOG.yaml -o DIR     the same, rendered here: parallel, resumable, with progress
          ... --scheduler tcp://HOST:8786     or every item a task on a Dask cluster (docs/cluster.md)
     catalog truth  RECIPE -o SIDECAR.json --mask MASK.png [--highlight H.png --image IMAGE.png]
@@ -10,11 +10,11 @@
 from __future__ import annotations
 
 import math
-import os
 import shlex
 import sys
 import time
 
+from ..runner import JOBS_PER_CORE, default_jobs
 from .common import positive_int, ranged
 
 
@@ -29,8 +29,9 @@ def configure(p) -> None:
         q.add_argument("--height", type=positive_int, help="image height in pixels")
         q.add_argument("--quality", choices=("draft", "preview", "final"), help="render quality of every item")
         q.add_argument("--nir", action="store_true", default=None, help="also a near-infrared-like grey render")
-    b.add_argument("--jobs", "-j", type=ranged(1, 256), default=os.cpu_count() or 2,
-                   help="items rendered at once, each povray on one thread (default: the cores)")
+    b.add_argument("--jobs", "-j", type=ranged(1, 256), default=None,
+                   help=f"items rendered at once, each povray on one thread (default: {JOBS_PER_CORE} per core, "
+                        "as povray mostly waits)")
     b.add_argument("--no-index", action="store_true", help="skip the contact sheet and index.html")
     where = b.add_mutually_exclusive_group()
     where.add_argument("--scheduler", metavar="ADDRESS",
@@ -102,7 +103,7 @@ def _expand(args) -> int:
     ex = _prepare(args)
     print(f"{len(ex.items)} items in {args.output}/items ({ex.written} files changed, "
           f"{time.monotonic() - start:.2f} s); render with: make -C {shlex.quote(args.output)} -f build.mk "
-          f"-j{os.cpu_count() or 2}")
+          f"-j{default_jobs()}")
     return 0
 
 
@@ -113,7 +114,7 @@ def _build(args) -> int:
         return _build_on_cluster(args)
     ex = _prepare(args)
     ensure_library()
-    res = build(ex.jobs, args.output, LocalRunner(args.jobs), progress=_progress_bar())
+    res = build(ex.jobs, args.output, LocalRunner(args.jobs or default_jobs()), progress=_progress_bar())
     return _report(args, res)
 
 
