@@ -15,7 +15,8 @@ studio light and the cornea change it again. So the colours are solved for, not 
 - a povray render of the current recipe gives its features as a photo would show them; `flatten`
   (2D, FLAT_SIZE px) gives them lit flat; a render of the same eye painted black gives what no
   paint changes (the cornea's reflections, the limbus blending into the sclera). Ring by ring,
-  render = black + gain x flatten is the calibration;
+  render = black + gain x flatten is the calibration, each row of the flatten taken at the radius
+  the render's row shows through the cornea (`seen_radii`);
 - in flatten space the features are nearly linear in each layer's colour, channel by channel. A
   Jacobian by finite differences (one flatten per layer), measured in CIELAB through the Jacobian
   of the colour conversion, gives a damped least-squares step (Levenberg-Marquardt);
@@ -293,20 +294,65 @@ def with_plan(scene, plan: Plan):
     return replace(scene, base=replace(scene.base, colour=tuple(float(c) for c in plan.base_colour)), layers=layers)
 
 
-def flat_annulus(scene, size: int = FLAT_SIZE) -> Tuple[np.ndarray, np.ndarray]:
+def flat_annulus(scene, radii_mm: np.ndarray, size: int = FLAT_SIZE) -> Tuple[np.ndarray, np.ndarray]:
+    """The flattened disc unwrapped like a render: row k at the surface radius `radii_mm[k]` that the
+    render's row k shows (`seen_radii`), so that a flatten row and a render row are the same paint."""
     from .composite import flatten
 
     rgba = flatten(scene, size)
-    ratio = scene.pupil_radius / scene.iris_radius
-    pupil, iris = match.disc_circles(size, ratio)
-    annulus, inside = match.unwrap(rgba, pupil, iris)
+    centre, px_per_mm = size / 2, size / 2 / scene.iris_radius
+    theta = (np.arange(match.ANGLE_BINS) + 0.5) * 2 * np.pi / match.ANGLE_BINS
+    r = np.asarray(radii_mm)[:, None] * px_per_mm
+    annulus, inside = match.sample(rgba, centre + r * np.cos(theta), centre - r * np.sin(theta))
     usable = inside & (annulus[..., 3] > 0.5)
     return annulus[..., :3] / np.maximum(annulus[..., 3:4], 1e-6), usable
 
 
+def seen_radii(camera, g, detection: match.Detection, rows: int = match.RHO_BINS) -> np.ndarray:
+    """The iris surface radius (mm) that each row of a front render's unwrapped annulus shows.
+
+    The rubber sheet's rows are evenly spaced in the image between the pupil's and the limbus's
+    circles, but through the cornea the iris is magnified less towards its edge, and the sclera
+    hides its outer part: the limbus a render shows lies about 5.5 mm out on the painting, not at
+    its 6 mm (the limbus cone runs on under the sclera). Matching rows at the same rho therefore
+    compared one paint in the render with another in the flatten. Each row's camera ray is traced
+    here in its meridional plane: refracted once by the corneal front (the fitted recipes keep the
+    default geometry, where cornea and aqueous are one dielectric down to the paint) onto the iris
+    surface."""
+    from . import geometry
+
+    eye = geometry.resolve_profile(g)
+    tan_per_px = math.tan(math.radians(camera.angle) / 2) / (camera.width / 2)
+    rho = match.rho_centres(rows)
+    image_r = detection.pupil.r + rho * (detection.iris.r - detection.pupil.r)
+    return np.array([_ray_to_iris(float(t), camera.location[2], g.cornea_radius, g.cornea_ior, eye.profile.iris)
+                     for t in image_r * tan_per_px])
+
+
+def _ray_to_iris(slope: float, camera_z: float, cornea_radius: float, ior: float, iris_points) -> float:
+    """Where a camera ray on the axis's plane, lateral/axial `slope`, meets the iris surface (its
+    radius, mm): through the corneal front (a sphere touching z = 0), bent by Snell's law."""
+    from .geometry import iris_z_at
+
+    d = np.array([slope, 1.0]) / math.hypot(slope, 1.0)              # (r, z)
+    centre = np.array([0.0, cornea_radius])
+    oc = np.array([0.0, camera_z]) - centre
+    b = float(d @ oc)
+    s = -b - math.sqrt(max(0.0, b * b - (float(oc @ oc) - cornea_radius ** 2)))
+    hit = centre + oc + s * d
+    normal = (hit - centre) / cornea_radius                          # outwards, towards the camera
+    cos_in, eta = -float(normal @ d), 1.0 / ior
+    inside = eta * d + (eta * cos_in - math.sqrt(1.0 - eta * eta * (1.0 - cos_in ** 2))) * normal
+    r = float(hit[0])
+    for _ in range(4):       # the iris surface is a shallow cone: a fixed point on z(r) converges at once
+        u = (iris_z_at(iris_points, r) - hit[1]) / inside[1]
+        r = float(hit[0] + u * inside[0])
+    return r
+
+
 def render_reading(recipe, width: int, folder: str, circles: Optional[match.Detection] = None
-                   ) -> Tuple[match.Reading, np.ndarray]:
-    """A povray preview of the recipe (front view, its lighting), read as a photo is."""
+                   ) -> Tuple[match.Reading, np.ndarray, object]:
+    """A povray preview of the recipe (front view, its lighting), read as a photo is; and its camera."""
     from .model import Options
     from .pipeline import emit, render_scene, resolve
 
@@ -317,8 +363,8 @@ def render_reading(recipe, width: int, folder: str, circles: Optional[match.Dete
     # a render has no eyelids, and once the first render's circles are known, the others' follow
     # (see _expected): a dark sphincter in a later render cannot be taken for the pupil's edge
     if circles is not None:
-        return match.read_iris(image, circles.pupil, circles.iris, minimum=0.0, eyelids=False), image
-    return match.read_iris(image, minimum=0.0, eyelids=False), image
+        return match.read_iris(image, circles.pupil, circles.iris, minimum=0.0, eyelids=False), image, scene.camera
+    return match.read_iris(image, minimum=0.0, eyelids=False), image, scene.camera
 
 
 # ---------------------------------------------------------------------------------------------
@@ -397,13 +443,13 @@ def fit(reading: match.Reading, palette: Sequence[Paint], name: str, seed: int,
         first = None               # the first render's circles, and its pupil diameter
         for k in range(rounds):
             recipe = space.recipe(plan)
-            rendered, image = render_reading(recipe, width, space.folder, _expected(first, plan))
+            rendered, image, camera = render_reading(recipe, width, space.folder, _expected(first, plan))
             if first is None:
                 first = (rendered.detection, plan.pupil_diameter)
             if k == 0 and rounds > 1:
                 # what the render shows of an iris painted black: the cornea's reflections and the
                 # limbus blending into the sclera, which no paint changes (the calibration's offset)
-                black, _ = render_reading(space.recipe(_black(plan)), width, space.folder, rendered.detection)
+                black, _, _ = render_reading(space.recipe(_black(plan)), width, space.folder, rendered.detection)
                 black_rings, _ = features(black.annulus, black.mask.usable, np.zeros((0, 3)))
                 black_rings = np.nan_to_num(black_rings)
             errors = zone_errors(m, rendered.measurement)
@@ -422,8 +468,10 @@ def fit(reading: match.Reading, palette: Sequence[Paint], name: str, seed: int,
             else:
                 most = min(MAX_STEP, most * 1.5)
             # calibration, on the plan as rendered: ring by ring, then per dominant colour
-            scene = flat_scene(space.recipe(plan))
-            flat, usable = flat_annulus(scene)
+            recipe = space.recipe(plan)
+            scene = flat_scene(recipe)
+            radii = seen_radii(camera, recipe.geometry, rendered.detection)
+            flat, usable = flat_annulus(scene, radii)
             r_feat, _ = features(rendered.annulus, rendered.mask.usable, centres)
             f_feat, _ = features(flat, usable, centres)
             ring_b = _spread(black_rings, flat.shape[0])
@@ -433,8 +481,8 @@ def fit(reading: match.Reading, palette: Sequence[Paint], name: str, seed: int,
             cluster_k = np.nan_to_num(r_feat[n_rings:] / np.maximum(pred_feat[n_rings:], 1e-4), nan=1.0)
             cluster_k = np.clip(cluster_k, 0.5, 2.0)
             for _ in range(STEPS_PER_ROUND):
-                plan = _step(plan, scene, (ring_k, ring_b), cluster_k, centres, target, weights, palette, n_rings,
-                             most)
+                plan = _step(plan, scene, radii, (ring_k, ring_b), cluster_k, centres, target, weights, palette,
+                             n_rings, most)
                 scene = with_plan(scene, plan)
             # the pupil: the render's ratio to the photo's
             r_ratio = rendered.detection.pupil.r / rendered.detection.iris.r
@@ -474,14 +522,14 @@ def _black(plan: Plan) -> Plan:
     return out
 
 
-def _step(plan: Plan, scene, ring, cluster_k, centres, target, weights, palette, n_rings,
+def _step(plan: Plan, scene, radii, ring, cluster_k, centres, target, weights, palette, n_rings,
           most: float = MAX_STEP) -> Plan:
     """One Gauss-Newton step on the layer colours in flatten space, then the nearest paints."""
     colours = [plan.base_colour] + [l.colour for l in plan.layers]
 
     def predicted(cols, assign=None, base_scene=None):
         s = with_colours(base_scene or scene, cols[0], cols[1:])
-        flat, usable = flat_annulus(s)
+        flat, usable = flat_annulus(s, radii)
         f, assign = features(flat * ring[0] + ring[1], usable, centres, assign)
         f[n_rings:] *= cluster_k
         return f, assign

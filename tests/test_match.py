@@ -157,10 +157,10 @@ def write_jpeg(path, srgb: np.ndarray, quality: int = 80) -> None:
 # ---------------------------------------------------------------------------------------------
 # The photo cases
 
-# The photo cases whose dominant colours the fit does not yet bring within dE00 5 (issue 16): blue and
-# green miss it; brown lies at the limit and moves across it with small changes of the renderer.
-DOMINANT_NOT_MET = ("blue", "green", "brown")
-ZONES_NOT_MET = ("blue",)
+# The photo cases whose dominant colours the fit does not yet bring within dE00 5 (issue 16): green
+# and brown miss it. Every case's zones are within dE00 3.
+DOMINANT_NOT_MET = ("green", "brown")
+ZONES_NOT_MET = ()
 
 CASES = [
     (161, "blue", "detail", False),
@@ -232,9 +232,11 @@ def test_fitted_render_matches_the_clean_render_per_zone(photo_case):
     errors = {z: float(mixing.delta_e(want[z], got[z])) for z in want}
     print("zone dE00", errors)
     if photo_case["family"] in ZONES_NOT_MET and max(errors.values()) > 3.0:
-        # Known gap (issue 16 open): since the limbus cone ends under the sclera (6b32e77, which
-        # removed a seam round every limbus) the fit misses the blue case's outer third: 5.12
-        # (0.66 before); the inner and middle thirds are 1.38 and 1.83.
+        # No case is known to miss it. The blue case's outer third was 5.12 once the limbus cone
+        # ran under the sclera (6b32e77): the fit compared render and flatten rows at the same rho,
+        # though through the cornea a render's limbus is 5.5 mm out on the painting, not 6 mm.
+        # With each row traced to the radius it shows (fitting.seen_radii): blue 1.13, 1.04, 0.79;
+        # green 2.73, 1.54, 1.53; brown 1.72, 1.43, 0.90.
         pytest.xfail(f"zone colours {errors} not all within dE00 3 yet")
     assert max(errors.values()) <= 3.0, errors
 
@@ -250,8 +252,9 @@ def test_fitted_render_matches_the_dominant_colours(photo_case):
     if photo_case["family"] in DOMINANT_NOT_MET:
         # Known gap (issue 16 stays open): the zone means match, but the fitted layers use library
         # textures chosen by style, not the original's, so their colours cluster differently.
-        # Measured: blue-detail [2.11, 6.42, 9.84], green-dit-dot [2.37, 6.17, 7.61], brown between
-        # [4.80, 3.73, 3.30, 0.99] and [3.58, 6.22, 1.54, 1.17].
+        # Measured: blue-detail [1.22, 2.00, 1.29] (met), green-dit-dot [5.09, 5.86, 9.83], brown
+        # [4.12, 3.42, 16.73, 11.99] (the green blobs of its added paint are fitted as fine dots,
+        # and the render's k-means loses them among the other colours).
         if not (errors and max(errors) <= 5.0):
             pytest.xfail(f"dominant colours {['%.2f' % e for e in errors]} not all within dE00 5 yet")
     assert errors and max(errors) <= 5.0, errors
