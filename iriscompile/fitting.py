@@ -10,8 +10,10 @@ paint model (equations 1 and 2) mixes it with the layers below and dims it by th
 studio light and the cornea change it again. So the colours are solved for, not copied:
 
 - the measurements the recipe must reproduce are a *feature vector*: the mean linear colour in
-  PROFILE_BINS rings from the pupil to the limbus, and the mean of the pixels nearest each of the
-  photo's dominant colours;
+  PROFILE_BINS rings from the pupil to the limbus, the mean of the pixels nearest each of the
+  photo's dominant colours, and the mean of the pixels nearest the last render's own k-means
+  cluster that is nearest each of them (what the dominant colours are judged by: the render's
+  clusters, not the photo's);
 - a povray render of the current recipe gives its features as a photo would show them; `flatten`
   (2D, FLAT_SIZE px) gives them lit flat; a render of the same eye painted black gives what no
   paint changes (the cornea's reflections, the limbus blending into the sclera). Ring by ring,
@@ -22,7 +24,8 @@ studio light and the cornea change it again. So the colours are solved for, not 
   of the colour conversion, gives a damped least-squares step (Levenberg-Marquardt);
 - paints are then chosen a layer at a time, the rest solved again around each choice, and the
   opacities (continuous, unlike the mixes) take one more step to make up for the rounding;
-- a new render re-calibrates, and the best of ROUNDS renders is kept.
+- a new render re-calibrates, and the best of ROUNDS renders is kept (`render_score`: the zones and
+  the dominant colours, each photo colour against the render's own k-means cluster nearest it).
 """
 from __future__ import annotations
 
@@ -41,13 +44,17 @@ from .model import Paint
 from .paint import DEFAULT_PALETTE, linear_to_srgb as channel_to_srgb, to_linear
 
 FLAT_SIZE = 112            # px of the flattened disc in the loop
-ROUNDS = 4                 # povray renders (calibrations) at most
+ROUNDS = 6                 # povray renders (calibrations) at most
 STEPS_PER_ROUND = 4        # Gauss-Newton steps in flatten space per calibration
 IRIS_DIAMETER_MM = 12.0
 DAMPING = 0.1              # Levenberg-Marquardt damping of a step
 MAX_STEP = 0.25            # at most this change of a linear colour channel per step
 QUANTISE_CHOICES = 20      # mixes tried for each layer when its paints are chosen
 RING_WEIGHT = 2.0          # the rings (zone colours) count this much more than the dominant colours
+# The dominant colours a render is scored on: down to this share of the iris, below the 10% the
+# issue judges: the photo's shares are measured round its eyelids and catch-lights, so a colour at
+# 9% of the photo's usable iris can be 11% of the eye.
+DOMINANT_LEAST = 0.05
 
 # How thick each layer is painted. Thin: under equation (2) every layer dims the light reaching the
 # layers below by its colour, so a stack of thick layers cannot be light whatever its paints.
@@ -229,24 +236,38 @@ def _yaml_text(text: str) -> str:
 # Features: what must match
 
 
-def features(annulus: np.ndarray, usable: np.ndarray, centres_lab: np.ndarray,
-             assign: Optional[np.ndarray] = None) -> Tuple[np.ndarray, np.ndarray]:
-    """(features x 3 linear means, the assignment used): PROFILE_BINS rings, then the pixels
-    nearest each dominant colour. `assign` (the nearest centre of every sample) may be given, so
-    that a Jacobian is taken with the assignment fixed."""
+def features(annulus: np.ndarray, usable: np.ndarray, partitions: Sequence[Tuple[np.ndarray, Sequence[int]]],
+             assign: Optional[List[np.ndarray]] = None) -> Tuple[np.ndarray, List[np.ndarray]]:
+    """(features x 3 linear means, the assignments used): PROFILE_BINS rings, then for each
+    partition (CIELAB centres, picks) the mean of the samples nearest each picked centre. `assign`
+    (for each partition, the nearest centre of every sample) may be given, so that a Jacobian is
+    taken with the assignments fixed."""
     rows = []
     for _, lo, hi in match.profile_zones():
         rho = match.rho_centres(usable.shape[0])
         sel = usable & ((rho >= lo) & (rho < hi))[:, None]
         rows.append(annulus[sel].mean(axis=0) if sel.any() else np.full(3, np.nan))
-    if len(centres_lab):
-        if assign is None:
-            lab = linear_to_lab(annulus)
-            assign = np.argmin(((lab[..., None, :] - centres_lab) ** 2).sum(axis=-1), axis=-1)
-        for j in range(len(centres_lab)):
-            sel = usable & (assign == j)
+    lab = linear_to_lab(annulus) if assign is None and partitions else None
+    assigned = []
+    for i, (centres_lab, picks) in enumerate(partitions):
+        if not len(centres_lab):
+            assigned.append(None)
+            continue
+        nearest = assign[i] if assign is not None else \
+            np.argmin(((lab[..., None, :] - centres_lab) ** 2).sum(axis=-1), axis=-1)
+        assigned.append(nearest)
+        for j in picks:
+            sel = usable & (nearest == j)
             rows.append(annulus[sel].mean(axis=0) if sel.any() else np.full(3, np.nan))
-    return np.array(rows), assign
+    return np.array(rows), assigned
+
+
+def nearest_dominants(photo: match.Measurement, render: match.Measurement) -> List[int]:
+    """For each dominant colour of the photo, the render's dominant colour nearest it (CIEDE2000):
+    the one `dominant_errors` compares it with."""
+    if not render.dominant:
+        return []
+    return [int(np.argmin([float(delta_e(d.lab, g.lab)) for g in render.dominant])) for d in photo.dominant]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -419,6 +440,14 @@ def zone_errors(photo: match.Measurement, render: match.Measurement) -> Dict[str
     return out
 
 
+def render_score(errors: Dict[str, float]) -> float:
+    """How well a render matches the photo: the root mean square CIEDE2000 over the zones and the
+    dominant colours (each to the render's nearest, as `dominant_errors` measures them). Zones can
+    agree while the colours cluster otherwise (an accent lost among the others), so both count;
+    the square makes one colour far off cost more than several a little off."""
+    return float(np.sqrt(np.mean(np.square(list(errors.values())))))
+
+
 def fit(reading: match.Reading, palette: Sequence[Paint], name: str, seed: int,
         rounds: int = ROUNDS, progress: Optional[Callable[[str], None]] = None) -> Tuple[Plan, List[Round]]:
     """The plan whose render best matches the photo's reading, and every round's figures."""
@@ -430,11 +459,9 @@ def fit(reading: match.Reading, palette: Sequence[Paint], name: str, seed: int,
     plan.extra_paints.update({p.name: tuple(p.srgb) for p in palette if default.get(p.name) != tuple(p.srgb)})
     plan.proposals = add_unreachable(plan, measured_colours(m), palette)
     quantise(plan, palette)
-    centres = np.array([d.lab for d in m.dominant])
-    target, _ = features(reading.annulus, reading.mask.usable, centres)
+    photo_split = (np.array([d.lab for d in m.dominant]), range(len(m.dominant)))
+    photo_target, _ = features(reading.annulus, reading.mask.usable, [photo_split])
     width = int(np.clip(round(reading.detection.iris.r / 0.356), 120, 256))
-    weights = np.ones(len(target))
-    weights[:len(match.profile_zones())] = RING_WEIGHT
     space = Workspace()
     history: List[Round] = []
     try:
@@ -450,15 +477,14 @@ def fit(reading: match.Reading, palette: Sequence[Paint], name: str, seed: int,
                 # what the render shows of an iris painted black: the cornea's reflections and the
                 # limbus blending into the sclera, which no paint changes (the calibration's offset)
                 black, _, _ = render_reading(space.recipe(_black(plan)), width, space.folder, rendered.detection)
-                black_rings, _ = features(black.annulus, black.mask.usable, np.zeros((0, 3)))
+                black_rings, _ = features(black.annulus, black.mask.usable, [])
                 black_rings = np.nan_to_num(black_rings)
             errors = zone_errors(m, rendered.measurement)
-            # the kept render is the one with the best zones; the dominant colours are reported
-            score = float(np.mean([errors[z] for z in errors]))
-            errors.update(dominant_errors(m, rendered.measurement))
+            errors.update(dominant_errors(m, rendered.measurement, DOMINANT_LEAST))
+            score = render_score(errors)
             history.append(Round(_copy(plan), rendered, image, errors, score))
             if progress:
-                progress(f"round {k + 1}: render vs photo, mean dE00 of the zones {score:.2f}")
+                progress(f"round {k + 1}: render vs photo, RMS dE00 of the zones and dominant colours {score:.2f}")
             if k == rounds - 1:
                 break
             # a trust region: a round that made things worse is undone, and the next steps are shorter
@@ -472,16 +498,25 @@ def fit(reading: match.Reading, palette: Sequence[Paint], name: str, seed: int,
             scene = flat_scene(recipe)
             radii = seen_radii(camera, recipe.geometry, rendered.detection)
             flat, usable = flat_annulus(scene, radii)
-            r_feat, _ = features(rendered.annulus, rendered.mask.usable, centres)
-            f_feat, _ = features(flat, usable, centres)
+            # what is judged is each photo dominant colour against the render's own nearest cluster:
+            # the samples nearest the render's cluster centres are pulled towards it too
+            render_split = (np.array([d.lab for d in rendered.measurement.dominant]),
+                            nearest_dominants(m, rendered.measurement))
+            partitions = [photo_split, render_split]
+            judged = [d.linear for d in m.dominant] if render_split[1] else []
+            target = np.concatenate([photo_target, np.reshape(judged, (-1, 3))])
+            weights = np.ones(len(target))
+            weights[:n_rings] = RING_WEIGHT
+            r_feat, _ = features(rendered.annulus, rendered.mask.usable, partitions)
+            f_feat, _ = features(flat, usable, partitions)
             ring_b = _spread(black_rings, flat.shape[0])
             gain = (r_feat[:n_rings] - black_rings) / np.maximum(f_feat[:n_rings], 1e-4)
             ring_k = _spread(np.clip(np.nan_to_num(gain, nan=1.0), 0.05, 10.0), flat.shape[0])
-            pred_feat, _ = features(flat * ring_k + ring_b, usable, centres)
+            pred_feat, _ = features(flat * ring_k + ring_b, usable, partitions)
             cluster_k = np.nan_to_num(r_feat[n_rings:] / np.maximum(pred_feat[n_rings:], 1e-4), nan=1.0)
             cluster_k = np.clip(cluster_k, 0.5, 2.0)
             for _ in range(STEPS_PER_ROUND):
-                plan = _step(plan, scene, radii, (ring_k, ring_b), cluster_k, centres, target, weights, palette,
+                plan = _step(plan, scene, radii, (ring_k, ring_b), cluster_k, partitions, target, weights, palette,
                              n_rings, most)
                 scene = with_plan(scene, plan)
             # the pupil: the render's ratio to the photo's
@@ -522,7 +557,7 @@ def _black(plan: Plan) -> Plan:
     return out
 
 
-def _step(plan: Plan, scene, radii, ring, cluster_k, centres, target, weights, palette, n_rings,
+def _step(plan: Plan, scene, radii, ring, cluster_k, partitions, target, weights, palette, n_rings,
           most: float = MAX_STEP) -> Plan:
     """One Gauss-Newton step on the layer colours in flatten space, then the nearest paints."""
     colours = [plan.base_colour] + [l.colour for l in plan.layers]
@@ -530,7 +565,7 @@ def _step(plan: Plan, scene, radii, ring, cluster_k, centres, target, weights, p
     def predicted(cols, assign=None, base_scene=None):
         s = with_colours(base_scene or scene, cols[0], cols[1:])
         flat, usable = flat_annulus(s, radii)
-        f, assign = features(flat * ring[0] + ring[1], usable, centres, assign)
+        f, assign = features(flat * ring[0] + ring[1], usable, partitions, assign)
         f[n_rings:] *= cluster_k
         return f, assign
 

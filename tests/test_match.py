@@ -157,9 +157,9 @@ def write_jpeg(path, srgb: np.ndarray, quality: int = 80) -> None:
 # ---------------------------------------------------------------------------------------------
 # The photo cases
 
-# The photo cases whose dominant colours the fit does not yet bring within dE00 5 (issue 16): green
-# and brown miss it. Every case's zones are within dE00 3.
-DOMINANT_NOT_MET = ("green", "brown")
+# The photo cases known to miss a target of issue 16 (none now): their test is an expected failure
+# while they do, and asserts once they meet it.
+DOMINANT_NOT_MET = ()
 ZONES_NOT_MET = ()
 
 CASES = [
@@ -235,8 +235,8 @@ def test_fitted_render_matches_the_clean_render_per_zone(photo_case):
         # No case is known to miss it. The blue case's outer third was 5.12 once the limbus cone
         # ran under the sclera (6b32e77): the fit compared render and flatten rows at the same rho,
         # though through the cornea a render's limbus is 5.5 mm out on the painting, not 6 mm.
-        # With each row traced to the radius it shows (fitting.seen_radii): blue 1.13, 1.04, 0.79;
-        # green 2.73, 1.54, 1.53; brown 1.72, 1.43, 0.90.
+        # With each row traced to the radius it shows (fitting.seen_radii), and the dominant colours
+        # in the fit (below): blue 1.57, 1.68, 1.37; green 1.53, 0.51, 0.93; brown 1.49, 1.01, 1.43.
         pytest.xfail(f"zone colours {errors} not all within dE00 3 yet")
     assert max(errors.values()) <= 3.0, errors
 
@@ -250,11 +250,13 @@ def test_fitted_render_matches_the_dominant_colours(photo_case):
             errors.append(min(float(mixing.delta_e(d.lab, g.lab)) for g in got.dominant))
     print("dominant dE00", errors)
     if photo_case["family"] in DOMINANT_NOT_MET:
-        # Known gap (issue 16 stays open): the zone means match, but the fitted layers use library
-        # textures chosen by style, not the original's, so their colours cluster differently.
-        # Measured: blue-detail [1.22, 2.00, 1.29] (met), green-dit-dot [5.09, 5.86, 9.83], brown
-        # [4.12, 3.42, 16.73, 11.99] (the green blobs of its added paint are fitted as fine dots,
-        # and the render's k-means loses them among the other colours).
+        # No case is known to miss it. It was missed (blue [2.11, 6.42, 9.84], green [2.37, 6.17,
+        # 7.61], brown [3.58, 6.22, 1.54, 1.17]) while the fit pulled the pixels nearest the photo's
+        # cluster centres and kept the render with the best zones: the fitted layers' textures are
+        # not the original's, so their colours cluster differently. The fit now also pulls the
+        # render's own nearest cluster towards each photo colour and scores renders on the zones
+        # and dominant colours together. Measured: blue [2.26, 2.89, 3.30], green [1.33, 4.54,
+        # 2.98], brown [3.35, 1.34, 1.82, 0.80].
         if not (errors and max(errors) <= 5.0):
             pytest.xfail(f"dominant colours {['%.2f' % e for e in errors]} not all within dE00 5 yet")
     assert errors and max(errors) <= 5.0, errors

@@ -42,8 +42,8 @@ def configure(p) -> None:
     p.add_argument("--sheet", metavar="SHEET.png", help="photo, render, unwrapped annuli and zone colours side by side")
     p.add_argument("--palette", metavar="RECIPE", help="mix from this recipe's palette (default: the standard paints)")
     p.add_argument("--json", metavar="REPORT.json", help="the figures of the report, machine-readable")
-    p.add_argument("--rounds", type=int, default=4, choices=range(1, 9), metavar="N",
-                   help="povray renders in the refinement (1-8, default 4)")
+    p.add_argument("--rounds", type=int, default=None, choices=range(1, 9), metavar="N",
+                   help="povray renders in the refinement (1-8, default 6)")
     p.add_argument("--force", action="store_true", help="overwrite an existing recipe")
 
 
@@ -84,7 +84,7 @@ def run(args) -> int:
     name = _recipe_name(args.output)
     seed = sum((i + 1) * ord(ch) for i, ch in enumerate(name)) % 100000
     progress = (lambda text: print(text, file=sys.stderr)) if sys.stderr.isatty() else None
-    plan, rounds = fitting.fit(reading, palette, name, seed, rounds=args.rounds, progress=progress)
+    plan, rounds = fitting.fit(reading, palette, name, seed, rounds=args.rounds or fitting.ROUNDS, progress=progress)
     kept = min(range(len(rounds)), key=lambda i: rounds[i].score)
     best = rounds[kept]
     out.line(f"texture: contrast {m.contrast:.1f} L*, fibre ratio {m.fibre_ratio:.2f}, grain {m.grain_deg:.1f} deg "
@@ -110,7 +110,7 @@ def run(args) -> int:
                  f"(the recipe does)")
     out.line("")
     scores = ", ".join(f"{r.score:.2f}" for r in rounds)
-    out.line(f"refinement: {len(rounds)} renders, mean dE00 over the zones {scores}; kept render "
+    out.line(f"refinement: {len(rounds)} renders, RMS dE00 over the zones and dominant colours {scores}; kept render "
              f"{kept + 1}")
     out.line("render of the recipe vs photo, dE00: " +
              ", ".join(f"{z} {e:.1f}" for z, e in best.zone_de.items()))
@@ -130,7 +130,7 @@ def run(args) -> int:
                          "unlike": mask.outlier, "outside": mask.outside},
                 "white_gains": None if gains is None else [float(g) for g in gains],
                 "style": plan.style, "family": plan.family, "colours": table,
-                "rounds": [{"zone_delta_e": r.zone_de, "mean": r.score} for r in rounds],
+                "rounds": [{"zone_delta_e": r.zone_de, "rms": r.score} for r in rounds],
                 "kept": kept + 1, "recipe": args.output}
         write_text(args.json, json.dumps(data, indent=1) + "\n")
     return 0
