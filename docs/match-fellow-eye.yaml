@@ -12,7 +12,7 @@
 #   dominant 4      #6d4830  14% of the iris, fine
 # Style dit-dot (texture contrast 7.6 L*), base family brown.
 # Each layer's colour was solved so that the render matches those zones, then mixed from the
-# palette; the render of this recipe differs from the photo by dE00 inner third 0.6, middle third 0.8, outer third 3.4.
+# palette; the render of this recipe differs from the photo by dE00 inner third 1.3, middle third 0.8, outer third 0.7.
 # Check it: iriscompile render THIS.yaml -o eye.png; adjust a layer's opacity or paints freely.
 #
 iriscompile: 1
@@ -23,42 +23,42 @@ style: dit-dot
 base:
   family: brown
   texture: base-brown-1
-  colour: {mix: [burnt_sienna, yellow_ochre], ratio: 0.79}   # 21 parts burnt_sienna + 79 parts yellow_ochre, #c28632
+  colour: {mix: [raw_umber, yellow_ochre], ratio: 0.76}   # 24 parts raw_umber + 76 parts yellow_ochre, #b88d3b
 layers:
   - name: stroma
     component: {texture: stroma-dots-dit-dot-1}
-    colour: {mix: [yellow_ochre, cerulean_blue], ratio: 0.17}   # 83 parts yellow_ochre + 17 parts cerulean_blue, #b3cb34
-    opacity: 0.53
+    colour: {mix: [titanium_white, burnt_sienna], ratio: 0.25}   # 75 parts titanium_white + 25 parts burnt_sienna, #debbb4
+    opacity: 0.05
     note: "matches the dominant colour, 49% of the iris"
   - name: accent 1
     component: {texture: stroma-dots-dit-dot-2}
-    colour: {mix: [yellow_ochre, cerulean_blue], ratio: 0.22}   # 78 parts yellow_ochre + 22 parts cerulean_blue, #9dca33
-    opacity: 0.06
+    colour: {mix: [titanium_white, burnt_sienna], ratio: 0.40}   # 60 parts titanium_white + 40 parts burnt_sienna, #d39b92
+    opacity: 0.08
     note: "matches dominant colour 2: 20% of the iris, fine, mostly at the ciliary zone"
   - name: accent 2
     component: {texture: stroma-dots-dit-dot-3}
-    colour: {mix: [titanium_white, cobalt_blue], ratio: 0.20}   # 80 parts titanium_white + 20 parts cobalt_blue, #c5d1e4
-    opacity: 0.40
+    colour: {mix: [titanium_white, burnt_umber], ratio: 0.36}   # 64 parts titanium_white + 36 parts burnt_umber, #ceaa92
+    opacity: 0.16
     note: "matches dominant colour 3: 17% of the iris, broad, mostly at the pupillary zone"
   - name: collarette
     component: {texture: collarette-dots-dit-dot-1}
-    colour: {mix: [raw_umber, payne_grey], ratio: 0.18}   # 82 parts raw_umber + 18 parts payne_grey, #714244
-    opacity: 0.89
+    colour: {mix: [raw_umber, prussian_blue], ratio: 0.11}   # 89 parts raw_umber + 11 parts prussian_blue, #71443a
+    opacity: 1.00
     note: "matches the collarette's colour"
   - name: sphincter
     component: {texture: sphincter-ring-dit-dot-1}
-    colour: {mix: [titanium_white, raw_sienna], ratio: 0.01}   # 99 parts titanium_white + 1 parts raw_sienna, #f3efe9
-    opacity: 0.41
+    colour: {mix: [titanium_white, raw_umber], ratio: 0.36}   # 64 parts titanium_white + 36 parts raw_umber, #ceb9a4
+    opacity: 0.98
     note: "matches the pupillary zone's colour"
   - name: limbal shadow
     component: {texture: limbus-ring-smeared-2}
-    colour: {mix: [yellow_ochre, cerulean_blue], ratio: 0.02}   # 98 parts yellow_ochre + 2 parts cerulean_blue, #cca83a
-    opacity: 1.00
+    colour: {mix: [raw_sienna, prussian_blue], ratio: 0.11}   # 89 parts raw_sienna + 11 parts prussian_blue, #bcaf36
+    opacity: 0.08
     note: "matches the darkening towards the limbus (a broad, soft ring)"
   - name: limbal ring
     component: {texture: limbus-ring-dit-dot-1}
-    colour: {mix: [ivory_black, raw_sienna], ratio: 0.79}   # 21 parts ivory_black + 79 parts raw_sienna, #9c733a
-    opacity: 0.46
+    colour: {mix: [titanium_white, raw_sienna], ratio: 0.63}   # 37 parts titanium_white + 63 parts raw_sienna, #d1af81
+    opacity: 0.86
     note: "matches the limbal ring's colour"
 geometry:
   pupil_diameter: 4.85
