@@ -6,7 +6,8 @@ each of an item's commands costs.
 
 An item is everything the build makes for it: the RGB render, the NIR render, the label render,
 mask and sidecar. The catalog is the three bundled paper recipes x N seeds, built from scratch in a
-temporary folder. Then one item of each recipe has its commands run again one at a time, each timed
+temporary folder, with an empty cache (`--warm`: the cache as it is), so each item's seeded
+textures are generated as in a new catalog. Then one item of each recipe has its commands run again one at a time, each timed
 alone (Python's start included), which says what the image, the NIR and the truth each cost.
 `run(report)` is for bench/run.py: it appends markdown lines to `report` (a list) and returns the
 rows; `main()` prints the table.
@@ -61,23 +62,38 @@ def _step_times(jobs, folder: str, seeds: int) -> List[Dict]:
 
 
 def measure(quality: str, size: int = 192, seeds: int = 2, jobs: int = 2, nir: bool = True,
-            time_steps: bool = True) -> Dict:
+            time_steps: bool = True, cold: bool = True) -> Dict:
+    """One build from scratch. `cold`: with an empty cache (the texture library kept), so every
+    seeded texture and composite is made afresh, as in a new catalog's build."""
     from iriscompile.catalog import ensure_library, expand, run_jobs
+    from iriscompile.store import library_dir
 
     ensure_library()
+    saved = {k: os.environ.get(k) for k in ("IRISCOMPILE_CACHE", "IRISCOMPILE_TEXTURES")}
     with tempfile.TemporaryDirectory(prefix="catalog-bench-") as tmp:
-        c = _catalog(Path(tmp), seeds)
-        t0 = time.monotonic()
-        out = os.path.join(tmp, "out")
-        ex = expand(str(c), out, width=size, height=size, quality=quality, nir=nir)
-        t_expand = time.monotonic() - t0
-        res = run_jobs(ex.jobs, out, workers=jobs)
-        if res.failed:
-            raise RuntimeError("; ".join(res.failed))
-        steps = _step_times(ex.jobs, out, seeds) if time_steps else []
+        if cold:       # the builds' commands inherit this environment
+            os.environ["IRISCOMPILE_TEXTURES"] = str(library_dir())
+            os.environ["IRISCOMPILE_CACHE"] = os.path.join(tmp, "cache")
+        try:
+            c = _catalog(Path(tmp), seeds)
+            t0 = time.monotonic()
+            out = os.path.join(tmp, "out")
+            ex = expand(str(c), out, width=size, height=size, quality=quality, nir=nir)
+            t_expand = time.monotonic() - t0
+            res = run_jobs(ex.jobs, out, workers=jobs)
+            if res.failed:
+                raise RuntimeError("; ".join(res.failed))
+            steps = _step_times(ex.jobs, out, seeds) if time_steps else []
+        finally:
+            for k, v in saved.items():
+                if v is None:
+                    os.environ.pop(k, None)
+                else:
+                    os.environ[k] = v
     n = len(ex.jobs)
     return {"quality": quality, "size": size, "items": n, "jobs": jobs, "nir": nir, "seconds": round(res.seconds, 1),
-            "items_per_minute": round(60 * n / res.seconds, 2), "expand_s": round(t_expand, 3), "steps": steps}
+            "items_per_minute": round(60 * n / res.seconds, 2), "expand_s": round(t_expand, 3), "steps": steps,
+            "cold": cold}
 
 
 def measure_expand(count: int = 1000) -> float:
@@ -109,7 +125,9 @@ def povray_idle(runs: int = 3) -> Dict:
 
 
 def table(rows: List[Dict], expand_1000: Optional[float], idle: Optional[Dict] = None) -> List[str]:
-    lines = ["| quality | size | NIR | items | parallel jobs | build time (s) | items/minute | against jobs = cores |",
+    cache = "an empty cache" if all(r.get("cold") for r in rows) else "the cache as it was"
+    lines = [f"Each build from scratch, with {cache}:", "",
+             "| quality | size | NIR | items | parallel jobs | build time (s) | items/minute | against jobs = cores |",
              "|---|---|---|---|---|---|---|---|"]
     base = {r["quality"]: r["items_per_minute"] for r in rows if r["jobs"] == _cores()}
     for r in rows:
@@ -122,8 +140,8 @@ def table(rows: List[Dict], expand_1000: Optional[float], idle: Optional[Dict] =
                       f"{idle['cpu']:.2f} s CPU. An item runs povray four times (image, NIR, label, highlight), so a build "
                       f"with one job per core leaves the cores mostly idle; `catalog build` runs "
                       f"{JOBS_PER_CORE} jobs per core by default (iriscompile/runner.py)."]
-    lines += ["", "What one item's commands cost, each run alone afterwards (wall seconds, Python's start included; "
-              "`--threads 1` as the build gives them):", "",
+    lines += ["", "What one item's commands cost, each run alone afterwards, the cache warm (wall seconds, Python's "
+              "start included; `--threads 1` as the build gives them):", "",
               "| quality | item | " + " | ".join(STEP_NAMES) + " | item |", "|---|---|---|---|---|---|"]
     for r in rows:
         for s in r["steps"]:
@@ -148,12 +166,12 @@ def job_counts(jobs: Optional[Sequence[int]] = None) -> List[int]:
 
 
 def run(report: Optional[list] = None, qualities=("preview", "final"), size: int = 192, seeds: int = 2,
-        jobs: Optional[Sequence[int]] = None, nir: bool = True) -> List[Dict]:
+        jobs: Optional[Sequence[int]] = None, nir: bool = True, cold: bool = True) -> List[Dict]:
     rows = []
     for q in qualities:
         for j in job_counts(jobs):
             first = not rows or rows[-1]["quality"] != q       # the same commands: timed once per quality
-            rows.append(measure(q, size, seeds, j, nir, time_steps=first))
+            rows.append(measure(q, size, seeds, j, nir, time_steps=first, cold=cold))
     lines = ["### Catalog build (bench/catalog_bench.py)", ""] + table(rows, measure_expand(), povray_idle())
     if report is not None:
         report.extend(lines)
@@ -167,10 +185,11 @@ def main(argv=None) -> List[Dict]:
     ap.add_argument("--jobs", type=int, action="append",
                     help="parallel jobs (repeatable; default: one per core, then the build's default)")
     ap.add_argument("--no-nir", action="store_true")
+    ap.add_argument("--warm", action="store_true", help="use the cache as it is (seeded textures may exist)")
     ap.add_argument("--quality", action="append", choices=("draft", "preview", "final"))
     a = ap.parse_args(argv)
     report: List[str] = []
-    rows = run(report, tuple(a.quality or ("preview", "final")), a.size, a.seeds, a.jobs, not a.no_nir)
+    rows = run(report, tuple(a.quality or ("preview", "final")), a.size, a.seeds, a.jobs, not a.no_nir, not a.warm)
     print("\n".join(report))
     return rows
 

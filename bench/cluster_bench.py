@@ -3,12 +3,13 @@ for a 100,000-item catalog.
 
     python bench/cluster_bench.py [--seeds 4] [--size 192] [--quality preview] [--big 100000] [--no-big]
 
-Throughput: the three bundled paper recipes x N seeds, built from scratch four ways, each with an
-empty cache (seeded textures are made afresh, as in a real build) and the same texture library:
-the local build with 1 and 2 jobs, and the cluster build on a scheduler with 1 and 2 `dask worker
---nthreads 1` processes, all on 127.0.0.1. Only `build` is timed (not expansion, not starting the
-cluster). Per-task overhead compares one worker with one local job (the same povray runs, one at a
-time); scaling efficiency is two workers against twice one worker.
+Throughput: the three bundled paper recipes x N seeds, built from scratch six ways (MODES), each
+with an empty cache (seeded textures are made afresh, as in a real build) and the same texture
+library: the local build with 1, 2 and 6 jobs, and the cluster build on a scheduler with 1 and 2
+`dask worker --nthreads 1` processes and with 2 of `--nthreads 3`, all on 127.0.0.1. Only `build`
+is timed (not expansion, not starting the cluster). Per-task overhead compares one worker with one
+local job (the same povray runs, one at a time); scaling efficiency is two workers against twice
+one worker; three items per core against one is what the idle povray runs leave room for.
 
 Memory: the client (this process) expands a catalog of `--big` items into a folder (the real
 `expand`, files written), then submits every item through the real DaskRunner to a scheduler with
@@ -36,6 +37,9 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 DASK = str(Path(sys.executable).parent / "dask")
 IDLE_SECONDS = 10
+# local-N: `catalog build --jobs N`; cluster-N[xT]: N `dask worker --nthreads T` (T 1 unless given).
+# Each cluster run right after its local twin, so that the two see much the same load.
+MODES = ("local-1", "cluster-1", "local-2", "cluster-2", "local-6", "cluster-2x3")
 
 
 def rss_mb() -> float:
@@ -48,9 +52,9 @@ def peak_mb() -> float:
 
 
 class LocalCluster:
-    """`dask scheduler` and N `dask worker --nthreads 1` processes on 127.0.0.1, random ports."""
+    """`dask scheduler` and N `dask worker --nthreads T` processes on 127.0.0.1, random ports."""
 
-    def __init__(self, folder: Path, workers: int, env: dict):
+    def __init__(self, folder: Path, workers: int, env: dict, threads: int = 1):
         self.folder, self.env = folder, env
         folder.mkdir(parents=True, exist_ok=True)
         sched_file = folder / "scheduler.json"
@@ -66,7 +70,7 @@ class LocalCluster:
         self.address = json.loads(sched_file.read_text())["address"]
         for k in range(workers):
             self.procs.append(subprocess.Popen(
-                [DASK, "worker", self.address, "--nthreads", "1", "--no-nanny", "--host", "127.0.0.1",
+                [DASK, "worker", self.address, "--nthreads", str(threads), "--no-nanny", "--host", "127.0.0.1",
                  "--dashboard-address", "127.0.0.1:0", "--local-directory", str(folder / f"w{k}")],
                 env=env, stdout=subprocess.DEVNULL, stderr=log))
 
@@ -138,9 +142,9 @@ def throughput(seeds: int = 4, size: int = 192, quality: str = "preview") -> Dic
             restore()
         catalog = _catalog(tmp, seeds, size, quality)
         rows, idle = {}, {}
-        # each cluster run right after its local twin, so that the two see much the same load
-        for mode in ("local-1", "cluster-1", "local-2", "cluster-2"):
+        for mode in MODES:
             kind, n = mode.split("-")
+            n, threads = (n.split("x") + ["1"])[:2]
             env = dict(os.environ, IRISCOMPILE_TEXTURES=str(library), IRISCOMPILE_CACHE=str(tmp / f"cache-{mode}"))
             env.pop("PYTHONDONTWRITEBYTECODE", None)
             out = tmp / f"out-{mode}"
@@ -153,7 +157,7 @@ def throughput(seeds: int = 4, size: int = 192, quality: str = "preview") -> Dic
                     res = build(ex.jobs, str(out), LocalRunner(int(n)))
                     cpu = cpu_here() - cpu0
                 else:
-                    with LocalCluster(tmp / f"cluster-{mode}", int(n), env) as c:
+                    with LocalCluster(tmp / f"cluster-{mode}", int(n), env, int(threads)) as c:
                         client = connect(c.address)
                         try:
                             client.wait_for_workers(int(n), timeout=60)
@@ -187,7 +191,9 @@ def throughput(seeds: int = 4, size: int = 192, quality: str = "preview") -> Dic
                 "all_cpu_overhead": rows["cluster-1"]["cpu_per_item"] / rows["local-1"]["cpu_per_item"] - 1,
                 "per_item_overhead_s": (t["cluster-1"] - t["local-1"]) / rows["cluster-1"]["items"],
                 "scaling": t["cluster-1"] / (2 * t["cluster-2"]),
-                "local_scaling": t["local-1"] / (2 * t["local-2"])}
+                "local_scaling": t["local-1"] / (2 * t["local-2"]),
+                "local_oversubscribed": t["local-2"] / t["local-6"],
+                "cluster_oversubscribed": t["cluster-2"] / t["cluster-2x3"]}
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
@@ -261,7 +267,8 @@ def table(t: Optional[Dict], m: Optional[Dict]) -> List[str]:
                   "| build | items | seconds | items/minute | CPU s per item | less idle Dask CPU | load average after |",
                   "|---|---|---|---|---|---|---|"]
         names = {"local-1": "local, --jobs 1", "local-2": "local, --jobs 2", "cluster-1": "Dask, 1 worker x 1 thread",
-                 "cluster-2": "Dask, 2 workers x 1 thread"}
+                 "cluster-2": "Dask, 2 workers x 1 thread", "local-6": "local, --jobs 6 (the default here)",
+                 "cluster-2x3": "Dask, 2 workers x 3 threads"}
         for mode, row in r.items():
             lines.append(f"| {names[mode]} | {row['items']} | {row['seconds']:.1f} | {row['per_minute']:.1f} | "
                          f"{row['cpu_per_item']:.2f} | {row['task_cpu_per_item']:.2f} | {row['load']:.1f} |")
@@ -275,7 +282,10 @@ def table(t: Optional[Dict], m: Optional[Dict]) -> List[str]:
                   f"- The same in wall time, 1 worker against 1 local job: {100 * t['overhead']:+.1f}% "
                   f"({t['per_item_overhead_s']:+.2f} s per item).",
                   f"- Scaling efficiency, 2 workers against 2x one worker: {t['scaling']:.2f} (goal >= 0.9); "
-                  f"the local build's, 2 jobs against 2x one: {t['local_scaling']:.2f}."]
+                  f"the local build's, 2 jobs against 2x one: {t['local_scaling']:.2f}.",
+                  f"- Three items per core (povray idles in its own loop, bench/catalog_bench.py): the local build "
+                  f"with 6 jobs against 2, {t['local_oversubscribed']:.2f}x the items per minute; 2 workers x 3 "
+                  f"threads against 2 x 1, {t['cluster_oversubscribed']:.2f}x."]
     if m:
         flat = ", ".join(f"{s}" for s in m["samples"])
         lines += ["", f"Client memory for {m['items']:,} items (recipes/catalogs/dataset-1000.yaml with count "

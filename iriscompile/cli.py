@@ -9,10 +9,19 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 from typing import List, Optional
 
-from . import __version__
+# Every matrix product here is small (a texture's interpolation weights, a fit's normal equations),
+# and OpenBLAS's worker threads cost more than they save, most of all when a catalog runs several
+# commands at once. A cold 192 px render of a seeded blue-50 item took 2.35 CPU s with them and 1.26
+# without (`/usr/bin/time iriscompile render ...` with an empty cache). Set before numpy is first
+# imported (iriscompile.diagnostics imports it); a value the user set is kept.
+for _blas_threads in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "OMP_NUM_THREADS"):
+    os.environ.setdefault(_blas_threads, "1")
+
+from . import __version__  # noqa: E402
 
 COMMANDS = {
     "check": ("check", "validate recipes; print every problem as path:line:col"),
