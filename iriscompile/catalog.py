@@ -225,7 +225,7 @@ def manifest_json(cat: Catalog, items: Sequence[Item], jobs: Sequence[Job]) -> s
     for k, (it, j) in enumerate(zip(items, jobs)):
         entry = {"name": it.name, "index": it.index, "recipe": j.recipe, "base": it.recipe,
                  "axes": {key: v for key, v in it.axes}, "image": j.image, "nir": j.nir, "sidecar": j.sidecar,
-                 "mask": j.mask}
+                 "mask": j.mask, "highlight": j.highlight, "label": j.label}
         text = json.dumps(entry, indent=1, sort_keys=True).replace("\n", "\n  ")   # two levels down
         parts.append(("  " if k == 0 else ",\n  ") + text)
     parts.append("\n ]" + tail + "\n")

@@ -1,7 +1,8 @@
 """The index of a built catalog: a labelled contact sheet (sheet.png) and a static index.html.
 
 Both read DIR/catalog.json (written by `catalog expand`). index.html is plain HTML and CSS with
-relative links (recipe, image, NIR image, sidecar, mask), so the folder can be copied or served as
+relative links (recipe, image, NIR image, sidecar, mask, highlight mask, label render; annotations.json
+when the build wrote it), so the folder can be copied or served as
 it is; one inline script only counts the thumbnails that loaded (`data-loaded` on <body>), for the
 headless-browser test.
 """
@@ -86,9 +87,9 @@ def load_catalog_json(folder: str) -> Dict:
         if name in seen:
             raise bad(f"item {k}: '{name}' is listed twice")
         seen.add(name)
-        for key in ("image", "recipe", "sidecar", "mask", "nir"):
+        for key in ("image", "recipe", "sidecar", "mask") + OPTIONAL_FILES:
             v = it.get(key)
-            if key == "nir" and v is None:
+            if key in OPTIONAL_FILES and v is None:      # no NIR; a catalog.json from before highlights
                 continue
             if not isinstance(v, str) or not _ITEM_PATH.match(v) or ".." in v:
                 raise bad(f"item '{name}': {key} {str(v)[:60]!r} is not a path inside the catalog folder")
@@ -103,6 +104,7 @@ def load_catalog_json(folder: str) -> Dict:
     return doc
 
 
+OPTIONAL_FILES = ("nir", "highlight", "label")
 SHORT = {"pupil_diameter": "pupil", "lighting": "light", "paints": "paint"}
 
 
@@ -187,7 +189,8 @@ def _wrap(text: str, width_px: int, fontsize: int) -> List[str]:
     return [ln if len(ln) <= most else ln[: most - 1] + "…" for ln in lines]
 
 
-def index_html(doc: Dict, sheet_name: str = "sheet.png") -> str:
+def index_html(doc: Dict, sheet_name: str = "sheet.png", annotations: bool = False) -> str:
+    """The page; `annotations`: link annotations.json (COCO), which the build writes beside it."""
     e = html.escape
     cards = []
     for it in doc["items"]:
@@ -195,6 +198,7 @@ def index_html(doc: Dict, sheet_name: str = "sheet.png") -> str:
         if it.get("nir"):
             links.append(("NIR", it["nir"]))
         links += [("sidecar", it["sidecar"]), ("mask", it["mask"])]
+        links += [(key, it[key]) for key in ("highlight", "label") if it.get(key)]
         axes = "".join(f"<dt>{e(k)}</dt><dd>{e(_axes_text({k: v}).split(' ', 1)[1])}</dd>"
                        for k, v in it["axes"].items())
         cards.append(
@@ -206,6 +210,7 @@ def index_html(doc: Dict, sheet_name: str = "sheet.png") -> str:
             f'  <nav>{" · ".join(f"<a href={chr(34)}{e(h)}{chr(34)}>{e(t)}</a>" for t, h in links)}</nav></figcaption>\n'
             f'</figure>')
     title = f"Catalog {doc['catalog']}"
+    coco = ' and <a href="annotations.json">annotations.json</a> (COCO)' if annotations else ""
     return f"""<!DOCTYPE html>
 <html lang="en">
 <head>
@@ -227,7 +232,7 @@ dt {{ color: #888; }} dd {{ margin: 0; overflow-wrap: anywhere; }}
 <h1>{e(title)}</h1>
 <p>{e(doc.get('description') or '')} {len(doc['items'])} items from <code>{e(doc['source'])}</code>
 (order: {e(doc['order'])}; axes: {e(', '.join(doc['axes']))}).
-Contact sheet: <a href="{e(sheet_name)}">{e(sheet_name)}</a>; the catalog as data: <a href="catalog.json">catalog.json</a>.</p>
+Contact sheet: <a href="{e(sheet_name)}">{e(sheet_name)}</a>; the catalog as data: <a href="catalog.json">catalog.json</a>{coco}.</p>
 <main>
 {chr(10).join(cards)}
 </main>
@@ -256,5 +261,5 @@ def write_index(folder: str, size: int = THUMB) -> Tuple[str, str]:
     sheet = os.path.join(folder, "sheet.png")
     write_png(sheet, contact_sheet(folder, items, f"catalog {doc['catalog']}: {len(items)} items"))
     page = os.path.join(folder, "index.html")
-    write_text(page, index_html(doc))
+    write_text(page, index_html(doc, annotations=os.path.isfile(os.path.join(folder, "annotations.json"))))
     return sheet, page

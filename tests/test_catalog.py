@@ -407,9 +407,16 @@ def test_gallery_loads_in_headless_chromium_and_shows_every_item(built, tmp_path
     assert f'data-items="{len(ex.items)}"' in dom and f'data-loaded="{len(ex.items)}"' in dom, dom[:500]
     for item in ex.items:
         assert f'id="{item.name}"' in dom
-        for link in (f"items/{item.name}.yaml", f"images/{item.name}.png", f"truth/{item.name}.json"):
+        for link in (f"items/{item.name}.yaml", f"images/{item.name}.png", f"truth/{item.name}.json",
+                     f"truth/{item.name}-mask.png", f"truth/{item.name}-highlight.png", f"truth/{item.name}-label.png"):
             assert f'href="{link}"' in dom
             assert (out / link).is_file()
+    # make built it: no annotations.json yet, so no link to one; `catalog index` writes both
+    assert "annotations.json" not in dom
+    from iriscompile.annotations import write_annotations
+    write_annotations(str(out))
+    write_index(str(out))
+    assert 'href="annotations.json"' in Path(page).read_text(encoding="utf-8")
     shot = tmp_path / "shot.png"
     subprocess.run([CHROMIUM, *flags, "--window-size=1000,800", f"--screenshot={shot}", Path(page).as_uri()],
                    capture_output=True, timeout=120)

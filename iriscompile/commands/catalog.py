@@ -84,8 +84,8 @@ def run(args) -> int:
     if cmd == "index":
         from ..annotations import write_annotations
         from ..gallery import write_index
+        path, n = write_annotations(args.folder)       # first: the index links it
         sheet, html = write_index(args.folder)
-        path, n = write_annotations(args.folder)
         print(f"wrote {sheet}, {html} and {path} (COCO, {n} images)")
         return 0
     raise UserError("catalog needs a subcommand: expand, build, truth or index",

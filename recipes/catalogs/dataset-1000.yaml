@@ -3,7 +3,11 @@
 catalog: 1
 name: ds
 description: One thousand irises for an iris-recognition test set, NIR included.
-recipes: [../brown-12.yaml, ../green-30.yaml, ../blue-50.yaml, ../minimal.yaml]
+# The painted recipes only: minimal.yaml (two layers, the tutorial recipe) carries too few independent
+# bits for a recognition set. In a 100-item draw every closest pair of different eyes involved it
+# (Hamming distance 0.396 front, 0.400 oblique; >= 0.425 for every pair of the other recipes).
+# `python bench/identity.py DIR` scores a built catalog.
+recipes: [../brown-12.yaml, ../green-30.yaml, ../blue-50.yaml]
 order: random
 seed: 2024
 count: 1000

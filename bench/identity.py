@@ -1,0 +1,97 @@
+"""Identity in a built catalog: how far apart different eyes are, per view, for the test-side iris
+recogniser (tests/recogniser.py: rubber sheet from the sidecar's ellipses, highlight pixels masked,
+log-Gabor phase code, fractional Hamming distance with a rotation search).
+
+    python bench/identity.py DIR [--rgb] [--circles] [--keep-highlights]
+
+DIR is a catalog folder `catalog build` made (with `nir: true` unless --rgb). Two items are different
+eyes when their seeds differ (the seed is the identity: base recipe and seed, README "Using a catalog
+as a data set"). Prints, per view, the number of pairs, the smallest and mean distance and the three
+closest pairs, then the same per pair of base recipes, where the closest pairs come from. A deployed
+matcher takes a distance under about 0.32 as "the same eye"; issue 17 asks for >= 0.40.
+"""
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tests"))
+
+
+def templates(folder: str, nir: bool = True, ellipses: bool = True, highlights: bool = True):
+    import recogniser
+    from iriscompile.images import read_image
+
+    items = json.loads(Path(folder, "catalog.json").read_text(encoding="utf-8"))["items"]
+    out = []
+    for it in items:
+        sidecar_path = os.path.join(folder, it["sidecar"])
+        if not os.path.isfile(sidecar_path):
+            continue
+        sc = json.loads(Path(sidecar_path).read_text(encoding="utf-8"))
+        image = read_image(os.path.join(folder, it["nir"] if nir else it["image"]))[0][..., :3]
+        pupil, iris = dict(sc["pupil"]), dict(sc["iris"])
+        if not ellipses:
+            pupil.pop("ellipse", None)
+            iris.pop("ellipse", None)
+        mask = None
+        if highlights and "highlight" in sc:
+            mask = read_image(os.path.join(os.path.dirname(sidecar_path), sc["highlight"]["file"]))[0][..., 0] > 0.5
+        out.append({"name": it["name"], "view": sc["view"], "seed": sc["seed"],
+                    "base": os.path.basename(it["base"]).rsplit(".", 1)[0],
+                    "code": recogniser.template(image, pupil, iris, mask)})
+    return out
+
+
+def pairs(codes):
+    """(distance, a, b) for every pair of different eyes seen in the same view."""
+    import recogniser
+
+    return [(recogniser.hamming(a["code"], b["code"]), a, b) for a, b in itertools.combinations(codes, 2)
+            if a["view"] == b["view"] and a["seed"] != b["seed"]]
+
+
+def report(found) -> list:
+    lines = []
+    for view in sorted({a["view"] for _, a, _ in found}):
+        d = sorted((h, a["name"], b["name"]) for h, a, b in found if a["view"] == view)
+        hd = np.array([h for h, _, _ in d])
+        closest = ", ".join(f"{h:.3f} ({a}, {b})" for h, a, b in d[:3])
+        lines.append(f"{view}: {len(hd)} pairs of different eyes, Hamming distance min {hd.min():.3f} "
+                     f"mean {hd.mean():.3f}; closest {closest}")
+    lines.append("")
+    lines.append("| view | recipes | pairs | min | mean | std |")
+    lines.append("|---|---|---|---|---|---|")
+    groups = {}
+    for h, a, b in found:
+        groups.setdefault((a["view"],) + tuple(sorted((a["base"], b["base"]))), []).append(h)
+    for (view, r1, r2), v in sorted(groups.items()):
+        v = np.array(v)
+        lines.append(f"| {view} | {r1} / {r2} | {len(v)} | {v.min():.3f} | {v.mean():.3f} | {v.std():.3f} |")
+    return lines
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("folder", metavar="DIR")
+    ap.add_argument("--rgb", action="store_true", help="the RGB renders instead of the NIR ones")
+    ap.add_argument("--circles", action="store_true", help="normalise with the circles, not the ellipses")
+    ap.add_argument("--keep-highlights", action="store_true", help="do not mask the highlight pixels")
+    a = ap.parse_args(argv)
+    codes = templates(a.folder, nir=not a.rgb, ellipses=not a.circles, highlights=not a.keep_highlights)
+    print(f"{len(codes)} items of {a.folder} ({'RGB' if a.rgb else 'NIR'}, "
+          f"{'circles' if a.circles else 'ellipses'}, highlights {'kept' if a.keep_highlights else 'masked'})")
+    print("\n".join(report(pairs(codes))))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
