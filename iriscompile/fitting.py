@@ -24,6 +24,8 @@ studio light and the cornea change it again. So the colours are solved for, not 
   of the colour conversion, gives a damped least-squares step (Levenberg-Marquardt);
 - paints are then chosen a layer at a time, the rest solved again around each choice, and the
   opacities (continuous, unlike the mixes) take one more step to make up for the rounding;
+- once, in round TEXTURE_ROUND, each layer's map is chosen among the library's variants of the
+  style (`choose_textures`): the one whose flatten, its colours solved, leaves the least error;
 - a new render re-calibrates, and the best of ROUNDS renders is kept (`render_score`: the zones and
   the dominant colours, each photo colour against the render's own k-means cluster nearest it).
 """
@@ -50,6 +52,8 @@ IRIS_DIAMETER_MM = 12.0
 DAMPING = 0.1              # Levenberg-Marquardt damping of a step
 MAX_STEP = 0.25            # at most this change of a linear colour channel per step
 QUANTISE_CHOICES = 20      # mixes tried for each layer when its paints are chosen
+TEXTURE_ROUND = 2          # the round (from 0) whose calibration also chooses each layer's map: by
+                           # then the colours are near, so that maps are compared by what they can do
 RING_WEIGHT = 2.0          # the rings (zone colours) count this much more than the dominant colours
 # The dominant colours a render is scored on: down to this share of the iris, below the 10% the
 # issue judges: the photo's shares are measured round its eyelids and catch-lights, so a colour at
@@ -515,6 +519,10 @@ def fit(reading: match.Reading, palette: Sequence[Paint], name: str, seed: int,
             pred_feat, _ = features(flat * ring_k + ring_b, usable, partitions)
             cluster_k = np.nan_to_num(r_feat[n_rings:] / np.maximum(pred_feat[n_rings:], 1e-4), nan=1.0)
             cluster_k = np.clip(cluster_k, 0.5, 2.0)
+            if k == TEXTURE_ROUND:
+                plan = choose_textures(plan, space, radii, (ring_k, ring_b), cluster_k, partitions, target, weights,
+                                       n_rings)
+                scene = flat_scene(space.recipe(plan))
             for _ in range(STEPS_PER_ROUND):
                 plan = _step(plan, scene, radii, (ring_k, ring_b), cluster_k, partitions, target, weights, palette,
                              n_rings, most)
@@ -526,6 +534,65 @@ def fit(reading: match.Reading, palette: Sequence[Paint], name: str, seed: int,
         return best.plan, history
     finally:
         space.close()
+
+
+# the library component each layer role paints with
+ROLE_COMPONENT = {"stroma": "stroma", "accent": "stroma", "collarette": "collarette", "sphincter": "sphincter",
+                  "limbus": "limbus"}
+
+
+def texture_choices(layer: LayerPlan, library: Sequence[str], taken: Sequence[str]) -> List[str]:
+    """The maps a layer could paint with: the library's variants of its component in the plan's
+    style (`library`: their names), but none another layer already uses; the broad limbal shadow
+    keeps its map. Only the style's: the other styles' maps made no fit better in the tests' cases
+    and cost twice the time."""
+    if layer.texture == BROAD_LIMBUS:
+        return [layer.texture]
+    return [n for n in library if n == layer.texture or n not in taken]
+
+
+def choose_textures(plan: Plan, space: "Workspace", radii, ring, cluster_k, partitions, target, weights,
+                    n_rings: int) -> Plan:
+    """Each layer's map, a layer at a time: the library variant whose flatten, its colours solved
+    (one unquantised least-squares step), leaves the least error in the features. The style's
+    first maps (TEXTURES) are not the eye's: the original's dots may be larger, its sphincter ring
+    wider, and the colours then cluster otherwise however they are solved."""
+    from .scene import TexturePicker
+    from .textures.library import load_manifest
+
+    picker = TexturePicker(load_manifest())
+    out = _copy(plan)
+    for i, layer in enumerate(out.layers):
+        library = [t.name for t in picker.variants(ROLE_COMPONENT[layer.role], out.style)]
+        best = None
+        for name in texture_choices(layer, library, [l.texture for l in out.layers]):
+            trial = _copy(out)
+            trial.layers[i].texture = name
+            scene = flat_scene(space.recipe(trial))
+            cost = _solved_cost(trial, scene, radii, ring, cluster_k, partitions, target, weights, n_rings)
+            if best is None or cost < best[0] - 1e-9:
+                best = (cost, name)
+        layer.texture = best[1]
+    return out
+
+
+def _solved_cost(plan: Plan, scene, radii, ring, cluster_k, partitions, target, weights, n_rings: int) -> float:
+    colours = [plan.base_colour] + [l.colour for l in plan.layers]
+
+    def predicted(cols, assign=None):
+        s = with_colours(scene, cols[0], cols[1:])
+        flat, usable = flat_annulus(s, radii)
+        f, assign = features(flat * ring[0] + ring[1], usable, partitions, assign)
+        f[n_rings:] *= cluster_k
+        return f, assign
+
+    f0, assign = predicted(colours)
+    jac = _colour_jacobian(colours, f0, assign, predicted)
+    ok = np.isfinite(target).all(axis=1) & np.isfinite(f0).all(axis=1)
+    x0 = np.array(colours)
+    system = _lab_system(jac[:, ok], f0[ok], target[ok], weights[ok], x0)
+    _, cost = _solve_with(system, x0, {}, MAX_STEP)
+    return cost
 
 
 def _expected(first, plan: Plan) -> Optional[match.Detection]:
@@ -570,14 +637,7 @@ def _step(plan: Plan, scene, radii, ring, cluster_k, partitions, target, weights
         return f, assign
 
     f0, assign = predicted(colours)
-    delta = 0.04
-    jac = np.zeros((len(colours),) + f0.shape)
-    for i in range(len(colours)):
-        cols = [c.copy() for c in colours]
-        cols[i] = np.clip(cols[i] + delta, 0, 1)
-        step = cols[i] - colours[i]
-        fi, _ = predicted(cols, assign)
-        jac[i] = np.nan_to_num((fi - f0) / np.where(step == 0, 1, step))
+    jac = _colour_jacobian(colours, f0, assign, predicted)
     ok = np.isfinite(target).all(axis=1) & np.isfinite(f0).all(axis=1)
     x0 = np.array(colours)                                   # layers x 3
     system = _lab_system(jac[:, ok], f0[ok], target[ok], weights[ok], x0)
@@ -586,6 +646,19 @@ def _step(plan: Plan, scene, radii, ring, cluster_k, partitions, target, weights
     _quantise_in_turn(out, system, x0, new, palette, jac, most)
     _opacity_step(out, scene, predicted, target, weights, ok, most)
     return out
+
+
+def _colour_jacobian(colours, f0, assign, predicted, delta: float = 0.04) -> np.ndarray:
+    """d features / d each layer's linear colour, channel by channel, by forward differences with
+    the colour assignment fixed (layers x features x 3)."""
+    jac = np.zeros((len(colours),) + f0.shape)
+    for i in range(len(colours)):
+        cols = [c.copy() for c in colours]
+        cols[i] = np.clip(cols[i] + delta, 0, 1)
+        step = cols[i] - colours[i]
+        fi, _ = predicted(cols, assign)
+        jac[i] = np.nan_to_num((fi - f0) / np.where(step == 0, 1, step))
+    return jac
 
 
 def lab_jacobian(linear: np.ndarray, h: float = 1e-4) -> np.ndarray:

@@ -235,8 +235,9 @@ def test_fitted_render_matches_the_clean_render_per_zone(photo_case):
         # No case is known to miss it. The blue case's outer third was 5.12 once the limbus cone
         # ran under the sclera (6b32e77): the fit compared render and flatten rows at the same rho,
         # though through the cornea a render's limbus is 5.5 mm out on the painting, not 6 mm.
-        # With each row traced to the radius it shows (fitting.seen_radii), and the dominant colours
-        # in the fit (below): blue 1.57, 1.68, 1.37; green 1.53, 0.51, 0.93; brown 1.49, 1.01, 1.43.
+        # With each row traced to the radius it shows (fitting.seen_radii), the dominant colours in
+        # the fit and the maps chosen (below): blue 1.70, 1.44, 1.09; green 0.96, 0.68, 0.69; brown
+        # 1.49, 1.01, 1.43.
         pytest.xfail(f"zone colours {errors} not all within dE00 3 yet")
     assert max(errors.values()) <= 3.0, errors
 
@@ -254,9 +255,10 @@ def test_fitted_render_matches_the_dominant_colours(photo_case):
         # 7.61], brown [3.58, 6.22, 1.54, 1.17]) while the fit pulled the pixels nearest the photo's
         # cluster centres and kept the render with the best zones: the fitted layers' textures are
         # not the original's, so their colours cluster differently. The fit now also pulls the
-        # render's own nearest cluster towards each photo colour and scores renders on the zones
-        # and dominant colours together. Measured: blue [2.26, 2.89, 3.30], green [1.33, 4.54,
-        # 2.98], brown [3.35, 1.34, 1.82, 0.80].
+        # render's own nearest cluster towards each photo colour, scores renders on the zones and
+        # dominant colours together ([2.26, 2.89, 3.30], [1.33, 4.54, 2.98], [3.35, 1.34, 1.82,
+        # 0.80]) and chooses each layer's map among the style's (fitting.choose_textures).
+        # Measured: blue [1.85, 2.42, 2.21], green [0.34, 1.69, 2.63], brown [3.35, 1.34, 1.82, 0.80].
         if not (errors and max(errors) <= 5.0):
             pytest.xfail(f"dominant colours {['%.2f' % e for e in errors]} not all within dE00 5 yet")
     assert errors and max(errors) <= 5.0, errors
