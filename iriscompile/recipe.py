@@ -312,6 +312,11 @@ def _component(c: Checker, node: Node, where: str, texture_names, recipe_dir: st
     if key == "component":
         kind = c.choice(m["component"], f"{where} component", "stroma", COMPONENT_KINDS)
         return ComponentSpec(kind, None, None, rotate, node.pos)
+    if m[key].value == "":           # would leave the layer with nothing to paint (found by make fuzz)
+        c.error(m[key].pos, f"{where} {key} is empty",
+                "name one from `iriscompile textures --list`" if key == "texture"
+                else "give the path of a grey PNG inside the recipe's folder")
+        return None
     if key == "texture":
         name = c.text(m["texture"], f"{where} texture")
         return _texture_component(c, m["texture"], name, rotate, where, texture_names) if name else None

@@ -1,0 +1,3 @@
+base: {colour: titanium_white}
+layers:
+  - {component: {file: ""}, colour: cobalt_blue}

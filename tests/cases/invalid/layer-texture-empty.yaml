@@ -1,0 +1,3 @@
+base: {colour: titanium_white}
+layers:
+  - {component: {texture: ""}, colour: cobalt_blue}
