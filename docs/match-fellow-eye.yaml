@@ -12,7 +12,7 @@
 #   dominant 4      #6d4830  14% of the iris, fine
 # Style dit-dot (texture contrast 7.6 L*), base family brown.
 # Each layer's colour was solved so that the render matches those zones, then mixed from the
-# palette; the render of this recipe differs from the photo by dE00 inner third 1.3, middle third 0.8, outer third 0.7.
+# palette; the render of this recipe differs from the photo by dE00 inner third 0.9, middle third 0.9, outer third 0.6.
 # Check it: iriscompile render THIS.yaml -o eye.png; adjust a layer's opacity or paints freely.
 #
 iriscompile: 1
@@ -23,22 +23,22 @@ style: dit-dot
 base:
   family: brown
   texture: base-brown-1
-  colour: {mix: [raw_umber, yellow_ochre], ratio: 0.76}   # 24 parts raw_umber + 76 parts yellow_ochre, #b88d3b
+  colour: {mix: [raw_umber, yellow_ochre], ratio: 0.77}   # 23 parts raw_umber + 77 parts yellow_ochre, #b98d3a
 layers:
   - name: stroma
     component: {texture: stroma-dots-dit-dot-1}
-    colour: {mix: [titanium_white, burnt_sienna], ratio: 0.25}   # 75 parts titanium_white + 25 parts burnt_sienna, #debbb4
-    opacity: 0.05
+    colour: {mix: [raw_sienna, cobalt_blue], ratio: 0.05}   # 95 parts raw_sienna + 5 parts cobalt_blue, #c67538
+    opacity: 0.09
     note: "matches the dominant colour, 49% of the iris"
   - name: accent 1
     component: {texture: stroma-dots-dit-dot-2}
-    colour: {mix: [titanium_white, burnt_sienna], ratio: 0.40}   # 60 parts titanium_white + 40 parts burnt_sienna, #d39b92
-    opacity: 0.08
+    colour: {mix: [titanium_white, yellow_ochre], ratio: 0.64}   # 36 parts titanium_white + 64 parts yellow_ochre, #d4bb81
+    opacity: 0.05
     note: "matches dominant colour 2: 20% of the iris, fine, mostly at the ciliary zone"
   - name: accent 2
     component: {texture: stroma-dots-dit-dot-3}
-    colour: {mix: [titanium_white, burnt_umber], ratio: 0.36}   # 64 parts titanium_white + 36 parts burnt_umber, #ceaa92
-    opacity: 0.16
+    colour: {mix: [titanium_white, raw_umber], ratio: 0.40}   # 60 parts titanium_white + 40 parts raw_umber, #cab39c
+    opacity: 0.45
     note: "matches dominant colour 3: 17% of the iris, broad, mostly at the pupillary zone"
   - name: collarette
     component: {texture: collarette-dots-dit-dot-1}
@@ -47,18 +47,18 @@ layers:
     note: "matches the collarette's colour"
   - name: sphincter
     component: {texture: sphincter-ring-dit-dot-1}
-    colour: {mix: [titanium_white, raw_umber], ratio: 0.36}   # 64 parts titanium_white + 36 parts raw_umber, #ceb9a4
-    opacity: 0.98
+    colour: {mix: [titanium_white, ivory_black], ratio: 0.26}   # 74 parts titanium_white + 26 parts ivory_black, #cab8a7
+    opacity: 0.97
     note: "matches the pupillary zone's colour"
   - name: limbal shadow
     component: {texture: limbus-ring-smeared-2}
-    colour: {mix: [raw_sienna, prussian_blue], ratio: 0.11}   # 89 parts raw_sienna + 11 parts prussian_blue, #bcaf36
-    opacity: 0.08
+    colour: {mix: [yellow_ochre, prussian_blue], ratio: 0.06}   # 94 parts yellow_ochre + 6 parts prussian_blue, #cab735
+    opacity: 0.10
     note: "matches the darkening towards the limbus (a broad, soft ring)"
   - name: limbal ring
     component: {texture: limbus-ring-dit-dot-1}
-    colour: {mix: [titanium_white, raw_sienna], ratio: 0.63}   # 37 parts titanium_white + 63 parts raw_sienna, #d1af81
-    opacity: 0.86
+    colour: {mix: [titanium_white, raw_sienna], ratio: 0.57}   # 43 parts titanium_white + 57 parts raw_sienna, #d4b58c
+    opacity: 0.97
     note: "matches the limbal ring's colour"
 geometry:
   pupil_diameter: 4.85
