@@ -5,8 +5,7 @@ log-Gabor phase code, fractional Hamming distance with a rotation search).
     python bench/identity.py DIR [--rgb] [--circles] [--keep-highlights]
 
 DIR is a catalog folder `catalog build` made (with `nir: true` unless --rgb). Two items are different
-eyes when their seeds differ (the seed is the identity: base recipe and seed, README "Using a catalog
-as a data set"). Prints, per view, the number of pairs, the smallest and mean distance and the three
+eyes when their base recipe or seed differs (the identity, README "Using a catalog as a data set"). Prints, per view, the number of pairs, the smallest and mean distance and the three
 closest pairs, then the same per pair of base recipes, where the closest pairs come from. A deployed
 matcher takes a distance under about 0.32 as "the same eye"; issue 17 asks for >= 0.40.
 """
@@ -37,6 +36,8 @@ def templates(folder: str, nir: bool = True, ellipses: bool = True, highlights: 
         if not os.path.isfile(sidecar_path):
             continue
         sc = json.loads(Path(sidecar_path).read_text(encoding="utf-8"))
+        if nir and not it.get("nir"):
+            raise SystemExit(f"{folder}: item {it['name']} has no NIR render (build with nir, or pass --rgb)")
         image = read_image(os.path.join(folder, it["nir"] if nir else it["image"]))[0][..., :3]
         pupil, iris = dict(sc["pupil"]), dict(sc["iris"])
         if not ellipses:
@@ -52,14 +53,17 @@ def templates(folder: str, nir: bool = True, ellipses: bool = True, highlights: 
 
 
 def pairs(codes):
-    """(distance, a, b) for every pair of different eyes seen in the same view."""
+    """(distance, a, b) for every pair of different eyes seen in the same view. An eye is its base
+    recipe and seed (README, "Using a catalog as a data set")."""
     import recogniser
 
     return [(recogniser.hamming(a["code"], b["code"]), a, b) for a, b in itertools.combinations(codes, 2)
-            if a["view"] == b["view"] and a["seed"] != b["seed"]]
+            if a["view"] == b["view"] and (a["base"], a["seed"]) != (b["base"], b["seed"])]
 
 
 def report(found) -> list:
+    if not found:
+        return ["no two different eyes in the same view"]
     lines = []
     for view in sorted({a["view"] for _, a, _ in found}):
         d = sorted((h, a["name"], b["name"]) for h, a, b in found if a["view"] == view)

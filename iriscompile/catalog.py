@@ -246,8 +246,8 @@ def build_mk(cat: Catalog, items: Sequence[Item], threads: int = 1, folder: Opti
     here_sh = (f"HERE_SH := \"{(full + '/').replace('#', chr(92) + '#')}\"\n" if literal else "HERE_SH := $(HERE)\n")
     iris = shlex.quote(sys.executable).replace("$", "$$").replace("#", "\\#")
     out = [f"# build.mk for catalog '{cat.name}' ({len(items)} items), written by `iriscompile catalog expand`.\n",
-           "# make -C DIR -f build.mk -j6     (or make -f DIR/build.mk -j6 from anywhere): 3 jobs per core,\n",
-           "# as each povray run spends most of its time waiting (iriscompile/runner.py, JOBS_PER_CORE)\n",
+           "# make -C DIR -f build.mk -jN     (or make -f DIR/build.mk -jN from anywhere), N = 3 x the cores\n",
+           "# (-j6 on 2): each povray run spends most of its time waiting (iriscompile/runner.py, JOBS_PER_CORE)\n",
            "# Each render writes a dependency file (deps/*.d: recipe, textures, templates, package version),\n",
            "# so a changed texture or template re-renders exactly the items that use it.\n",
            ".DELETE_ON_ERROR:\n.SUFFIXES:\n",

@@ -13,15 +13,7 @@ import os
 import sys
 from typing import List, Optional
 
-# Every matrix product here is small (a texture's interpolation weights, a fit's normal equations),
-# and OpenBLAS's worker threads cost more than they save, most of all when a catalog runs several
-# commands at once. A cold 192 px render of a seeded blue-50 item took 2.35 CPU s with them and 1.26
-# without (`/usr/bin/time iriscompile render ...` with an empty cache). Set before numpy is first
-# imported (iriscompile.diagnostics imports it); a value the user set is kept.
-for _blas_threads in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "OMP_NUM_THREADS"):
-    os.environ.setdefault(_blas_threads, "1")
-
-from . import __version__  # noqa: E402
+from . import __version__
 
 COMMANDS = {
     "check": ("check", "validate recipes; print every problem as path:line:col"),
@@ -92,9 +84,23 @@ def _on_signal(signum, frame):
     raise KeyboardInterrupt()
 
 
+def _one_blas_thread() -> None:
+    """Every matrix product here is small (a texture's interpolation weights, a fit's normal
+    equations), and OpenBLAS's worker threads cost more than they save, most of all when a catalog
+    runs several commands at once: a cold 192 px render of a seeded blue-50 item took 2.35 CPU s
+    with them and 1.26 without (`/usr/bin/time iriscompile render ...` with an empty cache). Only
+    takes effect before numpy is first imported (the command line imports it later), and keeps a
+    value the user set."""
+    if "numpy" not in sys.modules:
+        for name in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "OMP_NUM_THREADS"):
+            os.environ.setdefault(name, "1")
+
+
 def main(argv: Optional[List[str]] = None) -> int:
     import signal
     import threading
+
+    _one_blas_thread()
 
     # SIGTERM (kill, systemd, a cluster pre-empting a node) and SIGHUP (the terminal closed) clean up
     # like Ctrl-C does, then exit 143 and 129.

@@ -57,7 +57,7 @@ def up_to_date(job: "Job", folder: str) -> bool:
 
 # How many items a local build renders at once, per core. An item runs povray four times (image,
 # NIR, label, highlight), and each run spends about 0.6 s waiting in POV-Ray 3.7's own start-up and
-# message loop whatever the scene: a 16 px sphere takes 0.69 s wall for 0.01 s of CPU
+# message loop whatever the scene: a 16 px sphere takes 0.69 s wall for 0.02 s of CPU
 # (bench/catalog_bench.py measures it). Items beyond the cores fill that idle time. Measured there on
 # 2 cores, 12 items of 192 px with NIR from an empty cache, at 2 and 6 jobs: preview 23.2 and 40.7
 # items per minute, final 19.7 and 30.5 (bench/results.md).
@@ -65,7 +65,7 @@ JOBS_PER_CORE = 3
 
 
 def usable_cores() -> int:
-    """The cores this process may run on (a container's or taskset's share, not the machine's)."""
+    """The cores this process may run on (its CPU affinity: taskset, a cpuset; not a CPU quota)."""
     try:
         return max(1, len(os.sched_getaffinity(0)))
     except (AttributeError, OSError):
@@ -73,32 +73,42 @@ def usable_cores() -> int:
 
 
 def default_jobs() -> int:
-    return JOBS_PER_CORE * usable_cores()
+    return min(256, JOBS_PER_CORE * usable_cores())      # --jobs' own upper bound
 
 
 def command(argv: Sequence[str]) -> List[str]:
     return [sys.executable, "-m", "iriscompile"] + list(argv[1:]) if argv and argv[0] == "iriscompile" else list(argv)
 
 
-def job_command(job: "Job") -> List[str]:
-    """The one process that runs all of a job's commands in order (iriscompile/jobprocess.py)."""
-    return [sys.executable, "-m", "iriscompile.jobprocess", json.dumps([list(s.argv[1:]) for s in job.steps])]
+def job_command(job: "Job", timeout: Optional[float] = None) -> List[str]:
+    """The one process that runs all of a job's commands in order (iriscompile/jobprocess.py),
+    each stopped after `timeout` seconds."""
+    limit = ["--timeout", f"{timeout:g}"] if timeout else []
+    return [sys.executable, "-m", "iriscompile.jobprocess", *limit, json.dumps([list(s.argv[1:]) for s in job.steps])]
 
 
 def run_job(job: "Job", folder: str, timeout: float = 3600) -> None:
     """Run one job's commands in `folder` (the catalog folder, or a worker's private copy of it),
-    in one Python process; `timeout` is per command."""
+    in one Python process; each command is stopped after `timeout` seconds."""
+    import subprocess
+
     from .jobprocess import FAILED_STEP
 
-    # registered, so that a SIGTERM to the build reaches it; and it dies with the build
-    proc = children.run(job_command(job), cwd=folder, timeout=timeout * len(job.steps))
+    try:
+        # registered, so that a SIGTERM to the build reaches it; and it dies with the build. The
+        # process's own limit is per command; this one only catches a process that hangs past them all.
+        proc = children.run(job_command(job, timeout), cwd=folder, timeout=timeout * len(job.steps) + 60)
+    except subprocess.TimeoutExpired:
+        raise UserError(f"{job.name}: its commands ran past {timeout * len(job.steps) + 60:g} s and were stopped") from None
     if proc.returncode != 0:
         lines = proc.stderr.rstrip().splitlines()
-        failed = job.steps[-1]
-        if lines and lines[-1].startswith(FAILED_STEP) and lines[-1][len(FAILED_STEP):].isdigit():
-            failed = job.steps[min(int(lines.pop()[len(FAILED_STEP):]), len(job.steps) - 1)]
+        what = "one of its commands"            # the process died before it could say which
+        tail = lines[-1][len(FAILED_STEP):] if lines and lines[-1].startswith(FAILED_STEP) else ""
+        if tail.isdecimal() and int(tail) < len(job.steps):
+            what = f"`{' '.join(job.steps[int(tail)].argv)}`"
+            lines.pop()
         message = "\n".join(lines).strip()[-1500:] or f"exit status {proc.returncode}"
-        raise UserError(f"{job.name}: `{' '.join(failed.argv)}` failed:\n{message}")
+        raise UserError(f"{job.name}: {what} failed:\n{message}")
 
 
 # ---------------------------------------------------------------------------------------------

@@ -444,3 +444,27 @@ def test_a_jobs_commands_run_in_one_process_and_the_failing_one_is_named(tmp_pat
     bad = subprocess.run([PY, "-m", "iriscompile.jobprocess", "not json"], cwd=tmp_path, env=env,
                          capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and bad.stderr.startswith("usage:"), bad.stderr
+
+
+def test_run_job_names_the_failing_command_and_stops_one_that_hangs(tmp_path):
+    """Through runner.run_job, as a build runs an item: a usage error is blamed on its own command
+    (not the last), `--help`'s status 0 goes on to the next, and a command past the per-command
+    timeout is stopped (with the povray it started) and named."""
+    import types
+
+    from iriscompile.diagnostics import UserError
+    from iriscompile.jobs import Step
+    from iriscompile.runner import run_job
+
+    def job(*argvs):
+        return types.SimpleNamespace(name="x", steps=tuple(Step(("iriscompile",) + a, (), (), "") for a in argvs))
+
+    good = ("check", str(ROOT / "recipes" / "minimal.yaml"))
+    cases = [(job(good, ("check", "--no-such-option", good[1]), good), "`iriscompile check --no-such-option"),
+             (job(("check", "--help"), ("check", str(tmp_path / "missing.yaml"))), "missing.yaml` failed"),
+             (job(("watch", good[1], "-o", str(tmp_path / "w.png")), good), "ran past 4 s and was stopped")]
+    for j, said in cases:
+        with pytest.raises(UserError) as e:
+            run_job(j, str(tmp_path), timeout=4)
+        assert said in str(e.value) and "Traceback" not in str(e.value), str(e.value)
+    run_job(job(good, good), str(tmp_path), timeout=60)          # all well: no error

@@ -84,7 +84,11 @@ def run(args) -> int:
     if cmd == "index":
         from ..annotations import write_annotations
         from ..gallery import write_index
-        path, n = write_annotations(args.folder)       # first: the index links it
+        try:
+            path, n = write_annotations(args.folder)   # first: the index links it
+        except UserError:
+            write_index(args.folder)                   # the sheet and the page all the same
+            raise
         sheet, html = write_index(args.folder)
         print(f"wrote {sheet}, {html} and {path} (COCO, {n} images)")
         return 0
