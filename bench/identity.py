@@ -29,7 +29,9 @@ def templates(folder: str, nir: bool = True, ellipses: bool = True, highlights: 
     import recogniser
     from iriscompile.images import read_image
 
-    items = json.loads(Path(folder, "catalog.json").read_text(encoding="utf-8"))["items"]
+    from iriscompile.gallery import load_catalog_json
+
+    items = load_catalog_json(folder)["items"]
     out = []
     for it in items:
         sidecar_path = os.path.join(folder, it["sidecar"])

@@ -576,11 +576,13 @@ def choose_textures(plan: Plan, space: "Workspace", radii, ring, cluster_k, part
     return out
 
 
-def _solved_cost(plan: Plan, scene, radii, ring, cluster_k, partitions, target, weights, n_rings: int) -> float:
+def _linearised(plan: Plan, scene, radii, ring, cluster_k, partitions, target, weights, n_rings: int):
+    """The fit's features as a function of the layer colours (`predicted`), and their linear least-
+    squares system in CIELAB around the plan's colours: (predicted, system, x0, jac, ok)."""
     colours = [plan.base_colour] + [l.colour for l in plan.layers]
 
-    def predicted(cols, assign=None):
-        s = with_colours(scene, cols[0], cols[1:])
+    def predicted(cols, assign=None, base_scene=None):
+        s = with_colours(base_scene or scene, cols[0], cols[1:])
         flat, usable = flat_annulus(s, radii)
         f, assign = features(flat * ring[0] + ring[1], usable, partitions, assign)
         f[n_rings:] *= cluster_k
@@ -589,8 +591,13 @@ def _solved_cost(plan: Plan, scene, radii, ring, cluster_k, partitions, target, 
     f0, assign = predicted(colours)
     jac = _colour_jacobian(colours, f0, assign, predicted)
     ok = np.isfinite(target).all(axis=1) & np.isfinite(f0).all(axis=1)
-    x0 = np.array(colours)
+    x0 = np.array(colours)                                   # layers x 3
     system = _lab_system(jac[:, ok], f0[ok], target[ok], weights[ok], x0)
+    return predicted, system, x0, jac, ok
+
+
+def _solved_cost(plan: Plan, scene, radii, ring, cluster_k, partitions, target, weights, n_rings: int) -> float:
+    _, system, x0, _, _ = _linearised(plan, scene, radii, ring, cluster_k, partitions, target, weights, n_rings)
     _, cost = _solve_with(system, x0, {}, MAX_STEP)
     return cost
 
@@ -627,20 +634,8 @@ def _black(plan: Plan) -> Plan:
 def _step(plan: Plan, scene, radii, ring, cluster_k, partitions, target, weights, palette, n_rings,
           most: float = MAX_STEP) -> Plan:
     """One Gauss-Newton step on the layer colours in flatten space, then the nearest paints."""
-    colours = [plan.base_colour] + [l.colour for l in plan.layers]
-
-    def predicted(cols, assign=None, base_scene=None):
-        s = with_colours(base_scene or scene, cols[0], cols[1:])
-        flat, usable = flat_annulus(s, radii)
-        f, assign = features(flat * ring[0] + ring[1], usable, partitions, assign)
-        f[n_rings:] *= cluster_k
-        return f, assign
-
-    f0, assign = predicted(colours)
-    jac = _colour_jacobian(colours, f0, assign, predicted)
-    ok = np.isfinite(target).all(axis=1) & np.isfinite(f0).all(axis=1)
-    x0 = np.array(colours)                                   # layers x 3
-    system = _lab_system(jac[:, ok], f0[ok], target[ok], weights[ok], x0)
+    predicted, system, x0, jac, ok = _linearised(plan, scene, radii, ring, cluster_k, partitions, target,
+                                                 weights, n_rings)
     new, _ = _solve_with(system, x0, {}, most)
     out = _copy(plan)
     _quantise_in_turn(out, system, x0, new, palette, jac, most)
