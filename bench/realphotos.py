@@ -41,6 +41,7 @@ sys.path.insert(0, ROOT)
 
 from iriscompile.colour import mixing                      # noqa: E402
 from iriscompile.diagnostics import UserError              # noqa: E402
+from iriscompile.catalog import groundtruth               # noqa: E402
 from iriscompile.match import detect, measure, photograph  # noqa: E402
 
 TOLERANCE = 0.05
@@ -65,8 +66,55 @@ def _circle_of_region(region):
     return photograph.Circle(float(xs.mean() + 0.5), float(ys.mean() + 0.5), math.sqrt(len(xs) / math.pi))
 
 
+LID_CUT = 0.03   # boundary points this share of r inside the circle are taken as a lid's edge
+
+
+def _lid_trimmed_circle(region):
+    """The circle of a hand-painted visible-iris region that the lids cut: least squares on its
+    boundary points, leaving out the top 100 degrees (the upper lid) and every point more than
+    LID_CUT of the radius inside the circle (a lid's edge cuts the disc, it never bulges out of
+    it), refitted until the kept points do not change."""
+    pts = groundtruth.boundary_points(region)
+    if len(pts) < 20:
+        return None
+    x, y = pts[:, 0], pts[:, 1]
+    keep = np.ones(len(x), bool)
+    for _ in range(10):
+        a = np.stack([x[keep], y[keep], np.ones(int(keep.sum()))], axis=1)
+        (a1, a2, a3), *_ = np.linalg.lstsq(a, x[keep] ** 2 + y[keep] ** 2, rcond=None)
+        cx, cy = a1 / 2, a2 / 2
+        r = math.sqrt(a3 + cx * cx + cy * cy)
+        angle = np.degrees(np.arctan2(y - cy, x - cx))      # image y down: -90 is up
+        new = (np.hypot(x - cx, y - cy) >= r * (1 - LID_CUT)) & ~((angle > -140) & (angle < -40))
+        if new.sum() < 20 or (new == keep).all():
+            break
+        keep = new
+    return photograph.Circle(float(cx), float(cy), float(r))
+
+
+def _limbus_ellipse_circle(iris_region, sclera_region):
+    """The iris/sclera boundary (iris boundary points within 2 px of the sclera) as an ellipse,
+    given as the circle of its centre and the same area: off-axis eyes are ellipses, and the
+    lids' edges are not the limbus."""
+    pts = groundtruth.boundary_points(iris_region)
+    near = sclera_region.copy()
+    for axis in (0, 1):
+        for shift in (-2, -1, 1, 2):
+            near |= np.roll(sclera_region, shift, axis=axis)
+    h, w = near.shape
+    on = near[np.clip(pts[:, 1].astype(int), 0, h - 1), np.clip(pts[:, 0].astype(int), 0, w - 1)]
+    conic = groundtruth.fit_conic(pts[on]) if on.sum() >= 20 else None
+    e = groundtruth.conic_to_ellipse(conic) if conic is not None else None
+    if e is None:
+        return None
+    cx, cy, a, b, _ = e
+    return photograph.Circle(cx, cy, math.sqrt(a * b))
+
+
 def truth_of(json_path):
-    """('no_eye' | 'circles' | 'masks' | None, pupil Circle or None, iris Circle or None)."""
+    """(kind, pupil Circle or None, iris Circle or None); kind is 'no_eye', 'circles' (the json's
+    own), 'mask fit' (the iris circle refitted to a mask: see TRUTH in the module doc), or None.
+    """
     with open(json_path, encoding="utf-8") as f:
         t = json.load(f)
     if t.get("no_eye"):
@@ -83,18 +131,17 @@ def truth_of(json_path):
         return None
 
     pupil, iris = circle("pupil"), circle("iris")
-    if (pupil is None or iris is None) and "masks" in t:
-        m = t["masks"]
-        p = _mask(os.path.join(folder, m["pupil"])) if "pupil" in m else None
-        if "iris" in m:
-            whole = _mask(os.path.join(folder, m["iris"])) | (p if p is not None else False)
-        elif "iris_with_pupil" in m:
-            whole = _mask(os.path.join(folder, m["iris_with_pupil"]))
-        else:
-            whole = None
+    m = t.get("masks", {})
+    read = lambda key: _mask(os.path.join(folder, m[key]))  # noqa: E731
+    if "iris_with_pupil" in m:
+        # a painted visible iris, cut by the lids: its lid-trimmed circle, not a fit to fixed arcs
+        return "mask fit", pupil, _lid_trimmed_circle(read("iris_with_pupil"))
+    if iris is None and "iris" in m:
+        p = read("pupil") if "pupil" in m else None
+        whole = read("iris") | (p if p is not None else False)
         pupil = pupil or (_circle_of_region(p) if p is not None else None)
-        iris = iris or (_circle_of_region(whole) if whole is not None else None)
-        return "masks", pupil, iris
+        fitted = _limbus_ellipse_circle(whole, read("sclera")) if "sclera" in m else None
+        return "mask fit", pupil, fitted or _circle_of_region(whole)
     return ("circles" if iris is not None else None), pupil, iris
 
 

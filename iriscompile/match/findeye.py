@@ -45,6 +45,9 @@ MIN_CONFIDENCE = 0.5
 MIN_IRIS_FRACTION = 0.06   # iris radius at least this share of the frame's shorter side
 PUPIL_RATIO = (0.15, 0.75)
 PUPIL_PRIOR = 3.0         # score lost per iris radius of offset from the pupil centre (final limbus fit)
+SCLERA_SHADED = (0.2, 0.43)        # final gate, colour: (sclera - iris) / (brightest neutral - iris)
+SCLERA_SHADED_GREY = (0.1, 0.15)   # on each side at least, and on the brighter side (NIR)
+HUE_SPREAD = 2.5         # the iris's hue spread at most this times that of the ring outside it
 SCLERA_MAX_SAT = 0.55     # (max - min) / max of sRGB-encoded RGB (real sclera in warm light: 0.35-0.47)
 
 
@@ -1006,6 +1009,13 @@ def find_eye(image_linear: np.ndarray, hints: Tuple[Tuple[float, float, float], 
                    near=near)
         if res is not None:
             fines.append(res)
+            if "outer ring took over" in res[1].checks:
+                # in NIR the skin can be brighter than the sclera: the ring it took over from is
+                # held to the same checks
+                inner = _try(img, grey, e.x * fc, e.y * fc, e.radius * fc, frame_min, 0.88, 1.12, 0.08,
+                             fine=True, near=near, allow_outer=False)
+                if inner is not None:
+                    fines.append(inner)
     if not fines:
         raise NoEye("no candidate kept a limbus and a pupil at full size", rough[0][1])
     fines.sort(key=lambda t: -t[0])
@@ -1037,10 +1047,12 @@ def _reason(f: Found, conf: float, failed: List[str]) -> str:
             f"refused: {fl or 'low confidence'}")
 
 
-def _try(img, grey, X, Y, R, frame_min, rlo, rhi, shift, fine: bool, near: Optional[Ellipse] = None
-         ) -> Optional[Tuple[float, Found]]:
+def _try(img, grey, X, Y, R, frame_min, rlo, rhi, shift, fine: bool, near: Optional[Ellipse] = None,
+         allow_outer: bool = True) -> Optional[Tuple[float, Found]]:
     """Fit limbus and pupil about (X, Y) with a radius about R (pixels of img) on a crop of img
-    reduced so that the iris is about FINE_RADIUS px (fine) or as it is (coarse)."""
+    reduced so that the iris is about FINE_RADIUS px (fine) or as it is (coarse). With
+    allow_outer, a larger concentric ring may take over from the limbus found (its checks then
+    say "outer ring took over")."""
     h, w = img.shape[:2]
     f = max(1, int(R / FINE_RADIUS)) if fine else 1
     half = 2.1 * R * max(1.0, rhi)
@@ -1062,14 +1074,15 @@ def _try(img, grey, X, Y, R, frame_min, rlo, rhi, shift, fine: bool, near: Optio
         lim2 = _fit_limbus(mp, lim.ell.x, lim.ell.y, lim.ell.radius, 0.95, 1.05, 0.03, True)
         if lim2 is not None and lim2.score >= 0.9 * lim.score:
             lim = lim2
-    if fine:
+    took_outer = False
+    if fine and allow_outer:
         # the limbus opens onto the sclera: a ring inside the iris (a collarette of another
         # colour, a grey iris's inner ring) has more iris outside it. A concentric larger ring
         # whose outside is clearly brighter and more neutral takes over.
         outer = _fit_limbus(mp, lim.ell.x, lim.ell.y, lim.ell.radius, 1.15, 1.9, 0.08, True, prior=1.0)
         if outer is not None and outer.support >= 0.6 and min(outer.left, outer.right) >= 0.35:
             if _outside_level(mp, outer.ell) > _outside_level(mp, lim.ell) + 0.04:
-                lim = outer
+                lim, took_outer = outer, True
     nr = near.scaled(1 / f, -x0 / f, -y0 / f) if near is not None else None
     pup = _fit_pupil(mp, lim.ell, fine)
     if fine and nr is not None:
@@ -1086,6 +1099,8 @@ def _try(img, grey, X, Y, R, frame_min, rlo, rhi, shift, fine: bool, near: Optio
         if lim3 is not None and lim3.score >= 0.85 * lim.score:
             lim = lim3
     conf, checks = _verify(mp, lim, pup, frame_min, f)
+    if took_outer:
+        checks["outer ring took over"] = (1.0, True)
     iris = lim.ell.scaled(f, x0, y0)
     pupil = pup.ell.scaled(f, x0, y0) if pup is not None else Ellipse(iris.x, iris.y, 0.0, 0.0, 0.0)
     return conf, Found(pupil, iris, round(conf, 3), checks, iris.ratio < 0.9)
@@ -1254,7 +1269,7 @@ def _gate(c: _Crop, iris: Ellipse, pupil: Optional[Ellipse]) -> Dict[str, Tuple[
     y_iris = float(np.median(_ring(m.luma, iris, lo, 0.85, lat)))
     ch["brightest neutral"] = (round(y_ref, 3), True)
     ch["iris level"] = (round(y_iris, 3), True)
-    steps = []
+    steps, rels = [], []
     for name, sel in (("left", slice(nl, None)), ("right", slice(0, nl))):
         t = lat[sel]
         vin = _ring(m.luma, iris, 0.84, 0.95, t)
@@ -1267,12 +1282,17 @@ def _gate(c: _Crop, iris: Ellipse, pupil: Optional[Ellipse]) -> Dict[str, Tuple[
         steps.append(step)
         ch[f"limbus step {name}"] = (round(step, 3), step >= 0.04)
         ys = float(np.quantile(vscl, 0.7))
-        rel = (ys - y_iris) / max(y_ref - y_iris, 0.02)
-        ch[f"sclera {name} vs brightest"] = (round(rel, 2), rel >= (0.15 if m.grey else 0.43))
+        rels.append((name, (ys - y_iris) / max(y_ref - y_iris, 0.02)))
         if not m.grey:
             ss = float(np.median(_ring(m.sat, iris, 1.06, 1.45, t)))
             si = float(np.median(_ring(m.sat, iris, lo, 0.85, t)))
             ch[f"sclera {name} sat - iris sat"] = (round(ss - si, 3), ss - si <= 0.05 or ss <= 0.2)
+    # the sclera near the brightest neutral level on one side at least; the other side may be
+    # shaded (a lid's shadow, the nose's side, light from one side), but not dark
+    best = max((r for _, r in rels), default=0.0)
+    lo_side, hi_side = SCLERA_SHADED_GREY if m.grey else SCLERA_SHADED
+    for name, rel in rels:
+        ch[f"sclera {name} vs brightest"] = (round(rel, 2), rel >= lo_side and best >= hi_side)
     # no larger concentric ring with a stronger iris->sclera step
     base = min(steps) if steps else 0.0
     worst = 0.0
@@ -1309,7 +1329,7 @@ def _gate(c: _Crop, iris: Ellipse, pupil: Optional[Ellipse]) -> Dict[str, Tuple[
         if len(ci) > 10 and len(co) > 10:
             spread = lambda v: float(np.median(np.hypot(*(v - np.median(v, axis=0)).T)))
             si, so = spread(ci), spread(co)
-            ch["hue spread in / out"] = (round(si / max(so, 1e-3), 2), si < 2.0 * so)
+            ch["hue spread in / out"] = (round(si / max(so, 1e-3), 2), si < HUE_SPREAD * so)
     return ch
 
 
