@@ -41,6 +41,7 @@ import numpy as np
 COARSE_SIZE = 400       # candidates are searched on a copy at most this many px across
 FINE_RADIUS = 130       # the limbus and pupil are fitted where the iris is about this many px
 PER_BAND = 3            # candidates kept per band of three scales
+FINE_TRIES = 3          # distinct rough answers refined at full size
 MIN_CONFIDENCE = 0.5
 MIN_IRIS_FRACTION = 0.06   # iris radius at least this share of the frame's shorter side
 PUPIL_RATIO = (0.15, 0.75)
@@ -1002,7 +1003,7 @@ def find_eye(image_linear: np.ndarray, hints: Tuple[Tuple[float, float, float], 
         if any(math.hypot(e.x - s.x, e.y - s.y) < 0.25 * s.radius and abs(e.radius / s.radius - 1) < 0.2 for s in seen):
             continue
         seen.append(e)
-        if len(seen) > 3:
+        if len(seen) > FINE_TRIES:
             break
         near = f0.pupil.scaled(fc) if f0.pupil.a > 0 else None
         res = _try(img, grey, e.x * fc, e.y * fc, e.radius * fc, frame_min, 0.88, 1.12, 0.08, fine=True,
@@ -1328,8 +1329,9 @@ def _gate(c: _Crop, iris: Ellipse, pupil: Optional[Ellipse]) -> Dict[str, Tuple[
         co = _ring(cr, iris, 1.1, 1.5, th_all)
         if len(ci) > 10 and len(co) > 10:
             spread = lambda v: float(np.median(np.hypot(*(v - np.median(v, axis=0)).T)))
-            si, so = spread(ci), spread(co)
-            ch["hue spread in / out"] = (round(si / max(so, 1e-3), 2), si < HUE_SPREAD * so)
+            # a floor: a sclera of one flat colour is not a reason to refuse the iris inside it
+            si, so = spread(ci), max(spread(co), 0.01)
+            ch["hue spread in / out"] = (round(si / so, 2), si < HUE_SPREAD * so)
     return ch
 
 

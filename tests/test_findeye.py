@@ -1,0 +1,123 @@
+"""The real-photo finder (match/findeye.py) on the hard cases real photographs showed, drawn at run
+time with numpy (no render needed): a sclera shaded on one side, an NIR eye whose skin is brighter
+than its sclera, a collarette of another colour, a photo of several thousand pixels, an off-axis eye,
+and pictures that hold no eye. The figures on real photographs come from bench/realphotos.py."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from iriscompile.match import findeye
+
+
+def _smooth(d, width):
+    """0 inside, 1 outside an edge at d = 0, over `width` pixels."""
+    return np.clip(d / width + 0.5, 0, 1)
+
+
+def draw_eye(w=640, h=420, cx=320.0, cy=215.0, r=80.0, pupil=0.3, iris=(0.12, 0.18, 0.26),
+             sclera=(0.78, 0.76, 0.72), skin=(0.55, 0.36, 0.27), shade_right=1.0, collarette=None,
+             squash=1.0, grey=False, opening=(2.4, 1.1), seed=0):
+    """A linear-light eye: skin, an almond opening with sclera, an iris with radial fibres (an
+    ellipse `squash` wide when off-axis), a pupil, a catch-light. shade_right darkens the sclera
+    on the right (a lid's or the nose's shadow); collarette = (share of r, colour) paints the
+    pupillary zone another colour (central heterochromia)."""
+    rng = np.random.default_rng(seed)
+    yy, xx = np.mgrid[0:h, 0:w] + 0.5
+    img = np.empty((h, w, 3), np.float32)
+    img[:] = np.asarray(skin, np.float32) * (1 + rng.normal(0, 0.02, (h, w, 1))).astype(np.float32)
+    # the opening: an ellipse `opening` times r wide each side and high above and below
+    u, v = (xx - cx) / (opening[0] * r), (yy - cy) / (opening[1] * r)
+    opening = 1 - _smooth((u ** 2 + v ** 2 - 1) * opening[0] * r / 2, 2.0)
+    scl = np.asarray(sclera, np.float32) * np.where(xx > cx + r, shade_right, 1.0)[..., None]
+    img = img * (1 - opening[..., None]) + scl * opening[..., None]
+    dx, dy = (xx - cx) / squash, yy - cy
+    rho, theta = np.hypot(dx, dy), np.arctan2(dy, dx)
+    fibres = 1 + 0.18 * np.sin(48 * theta + 3 * np.sin(rho / 9)) * (rho > pupil * r)
+    col = np.asarray(iris, np.float32)[None, None, :] * fibres[..., None]
+    if collarette is not None:
+        share, c2 = collarette
+        inner = 1 - _smooth(rho - share * r, 3.0)
+        col = col * (1 - inner[..., None]) + np.asarray(c2, np.float32) * fibres[..., None] * inner[..., None]
+    in_iris = (1 - _smooth(rho - r, 2.0)) * opening
+    img = img * (1 - in_iris[..., None]) + col * in_iris[..., None]
+    in_pupil = (1 - _smooth(rho - pupil * r, 1.5)) * opening
+    img = img * (1 - in_pupil[..., None]) + 0.012 * in_pupil[..., None]
+    glint = np.hypot(xx - cx - 0.25 * r, yy - cy + 0.25 * r) < 0.07 * r
+    img[glint] = 1.0
+    img = np.clip(img, 0, 1)
+    return img.mean(axis=2) if grey else img
+
+
+def _error(found, cx, cy, r, pupil):
+    """Largest of the iris and pupil centre and radius errors, in shares of r."""
+    e = found.iris
+    p = found.pupil
+    return max(math.hypot(e.x - cx, e.y - cy) / r, abs(e.radius - r) / r,
+               math.hypot(p.x - cx, p.y - cy) / r, abs(p.radius - pupil * r) / r)
+
+
+def test_a_clean_eye_is_found_within_5_percent():
+    found = findeye.find_eye(draw_eye())
+    assert _error(found, 320, 215, 80, 0.3) <= 0.05, found
+
+
+def test_a_sclera_shaded_on_one_side_is_still_an_eye():
+    """Real photos (a lid's shadow, light from one side) have one side of the sclera well below the
+    brightest neutral level: the finder needs one bright side and the other not dark."""
+    img = draw_eye(shade_right=0.45)
+    found = findeye.find_eye(img)
+    assert _error(found, 320, 215, 80, 0.3) <= 0.05, found
+    shaded = found.checks["final: sclera right vs brightest"][0]
+    assert shaded < findeye.SCLERA_SHADED[1], "the drawing should shade the right side below the old limit"
+
+
+def test_a_sclera_dark_on_one_side_is_refused():
+    """...but a 'sclera' as dark as the iris on one side is not an eye seen frontally."""
+    with pytest.raises(findeye.NoEye):
+        findeye.find_eye(draw_eye(shade_right=0.18))
+
+
+def test_nir_skin_brighter_than_the_sclera_is_not_the_limbus():
+    """In NIR the skin round the eye can be brighter than the sclera: the limbus is the ring that
+    opens onto the sclera, not the eye opening's edge."""
+    img = draw_eye(iris=(0.22, 0.22, 0.22), sclera=(0.5, 0.5, 0.5), skin=(0.65, 0.65, 0.65), grey=True,
+                   opening=(1.6, 1.05))
+    found = findeye.find_eye(img)
+    assert _error(found, 320, 215, 80, 0.3) <= 0.05, found
+
+
+def test_a_collarette_of_another_colour_is_not_the_limbus():
+    """Central heterochromia: an amber pupillary zone in a blue-grey iris."""
+    img = draw_eye(iris=(0.16, 0.22, 0.30), collarette=(0.55, (0.45, 0.25, 0.06)))
+    found = findeye.find_eye(img)
+    assert _error(found, 320, 215, 80, 0.3) <= 0.05, found
+
+
+def test_a_photo_of_several_thousand_pixels():
+    img = draw_eye(w=2400, h=1600, cx=1150, cy=830, r=280, seed=2)
+    found = findeye.find_eye(img)
+    assert _error(found, 1150, 830, 280, 0.3) <= 0.05, found
+
+
+@pytest.mark.xfail(strict=True, reason="known gap: the limbus's shape is fitted to the side and lower arcs "
+                   "only, so an eye turned sideways comes out as the circle of its short axis")
+def test_an_off_axis_eye_is_an_ellipse():
+    img = draw_eye(squash=0.8)
+    found = findeye.find_eye(img)
+    assert found.off_axis
+    assert abs(min(found.iris.a, found.iris.b) / max(found.iris.a, found.iris.b) - 0.8) <= 0.05, found.iris
+    assert math.hypot(found.iris.x - 320, found.iris.y - 215) <= 0.05 * 80, found.iris
+
+
+@pytest.mark.parametrize("what", ["skin", "wall"])
+def test_no_eye_is_refused(what):
+    rng = np.random.default_rng(5)
+    if what == "skin":
+        img = np.clip(np.array([0.55, 0.33, 0.24], np.float32) * (1 + rng.normal(0, 0.03, (300, 480, 1))), 0, 1)
+    else:
+        img = np.clip(0.45 + rng.normal(0, 0.01, (300, 480, 3)), 0, 1).astype(np.float32)
+    with pytest.raises(findeye.NoEye):
+        findeye.find_eye(img.astype(np.float32))
