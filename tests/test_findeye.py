@@ -121,3 +121,23 @@ def test_no_eye_is_refused(what):
         img = np.clip(0.45 + rng.normal(0, 0.01, (300, 480, 3)), 0, 1).astype(np.float32)
     with pytest.raises(findeye.NoEye):
         findeye.find_eye(img.astype(np.float32))
+
+
+def test_a_dark_iris_with_little_pupil_contrast_is_found():
+    """A dark brown iris in visible light: the pupil is only a little darker."""
+    found = findeye.find_eye(draw_eye(iris=(0.02, 0.014, 0.010)))
+    assert _error(found, 320, 215, 80, 0.3) <= 0.05, found
+
+
+def test_a_pupil_that_cannot_be_seen_is_refused_with_the_iris_to_pass():
+    """Darker still, the pupil cannot be told from the iris: refused, and the message gives the iris
+    circle that passed its checks, ready to pass with --pupil."""
+    from iriscompile.diagnostics import UserError
+    from iriscompile.match import detect
+
+    with pytest.raises(UserError) as refused:
+        detect.detect(draw_eye(iris=(0.016, 0.012, 0.010)))
+    hint = refused.value.hint
+    assert "--iris " in hint and "--pupil X,Y,R" in hint, hint
+    x, y, r = (float(v) for v in hint.split("--iris ")[1].split()[0].split(","))
+    assert math.hypot(x - 320, y - 215) <= 4 and abs(r - 80) <= 4, hint

@@ -291,6 +291,20 @@ NO_EYE_HINT = ("pass the circles with --pupil X,Y,R --iris X,Y,R (pixels; read t
                "image viewer) if the photo does show an eye")
 
 
+def _refusal_hint(guess) -> str:
+    """What to pass: when only the pupil's checks failed (a dark iris in visible light shows little
+    pupil edge), the iris circle that passed its own, ready to paste."""
+    if guess is None:
+        return NO_EYE_HINT
+    failed = [k for k, (v, ok) in guess.checks.items() if not ok]
+    if failed and all("pupil" in k for k in failed):
+        i = guess.iris
+        return (f"the iris passed its checks at --iris {i.x:.0f},{i.y:.0f},{i.radius:.0f} (look at it on the photo); "
+                f"the pupil could not be told from the iris, as in a dark iris in visible light: pass it with "
+                f"--pupil X,Y,R (pixels) and that --iris")
+    return NO_EYE_HINT
+
+
 def _circle_of(e) -> Circle:
     return Circle(float(e.x), float(e.y), float(e.radius))
 
@@ -347,7 +361,7 @@ def detect(image_linear: np.ndarray, pupil: Optional[Circle] = None, iris: Optio
     elif how:
         p, i = _circle_of(guess.pupil), _circle_of(guess.iris)
     else:
-        raise UserError(f"found no eye that holds up: {reason or 'nothing like an iris'}", NO_EYE_HINT)
+        raise UserError(f"found no eye that holds up: {reason or 'nothing like an iris'}", _refusal_hint(guess))
     p, i = pupil or p, iris or i
     try:
         check_circles(p, i, w, h)
