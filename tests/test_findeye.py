@@ -141,3 +141,16 @@ def test_a_pupil_that_cannot_be_seen_is_refused_with_the_iris_to_pass():
     assert "--iris " in hint and "--pupil X,Y,R" in hint, hint
     x, y, r = (float(v) for v in hint.split("--iris ")[1].split()[0].split(","))
     assert math.hypot(x - 320, y - 215) <= 4 and abs(r - 80) <= 4, hint
+
+
+def test_the_sclera_colour_beside_the_limbus():
+    """match reports the sclera's colour: the brighter half of the samples beside the limbus, so
+    that lashes and shadow do not pull it; the drawn sclera is read back."""
+    from iriscompile.match import measure
+    from iriscompile.match.photograph import Circle
+
+    img = draw_eye(sclera=(0.70, 0.62, 0.55))
+    for x in np.random.default_rng(4).integers(180, 460, 60):   # lashes across the sclera's ring
+        img[150:240, x:x + 2] = 0.02
+    got = measure.sclera_colour(img, Circle(320, 215, 80))
+    assert np.allclose(got, (0.70, 0.62, 0.55), atol=0.02), got

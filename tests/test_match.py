@@ -246,6 +246,17 @@ def test_fitted_render_matches_the_clean_render_per_zone(photo_case):
     assert max(errors.values()) <= 3.0, errors
 
 
+def test_the_sclera_is_measured_in_photo_and_render(photo_case):
+    """The report gives the sclera's colour beside the limbus in the photo and in the kept render,
+    and the render's is what an independent reading of the fitted recipe's render finds."""
+    report = photo_case["report"]["sclera"]
+    print("sclera", report)
+    assert "sclera beside the limbus" in photo_case["stdout"]
+    want = measure.sclera_colour(photo_case["fitted"], photo_case["fitted_circles"][1])
+    got = paint.to_linear(paint.hex_to_srgb(report["render"]))
+    assert float(mixing.delta_e(mixing.linear_to_lab(np.asarray(want)), mixing.linear_to_lab(np.asarray(got)))) <= 1.0
+
+
 def test_fitted_render_matches_the_dominant_colours(photo_case):
     _, want = zone_lab(photo_case["clean"], photo_case["pupil"], photo_case["iris"])
     _, got = zone_lab(photo_case["fitted"], *photo_case["fitted_circles"])

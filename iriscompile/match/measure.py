@@ -159,6 +159,32 @@ class Reading:
     mask: MaskReport
     measurement: Measurement
     annulus: np.ndarray         # bins x angles x 3, linear
+    sclera: Optional[Tuple[float, float, float]] = None   # linear RGB beside the limbus (sclera_colour)
+
+
+SCLERA_RING = (1.12, 1.45)     # the sclera is read this many iris radii from the centre,
+SCLERA_SIDE_DEG = 25           # within this many degrees of the horizontal on either side
+
+
+def sclera_colour(image_linear: np.ndarray, iris: Circle) -> Optional[Tuple[float, float, float]]:
+    """The sclera's colour beside the limbus, left and right (the lids cover it above and below):
+    the median of the brighter half of the samples, so that lashes, a lid's shadow, the skin of a
+    corner and the vessels' red do not pull it; None when too little of it is in the photo."""
+    from iriscompile.match.detect import sample
+
+    i = iris
+    a = np.radians(np.linspace(-SCLERA_SIDE_DEG, SCLERA_SIDE_DEG, 15))
+    angles = np.concatenate([a, np.pi - a])
+    radii = i.r * np.linspace(*SCLERA_RING, 8)
+    x = i.x + radii[None, :] * np.cos(angles)[:, None]
+    y = i.y + radii[None, :] * np.sin(angles)[:, None]
+    rgb, inside = sample(image_linear, x, y)
+    rgb = rgb[inside]
+    if len(rgb) < 40:
+        return None
+    luma = rgb @ np.array([0.2126, 0.7152, 0.0722])
+    bright = rgb[luma >= np.median(luma)]
+    return tuple(float(v) for v in np.median(bright, axis=0))
 
 
 def _lids_on_work_copy(image_linear: np.ndarray, found: Detection) -> Tuple[Lid, ...]:
@@ -187,7 +213,7 @@ def read_iris(image_linear: np.ndarray, pupil: Optional[Circle] = None, iris: Op
                         f"highlights {mask.highlight:.0%}, unlike the iris {mask.outlier:.0%}, outside the "
                         f"photo {mask.outside:.0%}); at least {minimum:.0%} is needed",
                         "a photo with the eye wide open, or pass the circles with --pupil/--iris")
-    return Reading(found, mask, measure(annulus, lab, mask.usable), annulus)
+    return Reading(found, mask, measure(annulus, lab, mask.usable), annulus, sclera_colour(image_linear, found.iris))
 
 
 def read_render(image_linear: np.ndarray, circles: Optional[Detection] = None) -> Reading:

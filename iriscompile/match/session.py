@@ -10,8 +10,12 @@ import re
 from dataclasses import dataclass
 from typing import Callable, List, Optional, Sequence, Tuple
 
+import numpy as np
+
 from iriscompile.colour import kubelka_munk as km
 from iriscompile.colour import mixing
+from iriscompile.colour.mixing import delta_e, linear_to_lab
+from iriscompile.colour.srgb import linear_to_srgb
 from iriscompile.diagnostics import UserError
 from iriscompile.files.store import claim, write_text
 from iriscompile.match import fit, measure, photograph, sheet
@@ -93,6 +97,10 @@ def match_photo(photo: str, output: str, *, sheet_path: Optional[str] = None, js
     line(f"refinement: {len(fitted)} renders, RMS dE00 over the zones and dominant colours {scores}; kept render "
          f"{kept + 1}")
     line("render of the recipe vs photo, dE00: " + ", ".join(f"{z} {e:.1f}" for z, e in best.zone_de.items()))
+    sclera = _sclera_report(reading, best.reading)
+    if sclera:
+        line(f"sclera beside the limbus: photo {sclera['photo']}, render {sclera['render']}, dE00 "
+             f"{sclera['delta_e']:.1f} (measured; the recipe keeps the default sclera)")
     write_text(output, recipe_text(plan, _header(photo, reading, plan, best, gains)))
     line(f"wrote {output} ({len(plan.layers)} layers over the base)")
     if sheet_path:
@@ -110,10 +118,21 @@ def match_photo(photo: str, output: str, *, sheet_path: Optional[str] = None, js
             "white_gains": None if gains is None else [float(g) for g in gains],
             "style": plan.style, "family": plan.family, "colours": table,
             "rounds": [{"zone_delta_e": r.zone_de, "rms": r.score} for r in fitted],
-            "kept": kept + 1, "recipe": output}
+            "kept": kept + 1, "sclera": sclera, "recipe": output}
     if json_path:
         write_text(json_path, json.dumps(data, indent=1) + "\n")
     return MatchResult(lines, data, plan, fitted, kept)
+
+
+def _sclera_report(photo: measure.Reading, render: measure.Reading) -> Optional[dict]:
+    """The sclera's colour beside the limbus in the photo and in the kept render (sRGB hex) and their
+    CIEDE2000: measured, not yet fitted (the recipe's sclera paint is the default)."""
+    if photo.sclera is None or render.sclera is None:
+        return None
+    a, b = np.asarray(photo.sclera), np.asarray(render.sclera)
+    hexes = [mixing.srgb_hex(tuple(linear_to_srgb(np.clip(v, 0, 1)))) for v in (a, b)]
+    return {"photo": hexes[0], "render": hexes[1], "delta_e": round(float(delta_e(linear_to_lab(a), linear_to_lab(b))), 2),
+            }
 
 
 def _paint_table(line, m, palette, plan) -> list:
