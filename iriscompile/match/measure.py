@@ -216,11 +216,32 @@ def read_iris(image_linear: np.ndarray, pupil: Optional[Circle] = None, iris: Op
     return Reading(found, mask, measure(annulus, lab, mask.usable), annulus, sclera_colour(image_linear, found.iris))
 
 
+def _render_circles_by_finder(image_linear: np.ndarray, why: str) -> Detection:
+    """A very dark recipe's render, where the integro-differential search finds no pupil edge: the
+    real-photo finder looks for it in log light. A render holds one eye, so the finder's best
+    circles are taken when they are confident, even if a check meant for photographs (a sclera of
+    one flat colour) doubts them."""
+    from iriscompile.match import findeye
+
+    try:
+        found = findeye.find_eye(image_linear)
+    except findeye.NoEye as e:
+        found = e.found
+    if found is None or found.pupil.a <= 0 or found.confidence < findeye.MIN_CONFIDENCE:
+        raise UserError(f"the fit could not find the pupil and the iris in its own render of the recipe ({why})",
+                        "nothing was written: match cannot fit this photo yet")
+    circle = lambda e: Circle(float(e.x), float(e.y), float(e.radius))  # noqa: E731
+    return Detection(circle(found.pupil), circle(found.iris), float("nan"), float("nan"), ("pupil", "iris"))
+
+
 def read_render(image_linear: np.ndarray, circles: Optional[Detection] = None) -> Reading:
     """One of the project's own renders (a front view, no eyelids, lashes or glare) read as a photo
     is, but for the finder: the integro-differential search alone finds its circles, unless they
     are given (the real-photo finder's checks are for photographs, and refused a green iris in a
     white sclera by its hue spread)."""
     if circles is None:
-        circles = detect_legacy(image_linear)
+        try:
+            circles = detect_legacy(image_linear)
+        except UserError as e:
+            circles = _render_circles_by_finder(image_linear, e.message)
     return read_iris(image_linear, circles.pupil, circles.iris, minimum=0.0, eyelids=False)
