@@ -26,6 +26,14 @@ SUBJECTS = ("eye", "prosthesis")   # what is rendered (--as): the living eye, or
 PMMA_IOR = 1.49           # the prosthesis's clear cap (polymethyl methacrylate)
 MAX_GAZE_DEG = 35.0       # how far --gaze may turn the eye, either way on either axis
 FRAME_MM = 16.0           # what the front view shows across: the iris and a rim of sclera
+FRAME_RANGE_MM = (4.0, 200.0)   # `render: frame:` from a close-up to a face
+# `sensor:` values: (lowest, highest, whole number, unit), read by the recipe and the catalog checkers
+SENSOR_RANGES = {
+    "defocus": (0.0, 64.0, False, "px"), "motion_length": (0.0, 64.0, False, "px"),
+    "motion_angle": (-180.0, 180.0, False, "degrees"), "gain": (0.05, 20.0, False, "x"),
+    "photons": (0.0, 1e7, False, "electrons"), "read_noise": (0.0, 1000.0, False, "electrons"),
+    "jpeg": (0, 100, True, "quality"), "seed": (0, 2**31 - 1, True, ""),
+}
 SCLERA_SPAN_MM = 11.5     # the sclera vessel map spans the sclera's front disc of this radius
 
 
@@ -136,6 +144,22 @@ class RenderSpec:
     lighting: str = "studio"
     cornea: bool = True
     as_: str = "eye"                  # `as:` eye | prosthesis (SUBJECTS); --as overrides
+    gaze: Tuple[float, float] = (0.0, 0.0)   # `gaze: [yaw, pitch]` degrees, as --gaze (which overrides it)
+    frame: Optional[float] = None     # `frame:` mm the image shows across its shorter side (FRAME_MM)
+
+
+@dataclass(frozen=True)
+class SensorSpec:
+    """`sensor:`: what an iris camera's optics and sensor do to the rendered picture, applied after
+    the render (catalog/sensor.py), in the order light meets them. Every default is "no fault"."""
+    defocus: float = 0.0          # circle of confusion, diameter in px (a disc kernel)
+    motion_length: float = 0.0    # motion blur, px the image moves during the exposure
+    motion_angle: float = 0.0     # its direction, degrees from +x (image right) towards +y (down)
+    gain: float = 1.0             # exposure: the linear signal times this, clipped at full scale
+    photons: float = 0.0          # full well: photo-electrons at full scale (Poisson shot noise); 0 none
+    read_noise: float = 0.0       # Gaussian read noise, electrons rms (needs photons)
+    jpeg: int = 0                 # JPEG quality 1-100 the image went through; 0 none
+    seed: int = 0                 # the noise's own seed (a catalog draws one per item)
 
 
 @dataclass(frozen=True)
@@ -153,6 +177,7 @@ class Recipe:
     sclera_colour: Optional[ColourSpec] = None
     patterns: str = "library"     # "seeded": every library texture generated afresh from its layer's seed
     mixing: str = "hsl"           # how a layer's `mix:` of two paints becomes its colour (colour/paint.MIXING_MODELS)
+    sensor: Optional[SensorSpec] = None   # `sensor:` faults after the render (catalog builds apply them)
 
     def paint(self, name: str) -> Paint:
         for p in self.palette:

@@ -49,10 +49,18 @@ class Expansion:
 
 
 def expand(catalog_path: str, out_dir: str, *, width: Optional[int] = None, height: Optional[int] = None,
-           quality: Optional[str] = None, nir: Optional[bool] = None, threads: int = 1) -> Expansion:
+           quality: Optional[str] = None, nir: Optional[bool] = None, threads: int = 1,
+           count: Optional[int] = None) -> Expansion:
     """Write one standalone recipe per item, catalog.json and build.mk into out_dir. Files whose
-    bytes would not change are left alone (their times too), so make rebuilds only what changed."""
+    bytes would not change are left alone (their times too), so make rebuilds only what changed.
+    `count`: fewer items than the catalog's (random order: the first of its draw, the same items)."""
     cat = load_catalog(catalog_path)
+    if count is not None:
+        if not 1 <= count <= cat.count:
+            raise UserError(f"--count {count}: the catalog {catalog_path} has {cat.count} items",
+                            f"give 1 to {cat.count}")
+        from dataclasses import replace as _replace
+        cat = _replace(cat, count=count)
     overrides = dict(cat.render)
     for key, v in (("width", width), ("height", height), ("quality", quality)):
         if v is not None:

@@ -13,7 +13,7 @@ from typing import Dict, List, Sequence, Tuple
 import yaml
 
 from iriscompile.lang.yamlnodes import load_file, plain
-from iriscompile.lang.catalogspec import HEX, Catalog, Item
+from iriscompile.lang.catalogspec import HEX, SENSOR_AXES, Catalog, Item
 
 
 def expand_items(cat: Catalog) -> List[Item]:
@@ -161,9 +161,43 @@ def item_recipe(cat: Catalog, item: Item, bases: BaseRecipes) -> dict:
     for key in ("view", "lighting", "as"):     # `as`: eye, or prosthesis (a presentation attack)
         if key in axes:
             render[key] = axes[key]
-    render.update(dict(cat.render))
+    if "gaze_yaw" in axes or "gaze_pitch" in axes:
+        render["gaze"] = [float(axes.get("gaze_yaw", 0.0)), float(axes.get("gaze_pitch", 0.0))]
+    if cat.camera:
+        camera = dict(cat.camera)
+        render["width"], render["height"] = camera["width"], camera["height"]
+        render["frame"] = camera_frame(base_recipe.geometry.iris_diameter, camera)
+    render.update(dict(cat.render))       # the catalog's render: (or the command line's) sizes win
     data["render"] = render
+    faults = {k: axes[k] for k in SENSOR_AXES if k in axes}
+    if faults:
+        sensor = dict(data.get("sensor") or {})
+        sensor.update(faults)
+        sensor["seed"] = sensor_seed(cat, item)
+        data["sensor"] = sensor
     return data
+
+
+# The iris a camera sees, as a share of the recipe's iris_diameter: the limbus's soft ring hides the
+# iris's rim, and the label render's iris (what the sidecar's circle measures) ends there. Measured on
+# brown-12 front at gaze 0: 37.83 px for a nominal 40 (0.946); 0.94 keeps the seen iris >= iris_px.
+IRIS_SEEN_SHARE = 0.94
+
+
+def camera_frame(iris_diameter_mm: float, camera: dict) -> float:
+    """The frame (mm across the shorter side) in which the seen iris of an eye of that iris diameter
+    spans the camera's iris_px: a little more, never less, looking into the camera (a turned eye's
+    iris is an ellipse whose major axis keeps that size)."""
+    seen = iris_diameter_mm * IRIS_SEEN_SHARE
+    return round(seen * min(camera["width"], camera["height"]) / camera["iris_px"], 4)
+
+
+def sensor_seed(cat: Catalog, item: Item) -> int:
+    """The noise seed of an item: from the catalog's seed and the item's number, so that two images of
+    one eye (one recipe seed) never share their noise, and a rebuild draws the same noise."""
+    import hashlib
+
+    return int(hashlib.sha256(f"{cat.seed}:{item.index}:sensor".encode()).hexdigest()[:8], 16) & 0x7FFFFFFF
 
 
 def _rename_paints(data: dict, renames: Dict[str, str]) -> None:

@@ -134,8 +134,36 @@ def _thumb(path: str, size: int) -> np.ndarray:
         buf.geterror()
         return np.full((size, size, 3), 0.3, np.float32)
     rgb = oiio.ImageBufAlgo.channels(buf, (0, 0, 0) if buf.spec().nchannels < 3 else (0, 1, 2))
-    small = oiio.ImageBufAlgo.resize(rgb, roi=oiio.ROI(0, size, 0, size, 0, 1, 0, 3))
-    return np.asarray(small.get_pixels(oiio.FLOAT), np.float32).reshape(size, size, 3)
+    # its aspect kept (a 640 x 480 iris camera's picture is not squeezed): fitted, centred on grey
+    w, h = buf.spec().width, buf.spec().height
+    tw, th = (size, max(1, round(size * h / w))) if w >= h else (max(1, round(size * w / h)), size)
+    small = oiio.ImageBufAlgo.resize(rgb, roi=oiio.ROI(0, tw, 0, th, 0, 1, 0, 3))
+    out = np.full((size, size, 3), 0.3, np.float32)
+    y0, x0 = (size - th) // 2, (size - tw) // 2
+    out[y0:y0 + th, x0:x0 + tw] = np.asarray(small.get_pixels(oiio.FLOAT), np.float32).reshape(th, tw, 3)
+    return out
+
+
+# The mask thumbnail: each class of the sidecar's mask tinted over the item's picture (its NIR render
+# when it has one: what an iris camera records), and the highlight mask over that.
+MASK_TINTS = {"pupil": (0.95, 0.2, 0.2), "iris": (0.2, 0.9, 0.3), "sclera": (0.25, 0.45, 1.0),
+              "highlight": (1.0, 0.9, 0.1)}
+MASK_TINT_SHARE = 0.45
+
+
+def _mask_thumb(folder: str, it: Dict, size: int) -> np.ndarray:
+    """The item's picture with its truth classes tinted over it (MASK_TINTS), size x size."""
+    from iriscompile.compiler.labelscene import MASK_VALUES
+
+    picture = _thumb(os.path.join(folder, it.get("nir") or it["image"]), size)
+    classes = np.round(_thumb(os.path.join(folder, it["mask"]), size)[..., 0] * 255)
+    out = picture.copy()
+    layers = [(classes == MASK_VALUES[k], k) for k in ("pupil", "iris", "sclera")]
+    if it.get("highlight"):
+        layers.append((_thumb(os.path.join(folder, it["highlight"]), size)[..., 0] > 0.5, "highlight"))
+    for where, key in layers:
+        out[where] = (1 - MASK_TINT_SHARE) * out[where] + MASK_TINT_SHARE * np.array(MASK_TINTS[key], np.float32)
+    return out
 
 
 def contact_sheet(folder: str, items: Sequence[Dict], title: str, size: int = THUMB,
@@ -204,7 +232,9 @@ def index_html(doc: Dict, sheet_name: str = "sheet.png", annotations: bool = Fal
         cards.append(
             f'<figure class="item" id="{e(it["name"])}">\n'
             f'  <a href="{e(it["image"])}"><img src="thumbs/{e(it["name"])}.png" width="{THUMB}" height="{THUMB}" '
-            f'alt="{e(it["name"])}"></a>\n'
+            f'alt="{e(it["name"])}" class="thumb"></a>\n'
+            f'  <a href="{e(it["mask"])}"><img src="thumbs/{e(it["name"])}-mask.png" width="{THUMB}" '
+            f'height="{THUMB}" alt="{e(it["name"])} mask" class="mask"></a>\n'
             f'  <figcaption><b class="name">{e(it["name"])}</b> <span class="base">{e(os.path.basename(it["base"]))}</span>\n'
             f'  <dl>{axes}</dl>\n'
             f'  <nav>{" · ".join(f"<a href={chr(34)}{e(h)}{chr(34)}>{e(t)}</a>" for t, h in links)}</nav></figcaption>\n'
@@ -232,15 +262,21 @@ dt {{ color: #888; }} dd {{ margin: 0; overflow-wrap: anywhere; }}
 <h1>{e(title)}</h1>
 <p>{e(doc.get('description') or '')} {len(doc['items'])} items from <code>{e(doc['source'])}</code>
 (order: {e(doc['order'])}; axes: {e(', '.join(doc['axes']))}).
-Contact sheet: <a href="{e(sheet_name)}">{e(sheet_name)}</a>; the catalog as data: <a href="catalog.json">catalog.json</a>{coco}.</p>
+Contact sheet: <a href="{e(sheet_name)}">{e(sheet_name)}</a>; the catalog as data: <a href="catalog.json">catalog.json</a>{coco}.
+Under each picture its ground truth over it{' (over the NIR render)' if any(it.get('nir') for it in doc['items']) else ''}:
+{', '.join(f'<span style="color: rgb({",".join(str(round(255 * c)) for c in t)})">{k}</span>' for k, t in MASK_TINTS.items())}.</p>
 <main>
 {chr(10).join(cards)}
 </main>
 <script>
 window.addEventListener("load", function () {{
-  var imgs = document.querySelectorAll("figure.item img"), ok = 0;
-  for (var i = 0; i < imgs.length; i++) if (imgs[i].complete && imgs[i].naturalWidth > 0) ok++;
-  document.body.setAttribute("data-loaded", String(ok));
+  function loaded(sel) {{
+    var imgs = document.querySelectorAll(sel), ok = 0;
+    for (var i = 0; i < imgs.length; i++) if (imgs[i].complete && imgs[i].naturalWidth > 0) ok++;
+    return String(ok);
+  }}
+  document.body.setAttribute("data-loaded", loaded("figure.item img.thumb"));
+  document.body.setAttribute("data-masks-loaded", loaded("figure.item img.mask"));
 }});
 </script>
 </body>
@@ -258,6 +294,7 @@ def write_index(folder: str, size: int = THUMB) -> Tuple[str, str]:
     for it in items:
         path = os.path.join(folder, "thumbs", it["name"] + ".png")
         write_png(path, _thumb(os.path.join(folder, it["image"]), size))
+        write_png(os.path.join(folder, "thumbs", it["name"] + "-mask.png"), _mask_thumb(folder, it, size))
     sheet = os.path.join(folder, "sheet.png")
     write_png(sheet, contact_sheet(folder, items, f"catalog {doc['catalog']}: {len(items)} items"))
     page = os.path.join(folder, "index.html")

@@ -418,9 +418,30 @@ def ground_truth(recipe: Union[str, Recipe], sidecar: str, mask: str, label: Opt
                         options=options)
 
 
+def gaze_truth(scene: Scene) -> Dict:
+    """Where the eye looks, from the scene the label pass rendered: the eye's optical axis (the eye
+    frame's -z, out of the cornea) in the camera's frame, x towards the image's right, y down the
+    image, z away from the camera (right-handed, as the image's pixel coordinates run). An eye
+    looking into the camera is (0, 0, -1). With the yaw and pitch the eye was turned by, degrees."""
+    cam = scene.camera
+    forward = np.subtract(cam.look_at, cam.location)
+    forward = forward / np.linalg.norm(forward)
+    up = np.asarray(cam.sky, float) - np.dot(cam.sky, forward) * forward
+    up = up / np.linalg.norm(up)
+    right = np.cross(up, forward)          # POV-Ray is left-handed: sky x forward is the image's right
+    axis = np.array([0.0, 0.0, -1.0])
+    vec = [float(np.dot(axis, right)), float(-np.dot(axis, up)), float(np.dot(axis, forward))]
+    return {"yaw": scene.gaze[0], "pitch": scene.gaze[1], "vector": [round(v, 6) + 0.0 for v in vec],
+            "frame": "camera: x image right, y image down, z away from the camera; the eye's optical axis",
+            "angles": "degrees the eye is turned: yaw + to the image's right, pitch + up (render: gaze:)"}
+
+
 def finish_truth(recipe: Recipe, planned: TruthPasses, sidecar: str, mask: str, *, highlight: Optional[str] = None,
-                 image: Optional[str] = None, deps: Optional[str] = None, options: Options = Options()) -> Dict:
-    """From the rendered passes: the mask (and highlight mask), then the sidecar, written last."""
+                 image: Optional[str] = None, deps: Optional[str] = None, options: Options = Options(),
+                 measured: Optional[str] = None, sensor: Optional[Dict] = None) -> Dict:
+    """From the rendered passes: the mask (and highlight mask), then the sidecar, written last.
+    The highlight mask is measured against `image` (the clean render); the quality measures against
+    `measured` when given (the picture after the sensor's faults, recorded as `sensor`)."""
     from iriscompile.compiler.buildinputs import write_deps
     from iriscompile.files.store import write_text
 
@@ -472,8 +493,12 @@ def finish_truth(recipe: Recipe, planned: TruthPasses, sidecar: str, mask: str, 
                                      f"{HIGHLIGHT_FLOOR:g}"}
     if label:
         data["label"] = rel(label)
+    data["gaze"] = gaze_truth(scene)
+    if sensor is not None:
+        data["sensor"] = sensor
     if lit is not None and fit["pupil"] and fit["iris"]:
-        data["quality"] = quality_truth(render, classes, lit, fit, rel(image))
+        seen = read_render(measured, (h, w)) if measured else render
+        data["quality"] = quality_truth(seen, classes, lit, fit, rel(measured or image))
     write_text(sidecar, json.dumps(data, indent=1, sort_keys=True) + "\n")
     if deps:
         write_deps(deps, sidecar, recipe, scene)

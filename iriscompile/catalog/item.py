@@ -55,14 +55,23 @@ def build_item(job: Job, *, timeout: float = 3600) -> List[str]:
         # label and highlight are the truth stage's passes; a failure before any pass, the first's
         step = steps.get(getattr(e, "name", "image"), steps["truth"])
         raise UserError(f"{job.name}: `{' '.join(step.argv)}` failed:\n{e.message}", e.hint) from None
+    faults = clean = None
+    if recipe.sensor is not None:       # the renders are the clean pictures: kept aside, then degraded
+        from iriscompile.catalog import sensor
+        with _stage(job, steps["image"]):
+            clean = sensor.apply(recipe.sensor, [(job.image, job.clean_image, "image")]
+                                 + ([(job.nir, job.clean_nir, "nir")] if nir is not None else []))
+            faults = sensor.describe(recipe.sensor, clean, os.path.dirname(os.path.abspath(job.sidecar)))
     with _stage(job, steps["image"]):
         write_deps(steps["image"].deps, job.image, recipe, image)
     if nir is not None:
         with _stage(job, steps["nir"]):
             write_deps(steps["nir"].deps, job.nir, recipe, nir)
     with _stage(job, steps["truth"]):
-        finish_truth(recipe, truth, job.sidecar, job.mask, highlight=job.highlight, image=job.image,
-                     deps=steps["truth"].deps)
+        # the highlight mask is the clean render's; the quality measures are the degraded picture's
+        finish_truth(recipe, truth, job.sidecar, job.mask, highlight=job.highlight,
+                     image=clean[job.image] if clean else job.image, deps=steps["truth"].deps,
+                     measured=job.image if clean else None, sensor=faults)
     return logs
 
 

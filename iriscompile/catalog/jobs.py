@@ -42,6 +42,14 @@ class Job:
         return f"{self.prefix}nir/{self.name}.png" if self.with_nir else None
 
     @property
+    def clean_image(self) -> str:   # clean/images/NAME.png: the render before a `sensor:` block's faults
+        return f"{self.prefix}clean/images/{self.name}.png"
+
+    @property
+    def clean_nir(self) -> str:     # clean/nir/NAME.png
+        return f"{self.prefix}clean/nir/{self.name}.png"
+
+    @property
     def sidecar(self) -> str:       # truth/NAME.json, written last
         return f"{self.prefix}truth/{self.name}.json"
 

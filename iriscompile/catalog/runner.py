@@ -44,6 +44,10 @@ def up_to_date(job: "Job", folder: str) -> bool:
         return False
     if recorded != current:
         return False
+    # a `sensor:` item's clean renders, which the sidecar lists, are outputs too
+    clean = (sidecar.get("sensor") or {}).get("clean") or {}
+    if not all(os.path.isfile(os.path.join(os.path.dirname(full(job.sidecar)), c)) for c in clean.values()):
+        return False
     for s in job.steps:
         oldest = min(os.path.getmtime(full(o)) for o in s.outputs)
         for d in read_deps(full(s.deps)) or [full(job.recipe)]:

@@ -31,6 +31,8 @@ def configure(p) -> None:
         q.add_argument("--height", type=positive_int, help="image height in pixels")
         q.add_argument("--quality", choices=("draft", "preview", "final"), help="render quality of every item")
         q.add_argument("--nir", action="store_true", default=None, help="also a near-infrared-like grey render")
+        q.add_argument("--count", type=positive_int, help="only this many of the catalog's items (random order: "
+                                                          "the first of its draw)")
     b.add_argument("--jobs", "-j", type=ranged(1, 256), default=None,
                    help=f"items rendered at once, each povray on one thread (default: {JOBS_PER_CORE} per core, "
                         "as povray mostly waits)")
@@ -116,7 +118,7 @@ def run(args) -> int:
 def _prepare(args):
     from iriscompile.catalog.catalogdir import expand
     return expand(args.catalog, args.output, width=args.width, height=args.height, quality=args.quality,
-                  nir=args.nir)
+                  nir=args.nir, count=args.count)
 
 
 def _expand(args) -> int:

@@ -48,6 +48,13 @@ def recipe_hash(recipe: Recipe) -> str:
         # the default, left out so that every recipe written before `mixing:` existed keeps its
         # hash (it is in each scene's header and the catalog's records)
         del data["mixing"]
+    # likewise the later render keys and `sensor:` at their defaults (no gaze, the standard frame, none)
+    if tuple(data["render"]["gaze"]) == (0.0, 0.0):
+        del data["render"]["gaze"]
+    if data["render"]["frame"] is None:
+        del data["render"]["frame"]
+    if data["sensor"] is None:
+        del data["sensor"]
 
     def strip(o):
         if isinstance(o, dict):
@@ -189,9 +196,10 @@ def resolve(recipe: Recipe, options: Options = Options(), texture_specs=None) ->
     sclera_colour = paint.to_linear(sclera_srgb) if not options.nir else (0.85, 0.85, 0.85)
 
     iris_centre_z = geometry.iris_z_at(eye.profile.iris, eye.pupil_radius)
-    camera = _camera(view, width, height, iris_centre_z)
+    camera = _camera(view, width, height, iris_centre_z, r.frame or FRAME_MM)
     lights = _lights(quality, lighting, camera)
-    gaze = _gaze(options.gaze)
+    # --gaze turns the eye; without it, the recipe's `render: gaze:` (a catalog item's axis)
+    gaze = _gaze(options.gaze if tuple(options.gaze) != (0.0, 0.0) else r.gaze)
     if gaze != (0.0, 0.0):
         camera, lights = _gazed(camera, lights, gaze, geometry.rotation_centre_z(g))
     # Final: adaptive antialiasing at 0.6, so that it follows edges (the cornea's rim and
@@ -279,7 +287,7 @@ def _aqueous(eye: geometry.EyeProfile, chamber_back, gap: float):
     return cf(front), cf(back), cf(((zb, rb), back[-1]))
 
 
-def _camera(view: str, width: int, height: int, iris_z: float) -> Camera:
+def _camera(view: str, width: int, height: int, iris_z: float, frame_mm: float = FRAME_MM) -> Camera:
     # Slightly off the axis: a ray exactly on it can hit a cone apex's undefined normal.
     d = CAMERA_DISTANCE_MM
     if view == "front":
@@ -287,7 +295,7 @@ def _camera(view: str, width: int, height: int, iris_z: float) -> Camera:
     else:
         a = math.radians(OBLIQUE_DEGREES)
         loc = (round(d * math.sin(a), 6), 0.007, round(iris_z - (d + iris_z) * math.cos(a), 6))
-    frame = FRAME_MM * max(1.0, width / height)
+    frame = frame_mm * max(1.0, width / height)
     dist = math.dist(loc, (0.0, 0.0, iris_z))
     angle = round(math.degrees(2 * math.atan(frame / 2 / dist)), 6)
     return Camera(loc, (0.0, 0.0, round(iris_z, 6)), angle, width, height)

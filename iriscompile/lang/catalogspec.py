@@ -12,7 +12,7 @@ from typing import Any, List, Optional, Tuple
 
 
 from iriscompile.diagnostics import RecipeError
-from iriscompile.model import LIGHTINGS, QUALITIES, STYLES, SUBJECTS, VIEWS, Pos
+from iriscompile.model import LIGHTINGS, MAX_GAZE_DEG, QUALITIES, SENSOR_RANGES, STYLES, SUBJECTS, VIEWS, Pos
 from iriscompile.lang.yamlnodes import Node, load_file
 
 CATALOG_VERSION = 1
@@ -22,8 +22,24 @@ MAX_RECIPES = 64
 NAME = re.compile(r"^[a-z0-9][a-z0-9._-]{0,59}$")
 HEX = re.compile(r"^#[0-9a-fA-F]{6}$")
 
-TOP_KEYS = ("catalog", "name", "description", "recipes", "count", "order", "seed", "axes", "render", "nir")
-AXIS_KEYS = ("seed", "paints", "style", "pupil_diameter", "layers", "view", "lighting", "as")
+TOP_KEYS = ("catalog", "name", "description", "recipes", "count", "order", "seed", "axes", "render", "nir", "camera")
+# Numeric axes that may also be ranges {from, to, step}: (lowest, highest, whole number, default step, unit).
+# The sensor's faults (model.SENSOR_RANGES, a recipe's `sensor:`) and the gaze (a recipe's `render: gaze:`).
+NUMERIC_AXES = {
+    "seed": (0, 2**31 - 1, True, 1, ""),
+    "pupil_diameter": (1.0, 9.0, False, 0.5, "mm"),
+    "gaze_yaw": (-MAX_GAZE_DEG, MAX_GAZE_DEG, False, 1.0, "degrees"),
+    "gaze_pitch": (-MAX_GAZE_DEG, MAX_GAZE_DEG, False, 1.0, "degrees"),
+    **{k: (lo, hi, integer, 1 if integer else 0.5, unit)
+       for k, (lo, hi, integer, unit) in SENSOR_RANGES.items() if k != "seed"},
+}
+SENSOR_AXES = tuple(k for k in SENSOR_RANGES if k != "seed")
+AXIS_KEYS = ("seed", "paints", "style", "pupil_diameter", "layers", "view", "lighting", "as",
+             "gaze_yaw", "gaze_pitch") + SENSOR_AXES
+CAMERA_KEYS = ("width", "height", "iris_px")
+# An iris camera: 640 x 480 (VGA, what ISO/IEC 19794-6 and most iris cameras record) with the iris at
+# least 200 px across (19794-6's "good" quality; 150 px is its floor).
+CAMERA_DEFAULTS = (("width", 640), ("height", 480), ("iris_px", 200))
 RANGE_KEYS = ("from", "to", "step")
 RENDER_KEYS = ("width", "height", "quality")
 ORDERS = ("grid", "random")
@@ -67,6 +83,7 @@ class Catalog:
     seed: int
     render: Tuple[Tuple[str, Any], ...]
     nir: bool
+    camera: Optional[Tuple[Tuple[str, Any], ...]] = None   # width, height, iris_px (CAMERA_KEYS)
 
     @property
     def folder(self) -> str:
@@ -168,6 +185,22 @@ def load_catalog(path: str) -> Catalog:
                 else:
                     render.append((key, int(c.number(r[key], f"render {key} (px)", 256, 16, 8192, integer=True))))
 
+    camera = None
+    if "camera" in top:
+        m = c.mapping(top["camera"], "camera", CAMERA_KEYS)
+        d = dict(CAMERA_DEFAULTS)
+        camera = (("width", int(c.number(m.get("width"), "camera width (px)", d["width"], 16, 8192, integer=True))),
+                  ("height", int(c.number(m.get("height"), "camera height (px)", d["height"], 16, 8192, integer=True))),
+                  ("iris_px", int(c.number(m.get("iris_px"), "camera iris_px (the iris's diameter in px)",
+                                           d["iris_px"], 8, 8192, integer=True))))
+        if dict(camera)["iris_px"] > min(dict(camera)["width"], dict(camera)["height"]):
+            c.error(top["camera"].pos, f"camera iris_px {dict(camera)['iris_px']} is more than the sensor's shorter side",
+                    "an iris camera frames the whole iris: iris_px at most the height")
+        both = [k for k in ("width", "height") if k in dict(render)]
+        if both:
+            c.error(top["render"].pos, f"render {' and '.join(both)} and `camera:` both set the image size",
+                    "give the sensor's pixels in `camera:` only")
+
     size = math.prod(len(x) for x in axes)
     cnode = top.get("count")
     if cnode is None and order == "grid" and size > DEFAULT_COUNT_LIMIT:
@@ -187,26 +220,24 @@ def load_catalog(path: str) -> Catalog:
     if c.diagnostics:
         raise RecipeError(c.diagnostics)
     return Catalog(path=path, name=name, description=description, recipes=tuple(recipes), axes=tuple(axes),
-                   count=count, order=order, seed=seed, render=tuple(render), nir=nir)
+                   count=count, order=order, seed=seed, render=tuple(render), nir=nir, camera=camera)
 
 
 def _axis(c, key: str, node: Node) -> Optional[Axis]:
     what = f"axis '{key}'"
-    if node.kind == "mapping" and key in ("seed", "pupil_diameter"):
+    if node.kind == "mapping" and key in NUMERIC_AXES:
         m = c.mapping(node, what, RANGE_KEYS, required=("from", "to"))
-        integer = key == "seed"
-        lo_, hi_ = (0, 2**31 - 1) if integer else (1.0, 9.0)
+        lo_, hi_, integer, step_, unit = NUMERIC_AXES[key]
         lo = c.number(m.get("from"), f"{what} from", lo_, lo_, hi_, integer=integer)
         hi = c.number(m.get("to"), f"{what} to", lo, lo_, hi_, integer=integer)
-        step = c.number(m.get("step"), f"{what} step", 1 if integer else 0.5, 1 if integer else 0.01, 1e9,
-                        integer=integer)
+        step = c.number(m.get("step"), f"{what} step", step_, 1 if integer else 0.01, 1e9, integer=integer)
         if hi < lo:
             c.error(node.pos, f"{what}: 'to' ({hi}) is below 'from' ({lo})")
             return None
         n = int(math.floor((hi - lo) / step + 1e-9)) + 1
         return Axis(key, (), lo, step, n, integer, node.pos)
     if node.kind != "list" or not node.value:
-        hint = "a list, or {from: A, to: B, step: S}" if key in ("seed", "pupil_diameter") else "a list of values"
+        hint = "a list, or {from: A, to: B, step: S}" if key in NUMERIC_AXES else "a list of values"
         c.error(node.pos, f"{what} must be {hint}")
         return None
     values: List[Any] = []
@@ -228,9 +259,12 @@ def _axis_value(c, key: str, n: Node, what: str):
             return c.error(n.pos, f"{what}: a seed is a whole number")
         v = c.number(n, f"{what} value", None, 0, 2**31 - 1, integer=True)
         return None if v is None else int(v)
-    if key == "pupil_diameter":
-        v = c.number(n, f"{what} value (mm)", None, 1.0, 9.0)
-        return None if v is None else float(v)
+    if key in NUMERIC_AXES:
+        lo, hi, integer, _, unit = NUMERIC_AXES[key]
+        if integer and not _ok_number(n):
+            return c.error(n.pos, f"{what}: a value is a whole number")
+        v = c.number(n, f"{what} value" + (f" ({unit})" if unit else ""), None, lo, hi, integer=integer)
+        return None if v is None else (int(v) if integer else float(v) + 0.0)
     if key == "layers":
         if n.value == "all":
             return "all"

@@ -15,7 +15,8 @@ from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 from iriscompile.colour import paint as paintlib
 from iriscompile.diagnostics import Diagnostic, RecipeError, did_you_mean
-from iriscompile.model import BASE_FAMILIES, COMPONENT_KINDS, LIGHTINGS, QUALITIES, STYLES, SUBJECTS, VIEWS, BaseSpec, ColourSpec, ComponentSpec, GeometrySpec, LayerSpec, Paint, Pos, Profile, Recipe, RenderSpec
+from iriscompile.model import BASE_FAMILIES, COMPONENT_KINDS, LIGHTINGS, QUALITIES, STYLES, SUBJECTS, VIEWS, BaseSpec, ColourSpec, ComponentSpec, GeometrySpec, LayerSpec, Paint, Pos, Profile, Recipe, RenderSpec, SensorSpec
+from iriscompile.model import FRAME_RANGE_MM, MAX_GAZE_DEG, SENSOR_RANGES
 from iriscompile.lang.yamlnodes import BigInt, Node, load_file, load_text
 
 LANGUAGE_VERSION = 1
@@ -28,7 +29,7 @@ TEXTURE_NAME = re.compile(r"^[a-z0-9][a-z0-9._-]{0,79}$")
 FILE_NAME = re.compile(r"^[A-Za-z0-9._-]+(/[A-Za-z0-9._-]+)*$")
 
 TOP_KEYS = ("iriscompile", "name", "description", "seed", "style", "patterns", "mixing", "palette", "base",
-            "sclera", "layers", "geometry", "render")
+            "sclera", "layers", "geometry", "render", "sensor")
 PATTERNS = ("library", "seeded")
 BASE_KEYS = ("family", "texture", "colour", "under")
 LAYER_KEYS = ("name", "component", "components", "colour", "opacity", "enabled", "note", "style",
@@ -43,7 +44,7 @@ GEOMETRY_KEYS = ("iris_diameter", "pupil_diameter", "reference_pupil_diameter", 
 EYES = ("right", "left")
 PUPIL_RANGE_MM = (1.5, 8.0)      # a living pupil, from bright light to the dark (dilation.py)
 PROFILE_KEYS = ("sclera", "cornea_front", "cornea_back", "iris")
-RENDER_KEYS = ("width", "height", "quality", "view", "lighting", "cornea", "as")
+RENDER_KEYS = ("width", "height", "quality", "view", "lighting", "cornea", "as", "gaze", "frame")
 
 
 class Checker:
@@ -216,6 +217,7 @@ def validate(root: Node, path: str, *, texture_names: Optional[Sequence[str]] = 
     layers = _layers(c, top.get("layers"), seed, style, colour, texture_names, path, allow_paths)
     geometry = _geometry(c, top.get("geometry"))
     render = _render(c, top.get("render"))
+    sensor = _sensor(c, top["sensor"]) if "sensor" in top else None
     if not c.diagnostics:
         _check_eye(c, geometry, layers, top.get("geometry"), path)
 
@@ -223,7 +225,7 @@ def validate(root: Node, path: str, *, texture_names: Optional[Sequence[str]] = 
         raise RecipeError(c.diagnostics)
     return Recipe(path=path, name=name, description=description, seed=seed, style=style,
                   palette=palette, base=base, layers=layers, geometry=geometry, render=render,
-                  sclera_colour=sclera_colour, patterns=patterns, mixing=mixing)
+                  sclera_colour=sclera_colour, patterns=patterns, mixing=mixing, sensor=sensor)
 
 
 def _palette(c: Checker, node: Optional[Node]) -> Tuple[Paint, ...]:
@@ -573,4 +575,33 @@ def _render(c: Checker, node: Optional[Node]) -> RenderSpec:
         lighting=c.choice(m.get("lighting"), "render lighting", d.lighting, LIGHTINGS),
         cornea=c.boolean(m.get("cornea"), "render cornea", d.cornea),
         as_=c.choice(m.get("as"), "render as", d.as_, SUBJECTS),
+        gaze=_gaze(c, m.get("gaze")),
+        frame=None if m.get("frame") is None else
+        float(c.number(m["frame"], "render frame (mm across the shorter side)", 16.0, *FRAME_RANGE_MM)),
     )
+
+
+def _gaze(c: Checker, node: Optional[Node]) -> Tuple[float, float]:
+    """[yaw, pitch] degrees: yaw + turns the iris to the image's right, pitch + up."""
+    if node is None:
+        return (0.0, 0.0)
+    if node.kind != "list" or len(node.value) != 2:
+        c.error(node.pos, "render gaze is [yaw, pitch] in degrees", "for example [10, -5]")
+        return (0.0, 0.0)
+    yaw, pitch = (float(c.number(n, f"render gaze {k} (degrees)", 0.0, -MAX_GAZE_DEG, MAX_GAZE_DEG)) + 0.0
+                  for n, k in zip(node.value, ("yaw", "pitch")))
+    return (yaw, pitch)
+
+
+def _sensor(c: Checker, node: Node) -> SensorSpec:
+    """`sensor:` faults (model.SensorSpec); read noise is in electrons, so it needs a full well."""
+    m = c.mapping(node, "sensor", tuple(SENSOR_RANGES))
+    d = SensorSpec()
+    values = {}
+    for key, (lo, hi, integer, unit) in SENSOR_RANGES.items():
+        v = c.number(m.get(key), f"sensor {key}" + (f" ({unit})" if unit else ""), getattr(d, key), lo, hi, integer)
+        values[key] = int(v) if integer else float(v)
+    if values["read_noise"] > 0 and values["photons"] <= 0:
+        c.error(m["read_noise"].pos, "sensor read_noise is in electrons: give the full well too (sensor photons)",
+                "e.g. `sensor: {photons: 2000, read_noise: 8}`")
+    return SensorSpec(**values)

@@ -1,0 +1,31 @@
+# An iris camera's data set: NIR pictures at 640 x 480 with the iris 200 px across (ISO/IEC 19794-6),
+# the eye looking a little off the camera, and a sensor's faults drawn per picture: defocus, motion
+# blur, exposure, shot and read noise, JPEG. Thirty eyes (three painted recipes, ten seeds each), each
+# seen about three times, so a recogniser has genuine pairs across gaze, pupil and faults.
+# `make iris-camera` builds the 100 items into build/iris-camera and prints bench/realism.py's table;
+# `iriscompile catalog build recipes/catalogs/iris-camera.yaml -o DIR --count 24 --width 128 --height 96`
+# builds the first 24 of the same draw, small. Each item's clean render is kept in clean/.
+catalog: 1
+name: iris-camera
+description: NIR iris-camera pictures with gaze and sensor faults, about three of each of thirty eyes.
+recipes: [../brown-12.yaml, ../green-30.yaml, ../blue-50.yaml]
+order: random
+seed: 2027
+count: 100
+nir: true
+camera: {width: 640, height: 480, iris_px: 200}
+axes:
+  seed: [101, 102, 103, 104, 105, 106, 107, 108, 109, 110]
+  pupil_diameter: {from: 2.5, to: 6.5, step: 0.25}
+  gaze_yaw: {from: -15, to: 15, step: 1}
+  gaze_pitch: {from: -8, to: 8, step: 1}
+  # a sharp focus to a few px of defocus (a 640 x 480 iris camera's depth of field is a few cm)
+  defocus: {from: 0, to: 4, step: 0.5}
+  motion_length: [0, 0.5, 1, 2, 3]
+  motion_angle: {from: 0, to: 165, step: 15}
+  # under-exposed as often as not: real NIR iris pictures are darker than the renders (bench/realism.py)
+  gain: {from: 0.45, to: 1.1, step: 0.05}
+  photons: [400, 800, 1600, 3200]
+  read_noise: [2, 4, 8]
+  jpeg: [0, 60, 75, 90]
+render: {quality: preview}

@@ -1,0 +1,297 @@
+"""Data sets like an iris camera's (issue 27): sensor faults, continuous gaze and the camera block as
+catalog axes, their sidecar records, and the iris-camera catalog.
+
+The fault arithmetic is tested on arrays (no render); one 4-item catalog of 128 x 96 draft renders
+with NIR is built once for the module, twice over for byte-determinism."""
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+import textwrap
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from iriscompile.catalog import expansion, quality, runner, sensor
+from iriscompile.catalog.jobs import make_job
+from iriscompile.compiler.scene import recipe_hash
+from iriscompile.diagnostics import RecipeError
+from iriscompile.files.images import read_image
+from iriscompile.lang import catalogspec
+from iriscompile.lang.recipe import load_recipe_text
+from iriscompile.model import SensorSpec
+
+ROOT = Path(__file__).resolve().parent.parent
+PY = sys.executable
+BROWN = (ROOT / "recipes" / "brown-12.yaml").read_text()
+
+
+# ---------------------------------------------------------------------------------------------
+# The faults, on arrays
+
+
+def _texture(h=96, w=128, seed=1):
+    """A sharp test picture: a random checkerboard of 4 px cells between sRGB 0.2 and 0.8."""
+    rng = np.random.default_rng(seed)
+    cells = rng.random((h // 4, w // 4)) > 0.5
+    v = np.where(np.kron(cells, np.ones((4, 4))), 0.8, 0.2)
+    return np.repeat(v[..., None], 3, axis=2)
+
+
+def test_kernels_have_the_size_they_are_given():
+    assert sensor.disc_kernel(0.8).shape == (3, 3) and sensor.disc_kernel(0.8)[1, 1] == 1.0
+    for d in (3.0, 6.5, 11.0):
+        k = sensor.disc_kernel(d)
+        n = k.shape[0]
+        yy, xx = np.mgrid[0:n, 0:n] - n // 2
+        assert abs(k.sum() - 1) < 1e-12
+        # a uniform disc of diameter d has E[x^2] = d^2 / 16 (binning it into pixel cells adds about 1/12)
+        assert abs((k * xx * xx).sum() - (d * d / 16 + 1 / 12)) < 0.1 + 0.02 * d * d / 16, d
+    for length, angle in ((5, 0), (6, 90), (8, 30)):
+        k = sensor.line_kernel(length, angle)
+        n = k.shape[0]
+        yy, xx = np.mgrid[0:n, 0:n] - n // 2
+        along = xx * math.cos(math.radians(angle)) + yy * math.sin(math.radians(angle))
+        across = -xx * math.sin(math.radians(angle)) + yy * math.cos(math.radians(angle))
+        assert abs(k.sum() - 1) < 1e-12 and abs((k * xx).sum()) < 0.05 and abs((k * yy).sum()) < 0.05
+        assert abs(math.sqrt((k * along ** 2).sum()) - length / math.sqrt(12)) < 0.25, (length, angle)
+        assert (k * across ** 2).sum() < 0.3
+
+
+def test_no_fault_is_the_8_bit_picture_and_blur_lowers_the_sharpness_measure():
+    img = _texture()
+    assert np.array_equal(sensor.degrade(img, SensorSpec(), "image", "/tmp"), np.round(img * 255) / 255)
+    sharp = [quality.sharpness(quality.to_grey8(sensor.degrade(img, SensorSpec(defocus=d), "image", "/tmp")))
+             for d in (0, 2, 4)]
+    assert sharp[0] > sharp[1] > sharp[2], sharp
+    moved = quality.sharpness(quality.to_grey8(sensor.degrade(img, SensorSpec(motion_length=4), "image", "/tmp")))
+    assert moved < sharp[0]
+    # a horizontal motion blur leaves vertical stripes' neighbours along y alone, not along x
+    stripes = np.repeat(np.tile(np.repeat([0.2, 0.8], 4), 16)[None, :, None], 96, axis=0).repeat(3, axis=2)
+    out = sensor.degrade(stripes, SensorSpec(motion_length=6, motion_angle=90), "image", "/tmp")
+    assert np.array_equal(out, np.round(stripes * 255) / 255)         # moving along the stripes: no change
+    out = sensor.degrade(stripes, SensorSpec(motion_length=6, motion_angle=0), "image", "/tmp")
+    assert np.abs(out - stripes).max() > 0.2
+
+
+def test_shot_and_read_noise_have_their_physical_spread_and_are_seeded():
+    from iriscompile.colour.srgb import srgb_to_linear
+
+    flat = np.full((200, 200, 1), 0.5)
+    level = float(srgb_to_linear(np.array(0.5)))
+    for photons, read in ((400, 0), (2000, 0), (1000, 20)):
+        spec = SensorSpec(photons=photons, read_noise=read, seed=9)
+        out = sensor.degrade(flat, spec, "nir", "/tmp")
+        lin = srgb_to_linear(out)
+        want = math.sqrt(level * photons + read * read) / photons
+        assert abs(lin.std() / want - 1) < 0.08, (photons, read, lin.std(), want)
+        assert abs(lin.mean() - level) < 0.01
+        assert np.array_equal(out, sensor.degrade(flat, spec, "nir", "/tmp"))          # the same, again
+    a = sensor.degrade(flat, SensorSpec(photons=500, seed=1), "image", "/tmp")
+    assert not np.array_equal(a, sensor.degrade(flat, SensorSpec(photons=500, seed=2), "image", "/tmp"))
+    assert not np.array_equal(a, sensor.degrade(flat, SensorSpec(photons=500, seed=1), "nir", "/tmp"))
+
+
+def test_gain_scales_the_linear_signal_and_clips_at_full_scale():
+    from iriscompile.colour.srgb import linear_to_srgb, srgb_to_linear
+
+    ramp = np.linspace(0, 1, 256)[None, :, None].repeat(4, axis=0)
+    out = sensor.degrade(ramp, SensorSpec(gain=2.0), "image", "/tmp")
+    lin = srgb_to_linear(ramp)
+    want = np.round(linear_to_srgb(np.clip(lin * 2, 0, 1)) * 255) / 255
+    assert np.array_equal(out, want)
+    assert (out[0, lin[0, :, 0] >= 0.5, 0] == 1.0).all()
+    dark = sensor.degrade(ramp, SensorSpec(gain=0.5), "image", "/tmp")
+    assert dark.max() < 0.75
+
+
+def test_jpeg_quality_sets_how_much_it_changes(tmp_path):
+    img = _texture()
+    err = {q: np.abs(sensor.degrade(img, SensorSpec(jpeg=q), "image", str(tmp_path)) - np.round(img * 255) / 255).mean()
+           for q in (10, 50, 95)}
+    assert err[10] > err[50] > err[95] > 0, err
+    assert not os.listdir(tmp_path)                    # the JPEG's scratch file is gone
+
+
+# ---------------------------------------------------------------------------------------------
+# The languages
+
+
+def _recipe(extra: str):
+    return load_recipe_text(BROWN + textwrap.dedent(extra), str(ROOT / "recipes" / "x.yaml"))
+
+
+def test_recipe_sensor_and_gaze_are_checked_and_defaults_keep_the_hash():
+    base = load_recipe_text(BROWN, str(ROOT / "recipes" / "x.yaml"))
+    r = _recipe("sensor: {defocus: 2.5, photons: 800, read_noise: 4, jpeg: 70, seed: 3}\n")
+    assert r.sensor == SensorSpec(defocus=2.5, photons=800, read_noise=4, jpeg=70, seed=3)
+    assert recipe_hash(r) != recipe_hash(base)
+    assert base.sensor is None and base.render.gaze == (0.0, 0.0) and base.render.frame is None
+    with pytest.raises(RecipeError) as e:
+        _recipe("sensor: {read_noise: 4}\n")
+    assert "full well" in str(e.value)
+    with pytest.raises(RecipeError) as e:
+        _recipe("sensor: {jpeg: 101, blur: 2}\n")
+    assert "sensor jpeg (quality) 101 is out of range" in str(e.value) and "unknown key 'blur'" in str(e.value)
+    with pytest.raises(RecipeError) as e:
+        load_recipe_text(BROWN.replace("render: {", "render: {gaze: [40, 0], "), "x.yaml")
+    assert "render gaze yaw" in str(e.value)
+
+
+def _catalog(tmp_path, body: str, name="c.yaml") -> str:
+    p = tmp_path / name
+    p.write_text(f"catalog: 1\nrecipes: [{ROOT}/recipes/brown-12.yaml]\n" + textwrap.dedent(body))
+    return str(p)
+
+
+def test_catalog_camera_block_and_fault_axes_are_checked(tmp_path):
+    cat = catalogspec.load_catalog(_catalog(tmp_path, "camera: {}\naxes: {gaze_yaw: {from: -10, to: 10, step: 5}}\n"))
+    assert dict(cat.camera) == {"width": 640, "height": 480, "iris_px": 200}
+    assert [cat.axes[1][k] for k in range(len(cat.axes[1]))] == [-10, -5, 0, 5, 10]
+    for body, message in (
+            ("camera: {width: 640}\nrender: {width: 320}\n", "both set the image size"),
+            ("camera: {iris_px: 600}\n", "more than the sensor's shorter side"),
+            ("axes: {defocus: [70]}\n", "axis 'defocus' value (px) 70 is out of range"),
+            ("axes: {gaze_pitch: {from: 0, to: 50}}\n", "axis 'gaze_pitch' to 50 is out of range"),
+            ("axes: {jpeg: [50, 50]}\n", "listed twice"),
+            ("camera: {pixels: 3}\n", "unknown key 'pixels' in camera")):
+        with pytest.raises(RecipeError) as e:
+            catalogspec.load_catalog(_catalog(tmp_path, body))
+        assert message in str(e.value), (body, str(e.value))
+
+
+def test_iris_camera_catalog_has_several_pictures_per_eye_and_a_small_draw_is_its_prefix(tmp_path):
+    from iriscompile.catalog.catalogdir import expand
+
+    cat = catalogspec.load_catalog(str(ROOT / "recipes" / "catalogs" / "iris-camera.yaml"))
+    items = expansion.expand_items(cat)
+    assert cat.nir and len(items) == 100 and dict(cat.camera)["iris_px"] >= 200
+    eyes = Counter((it.recipe, dict(it.axes)["seed"]) for it in items)
+    assert len(eyes) >= 25 and sum(n >= 3 for n in eyes.values()) >= 15, eyes
+    names = {a.name for a in cat.axes}
+    assert {"gaze_yaw", "gaze_pitch", "defocus", "motion_length", "gain", "photons", "read_noise", "jpeg"} <= names
+    ex = expand(cat.path, str(tmp_path / "small"), count=24, width=128, height=96)
+    assert [it.axes for it in ex.items] == [it.axes for it in items[:24]]
+    data = (tmp_path / "small" / "items" / f"{items[0].name}.yaml").read_text()
+    assert "frame:" in data and "sensor:" in data and "gaze:" in data
+    r = subprocess.run([PY, "-m", "iriscompile", "catalog", "expand", cat.path, "-o", str(tmp_path / "x"),
+                        "--count", "101"], capture_output=True, text=True)
+    assert r.returncode == 1 and "has 100 items" in r.stderr and "Traceback" not in r.stderr
+
+
+# ---------------------------------------------------------------------------------------------
+# A built catalog
+
+
+CAMERA = dict(width=128, height=96, iris_px=40)
+
+
+def _build(folder: Path, source: str) -> None:
+    r = subprocess.run([PY, "-m", "iriscompile", "catalog", "build", source, "-o", str(folder), "-j", "2"],
+                       capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stderr[-2000:]
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("camera")
+    # grid order over two yaws of opposite sign and two fault sets: four items, each a different case
+    source = tmp / "cam.yaml"
+    source.write_text(textwrap.dedent(f"""\
+        catalog: 1
+        name: cam
+        recipes: [{ROOT}/recipes/brown-12.yaml]
+        order: grid
+        nir: true
+        camera: {{width: {CAMERA['width']}, height: {CAMERA['height']}, iris_px: {CAMERA['iris_px']}}}
+        axes:
+          gaze_yaw: [-20, 0]
+          gaze_pitch: [8]
+          defocus: [0, 3]
+          photons: [600]
+          read_noise: [5]
+          jpeg: [60]
+        render: {{quality: draft}}
+        """))
+    _build(tmp / "a", str(source))
+    _build(tmp / "b", str(source))
+    return tmp
+
+
+def _sidecars(folder: Path):
+    return {p.stem: json.loads(p.read_text()) for p in sorted((folder / "truth").glob("cam-*[0-9].json"))}
+
+
+def test_faults_are_recorded_applied_and_the_clean_render_kept(built):
+    folder = built / "a"
+    sides = _sidecars(folder)
+    assert len(sides) == 4
+    for name, sc in sides.items():
+        item = load_recipe_text((folder / "items" / f"{name}.yaml").read_text(), str(folder / "items" / "x.yaml"))
+        rec = sc["sensor"]
+        assert {k: rec[k] for k in ("defocus", "photons", "read_noise", "jpeg", "seed")} == \
+            {k: getattr(item.sensor, k) for k in ("defocus", "photons", "read_noise", "jpeg", "seed")}
+        for kind in ("images", "nir"):
+            seen, clean = folder / kind / f"{name}.png", folder / "clean" / kind / f"{name}.png"
+            assert rec["clean"][f"../{kind}/{name}.png"] == f"../clean/{kind}/{name}.png"
+            a, b = read_image(seen)[0], read_image(clean)[0]
+            assert a.shape[:2] == b.shape[:2] == (CAMERA["height"], CAMERA["width"])
+            assert np.abs(a[..., :1] - b[..., :1]).mean() > 0.01       # noise + JPEG at least
+        # the quality measures are the degraded picture's
+        assert sc["quality"]["render"] == f"../images/{name}.png"
+    seeds = {sc["sensor"]["seed"] for sc in sides.values()}
+    assert len(seeds) == 4                                   # every picture its own noise
+    by_defocus = {}
+    for sc in sides.values():
+        by_defocus.setdefault(sc["sensor"]["defocus"], []).append(sc["quality"]["measures"]["sharpness"])
+    assert max(by_defocus[3.0]) < min(by_defocus[0.0]), by_defocus
+
+
+def test_gaze_turns_the_iris_and_the_sidecar_gives_its_vector(built):
+    sides = _sidecars(built / "a")
+    for sc in sides.values():
+        yaw, pitch = math.radians(sc["gaze"]["yaw"]), math.radians(sc["gaze"]["pitch"])
+        want = [math.sin(yaw) * math.cos(pitch), -math.sin(pitch), -math.cos(yaw) * math.cos(pitch)]
+        assert np.allclose(sc["gaze"]["vector"], want, atol=2e-3), (sc["gaze"], want)
+        cx, cy = sc["iris"]["center"]
+        # pitch +8 (up): the iris above the image's centre; yaw -20: left of it, yaw 0: on it
+        assert cy < CAMERA["height"] / 2 - 1
+        if sc["gaze"]["yaw"] < 0:
+            assert cx < CAMERA["width"] / 2 - 3
+        else:
+            assert abs(cx - CAMERA["width"] / 2) < 2.5
+        # the camera block: the iris spans iris_px (its ellipse's major axis when the eye is turned)
+        major = 2 * sc["iris"]["ellipse"]["axes"][0]
+        assert CAMERA["iris_px"] <= major <= 1.08 * CAMERA["iris_px"], major
+
+
+def test_camera_builds_are_byte_identical_and_a_lost_clean_render_is_rebuilt(built):
+    a, b = built / "a", built / "b"
+    for sub in ("images", "nir", "clean/images", "clean/nir", "truth"):
+        files = sorted(p.name for p in (a / sub).iterdir() if p.is_file())
+        assert files and files == sorted(p.name for p in (b / sub).iterdir() if p.is_file())
+        for f in files:
+            if sub.startswith("clean") or f.endswith("-label.png"):   # povray's own PNGs carry the render date
+                assert np.array_equal(read_image(a / sub / f)[0], read_image(b / sub / f)[0]), f"{sub}/{f}"
+            else:                                                    # what iriscompile writes: byte for byte
+                assert (a / sub / f).read_bytes() == (b / sub / f).read_bytes(), f"{sub}/{f}"
+    job = make_job("cam-0001", True)
+    assert runner.up_to_date(job, str(b))
+    os.unlink(b / "clean" / "nir" / "cam-0001.png")
+    assert not runner.up_to_date(job, str(b))
+
+
+def test_index_shows_each_item_with_its_mask(built):
+    folder = built / "a"
+    page = (folder / "index.html").read_text()
+    for name in _sidecars(folder):
+        assert f'src="thumbs/{name}-mask.png"' in page
+        thumb = read_image(folder / "thumbs" / f"{name}-mask.png")[0]
+        picture = read_image(folder / "thumbs" / f"{name}.png")[0]
+        # the tints are there: the mask thumbnail differs from the picture, most in the iris's green
+        assert np.abs(thumb[..., :3] - picture[..., :3]).mean() > 0.05
