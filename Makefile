@@ -1,7 +1,7 @@
 # iriscompile - two commands on a fresh Debian machine (as root):
 #   make        installs what is missing, then renders every recipe in recipes/ into build/
 #   make test   runs the test suite (POV-Ray renders included)
-# Other targets: goldens, texture-sheet, textures, bench, fuzz, catalog, realism, clean.  See README.md.
+# Other targets: goldens, texture-sheet, textures, bench, fuzz, catalog, realism, iris-camera, clean.  See README.md.
 
 SHELL := /bin/bash
 .DELETE_ON_ERROR:
@@ -25,7 +25,7 @@ export IRISCOMPILE_CACHE := $(CURDIR)/build
 COMMAND_LINK := /usr/local/bin/iriscompile
 
 
-.PHONY: all images setup command test goldens textures texture-sheet bench fuzz catalog realism clean
+.PHONY: all images setup command test goldens textures texture-sheet bench fuzz catalog realism iris-camera iris-camera-small clean
 
 all: build/textures/.library command
 	@$(MAKE) --no-print-directory images
@@ -135,6 +135,18 @@ catalog: $(READY)
 realism: $(READY)
 	$(IRIS) catalog build recipes/catalogs/realism.yaml -o build/realism
 	$(PY) bench/realism.py build/realism
+
+# An iris camera's data set (README "An iris camera's pictures"): 100 NIR items at 640 x 480 with gaze
+# and sensor faults, then the same table against the real images, and the README's figure.
+# iris-camera-small: the first 24 items of the same draw at 128 x 96, draft (a minute or two).
+iris-camera: $(READY)
+	$(IRIS) catalog build recipes/catalogs/iris-camera.yaml -o build/iris-camera
+	$(PY) bench/realism.py build/iris-camera
+	$(PY) bench/camera_figure.py build/iris-camera -o docs/iris-camera.png
+
+iris-camera-small: $(READY)
+	$(IRIS) catalog build recipes/catalogs/iris-camera.yaml -o build/iris-camera-small --count 24 \
+	  --width 128 --height 96 --quality draft
 
 clean:
 	rm -rf build $(KERNEL)

@@ -242,6 +242,10 @@ def test_faults_are_recorded_applied_and_the_clean_render_kept(built):
             a, b = read_image(seen)[0], read_image(clean)[0]
             assert a.shape[:2] == b.shape[:2] == (CAMERA["height"], CAMERA["width"])
             assert np.abs(a[..., :1] - b[..., :1]).mean() > 0.01       # noise + JPEG at least
+            if kind == "nir":                                          # a monochrome sensor: grey noise
+                assert a.shape[2] == b.shape[2] and all(np.array_equal(a[..., 0], a[..., c]) for c in range(a.shape[2]))
+            else:                                                      # a colour one: each channel its own
+                assert not np.array_equal(a[..., 0], a[..., 1])
         # the quality measures are the degraded picture's
         assert sc["quality"]["render"] == f"../images/{name}.png"
     seeds = {sc["sensor"]["seed"] for sc in sides.values()}

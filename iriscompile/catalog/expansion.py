@@ -180,8 +180,10 @@ def item_recipe(cat: Catalog, item: Item, bases: BaseRecipes) -> dict:
 
 # The iris a camera sees, as a share of the recipe's iris_diameter: the limbus's soft ring hides the
 # iris's rim, and the label render's iris (what the sidecar's circle measures) ends there. Measured on
-# brown-12 front at gaze 0: 37.83 px for a nominal 40 (0.946); 0.94 keeps the seen iris >= iris_px.
-IRIS_SEEN_SHARE = 0.94
+# brown-12 front at gaze 0: 37.83 px for a nominal 40 (0.946). A turned eye's iris is an ellipse whose
+# major axis keeps that size while its area shrinks (by sqrt(cos yaw cos pitch)): at 0.935 the circle
+# of the same area is still >= iris_px up to about 15 degrees of gaze (197.4 px of 200 at 14 with 0.94).
+IRIS_SEEN_SHARE = 0.935
 
 
 def camera_frame(iris_diameter_mm: float, camera: dict) -> float:

@@ -136,8 +136,12 @@ def apply(spec: SensorSpec, pictures: List[Tuple[str, str, str]]) -> Dict[str, s
         os.makedirs(os.path.dirname(os.path.abspath(clean)), exist_ok=True)
         px = read_image(render)[0]
         os.replace(render, clean)
-        grey = px.shape[2] == 1
-        seen = degrade(px[..., :1] if grey else px[..., :3], spec, stream, os.path.dirname(os.path.abspath(render)))
+        # the NIR camera's sensor is monochrome: its grey picture (stored as RGB) is one channel of
+        # noise and one JPEG channel, written back as the render's channels; a colour picture, three
+        mono = stream == "nir" or px.shape[2] < 3
+        seen = degrade(px[..., :1] if mono else px[..., :3], spec, stream, os.path.dirname(os.path.abspath(render)))
+        if mono:
+            seen = np.repeat(seen, min(3, px.shape[2]), axis=2)
         write_png(render, seen, bits=8, metadata={
             "ImageDescription": f"iriscompile: {os.path.basename(clean)} through the sensor faults of its "
                                 f"recipe's `sensor:` block (the item's sidecar lists them)"})

@@ -31,7 +31,7 @@ def configure(p) -> None:
         q.add_argument("--height", type=positive_int, help="image height in pixels")
         q.add_argument("--quality", choices=("draft", "preview", "final"), help="render quality of every item")
         q.add_argument("--nir", action="store_true", default=None, help="also a near-infrared-like grey render")
-        q.add_argument("--count", type=positive_int, help="only this many of the catalog's items (random order: "
+        q.add_argument("--count", type=ranged(1, 100_000), help="only this many of the catalog's items (random order: "
                                                           "the first of its draw)")
     b.add_argument("--jobs", "-j", type=ranged(1, 256), default=None,
                    help=f"items rendered at once, each povray on one thread (default: {JOBS_PER_CORE} per core, "

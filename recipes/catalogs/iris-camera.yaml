@@ -23,9 +23,11 @@ axes:
   defocus: {from: 0, to: 4, step: 0.5}
   motion_length: [0, 0.5, 1, 2, 3]
   motion_angle: {from: 0, to: 165, step: 15}
-  # under-exposed as often as not: real NIR iris pictures are darker than the renders (bench/realism.py)
-  gain: {from: 0.45, to: 1.1, step: 0.05}
-  photons: [400, 800, 1600, 3200]
+  # the exposure: the clean NIR renders' iris is about twice as bright as real NIR iris pictures'
+  # (mean grey 136 against 74 in bench/realism.py's table, linear 0.25 against 0.07), so gains below 1
+  gain: {from: 0.2, to: 0.6, step: 0.05}
+  # full wells of small NIR sensors' pixels; at these gains the iris collects a tenth of it
+  photons: [1000, 2000, 4000, 8000]
   read_noise: [2, 4, 8]
   jpeg: [0, 60, 75, 90]
 render: {quality: preview}
