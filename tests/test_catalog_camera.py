@@ -299,3 +299,20 @@ def test_index_shows_each_item_with_its_mask(built):
         picture = read_image(folder / "thumbs" / f"{name}.png")[0]
         # the tints are there: the mask thumbnail differs from the picture, most in the iris's green
         assert np.abs(thumb[..., :3] - picture[..., :3]).mean() > 0.05
+
+
+def test_a_cluster_task_brings_the_clean_renders_back(built, tmp_path):
+    """What a Dask worker runs and what the client writes (catalog/cluster.py), called here directly:
+    the item is up to date afterwards, clean renders included, and equals the local build's."""
+    from iriscompile.catalog import cluster
+    from iriscompile.catalog.catalogdir import expand
+
+    folder = tmp_path / "c"
+    ex = expand(str(built / "cam.yaml"), str(folder))
+    job = ex.jobs[0]
+    result = cluster.render_item(cluster.item_task(job, str(folder), cluster.fingerprint()))
+    assert result["status"] == "ok", result
+    cluster.write_result(job, str(folder), result)
+    assert runner.up_to_date(job, str(folder))
+    for rel in (job.clean_image, job.clean_nir, job.image):
+        assert np.array_equal(read_image(folder / rel)[0], read_image(built / "a" / rel)[0]), rel

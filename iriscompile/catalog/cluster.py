@@ -240,9 +240,15 @@ def render_item(task: dict) -> dict:
         for rel in job.outputs:
             with open(os.path.join(work, rel), "rb") as f:
                 outputs.append(f.read())
+        # an item with `sensor:` faults also made its clean renders (clean/images, clean/nir)
+        clean = {}
+        for rel in (job.clean_image, job.clean_nir):
+            if os.path.isfile(os.path.join(work, rel)):
+                with open(os.path.join(work, rel), "rb") as f:
+                    clean[rel] = f.read()
         roots = _roots(work)
         deps = [[_portable(p, roots) for p in read_deps(os.path.join(work, s.deps))] for s in job.steps]
-        return {"status": "ok", "outputs": outputs, "deps": deps, "worker": _worker_name(),
+        return {"status": "ok", "outputs": outputs, "deps": deps, "clean": clean, "worker": _worker_name(),
                 "seconds": round(time.monotonic() - start, 3)}
     finally:
         shutil.rmtree(work, ignore_errors=True)
@@ -407,6 +413,11 @@ def write_result(job, folder: str, result: dict) -> None:
     for rel, data in zip(job.outputs, outputs):
         if rel != job.sidecar:
             _write_bytes(os.path.join(folder, rel), data)
+    clean = result.get("clean") or {}
+    for rel in (job.clean_image, job.clean_nir):          # the job's own names only, whatever was sent
+        if rel in clean:
+            os.makedirs(os.path.dirname(os.path.join(folder, rel)), exist_ok=True)
+            _write_bytes(os.path.join(folder, rel), clean[rel])
     for step, portable in zip(job.steps, result["deps"]):
         files = [os.path.join(roots[name], p) if name in roots else p for name, p in portable]
         target = step.argv[step.argv.index("-o") + 1]
