@@ -31,7 +31,7 @@ def _fit(path: str, width: int) -> np.ndarray:
 def _tinted(picture: np.ndarray, mask: np.ndarray, highlight) -> np.ndarray:
     classes = np.round(mask[..., 0] * 255)
     out = picture.copy()
-    layers = [(classes == MASK_VALUES[k], k) for k in ("pupil", "iris", "sclera")]
+    layers = [(classes == MASK_VALUES[k], k) for k in MASK_TINTS if k != "highlight"]
     if highlight is not None:
         layers.append((highlight[..., 0] > 0.5, "highlight"))
     for where, key in layers:

@@ -27,6 +27,10 @@ PMMA_IOR = 1.49           # the prosthesis's clear cap (polymethyl methacrylate)
 MAX_GAZE_DEG = 35.0       # how far --gaze may turn the eye, either way on either axis
 FRAME_MM = 16.0           # what the front view shows across: the iris and a rim of sclera
 FRAME_RANGE_MM = (4.0, 200.0)   # `render: frame:` from a close-up to a face
+UPPER_LID_RANGE_MM = (0.3, 8.0)  # `render: lids:` margin heights from the eye's centre as seen, + up,
+LOWER_LID_RANGE_MM = (-8.0, -0.3)  # above and below the fissure's corners (at the centre's height)
+LID_WIDTH_MM = 22.0              # the palpebral fissure, corner to corner: an adult's is 27-30 mm, but
+                                 # there is no caruncle or canthus yet, so it ends on the eyeball (23 mm)
 # `sensor:` values: (lowest, highest, whole number, unit), read by the recipe and the catalog checkers
 SENSOR_RANGES = {
     "defocus": (0.0, 64.0, False, "px"), "motion_length": (0.0, 64.0, False, "px"),
@@ -146,6 +150,7 @@ class RenderSpec:
     as_: str = "eye"                  # `as:` eye | prosthesis (SUBJECTS); --as overrides
     gaze: Tuple[float, float] = (0.0, 0.0)   # `gaze: [yaw, pitch]` degrees, as --gaze (which overrides it)
     frame: Optional[float] = None     # `frame:` mm the image shows across its shorter side (FRAME_MM)
+    lids: Optional[Tuple[float, float]] = None   # `lids: {upper, lower}`: the lid margins' heights (mm)
 
 
 @dataclass(frozen=True)
@@ -285,6 +290,28 @@ class Light:
 
 
 @dataclass(frozen=True)
+class Lids:
+    """The eyelids and the skin round them (templates/iriscompile.inc IC_Lids), in the eye's frame
+    (mm): a spherical shell about the eye's centre, just clear of the cornea, and a slab of skin
+    beyond it, cut through along the head's axis by the palpebral fissure: the intersection of two
+    discs, the upper margin's (centre `upper_centre` y, radius `upper_radius`) and the lower's.
+    `turn` is the head's turn as the eye sees it (the gaze's inverse: yaw, pitch degrees)."""
+    centre_z: float
+    inner: float
+    outer: float
+    face_z: float
+    upper_centre: float
+    upper_radius: float
+    lower_centre: float
+    lower_radius: float
+    turn: Tuple[float, float]
+    colour: RGB
+    seed: int
+    upper: float                  # the margins' heights at the middle, as rendered (mm, + up)
+    lower: float
+
+
+@dataclass(frozen=True)
 class Scene:
     name: str
     source_hash: str
@@ -326,6 +353,7 @@ class Scene:
     pupil_hole_mask: Optional[str] = None    # 1 on the iris, 0 in a pupil that is not round and centred
     prosthesis: bool = False                 # the ocularist's prosthesis: PMMA cap and shell, painted pupil
     gaze: Tuple[float, float] = (0.0, 0.0)   # the eye turned (yaw, pitch) degrees (Options.gaze)
+    lids: Optional[Lids] = None              # `render: lids:` the eyelids and skin round the eye
 
     @property
     def painted_layers(self) -> int:

@@ -84,3 +84,22 @@
     no_shadow
   }
 #end
+
+// The eyelids and the skin round them (IC_LidsShape): the eyelid class, red.
+#declare IC_LabelLidColour = rgb <1, 0, 0>;
+#macro IC_LabelLids(C, Inner, Outer, FaceZ, UpY, UpR, LoY, LoR, Yaw, Pitch)
+  object {
+    IC_LidsShape(C, Inner, Outer, FaceZ, UpY, UpR, LoY, LoR, Yaw, Pitch)
+    texture { pigment { color IC_LabelLidColour } finish { IC_LabelFinish } }
+    no_shadow
+  }
+#end
+
+// The same, black and matte, for the highlight pass: lids hide the cornea's reflections behind them.
+#macro IC_LabelBlackLids(C, Inner, Outer, FaceZ, UpY, UpR, LoY, LoR, Yaw, Pitch)
+  object {
+    IC_LidsShape(C, Inner, Outer, FaceZ, UpY, UpR, LoY, LoR, Yaw, Pitch)
+    texture { pigment { rgb 0 } finish { ambient 0 diffuse 0 specular 0 phong 0 reflection 0 emission 0 } }
+    no_shadow
+  }
+#end

@@ -334,3 +334,51 @@
     }
   }
 #end
+
+// The eyelids and the skin round the eye (model.Lids, scene._lids), in millimetres in the eye's frame:
+// a spherical shell about the eye's centre <0, 0, C>, from radius Inner (just outside the corneal
+// apex) to Outer, in front of the plane z = FaceZ, and beyond it a slab of skin with a hole where the
+// shell meets it; both cut through along z by the palpebral fissure, the intersection of the upper
+// margin's disc (centre y UpY, radius UpR) and the lower margin's. The lids belong to the head: the
+// eye's gaze turns them the other way about the eye's centre, as it turns the camera (scene._gazed:
+// a yaw of Yaw is POV-Ray's rotate y*Yaw, a pitch of Pitch is rotate -x*Pitch).
+#macro IC_LidsShape(C, Inner, Outer, FaceZ, UpY, UpR, LoY, LoR, Yaw, Pitch)
+  difference {
+    union {
+      intersection {
+        sphere { <0, 0, C>, Outer }
+        sphere { <0, 0, C>, Inner inverse }
+        plane { z, FaceZ }
+      }
+      difference {
+        box { <-60, -60, FaceZ>, <60, 60, FaceZ + 3> }
+        sphere { <0, 0, C>, Outer }
+      }
+    }
+    intersection {
+      cylinder { <0, UpY, -40>, <0, UpY, 40>, UpR }
+      cylinder { <0, LoY, -40>, <0, LoY, 40>, LoR }
+    }
+    translate -C * z
+    rotate y * Yaw
+    rotate -x * Pitch
+    translate C * z
+  }
+#end
+
+// Skin: matte, its colour mottled by a seeded pattern (pores and creases at a fraction of a mm).
+#macro IC_Lids(C, Inner, Outer, FaceZ, UpY, UpR, LoY, LoR, Yaw, Pitch, Colour, Seed)
+  object {
+    IC_LidsShape(C, Inner, Outer, FaceZ, UpY, UpR, LoY, LoR, Yaw, Pitch)
+    texture {
+      pigment {
+        granite
+        color_map { [0 color Colour * 0.82] [0.5 color Colour] [1 color Colour * 1.1] }
+        scale 0.6
+        translate <Seed * 0.137, Seed * 0.071, Seed * 0.029>
+      }
+      normal { bumps 0.25 scale 0.15 }
+      finish { ambient IC_Ambient diffuse 0.85 specular 0.05 roughness 0.05 }
+    }
+  }
+#end

@@ -316,3 +316,67 @@ def test_a_cluster_task_brings_the_clean_renders_back(built, tmp_path):
     assert runner.up_to_date(job, str(folder))
     for rel in (job.clean_image, job.clean_nir, job.image):
         assert np.array_equal(read_image(folder / rel)[0], read_image(built / "a" / rel)[0]), rel
+
+
+# ---------------------------------------------------------------------------------------------
+# Eyelids
+
+
+@pytest.fixture(scope="module")
+def lidded(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("lids")
+    source = tmp / "lids.yaml"
+    source.write_text(textwrap.dedent(f"""\
+        catalog: 1
+        name: lid
+        recipes: [{ROOT}/recipes/brown-12.yaml]
+        order: grid
+        camera: {{width: {CAMERA['width']}, height: {CAMERA['height']}, iris_px: {CAMERA['iris_px']}}}
+        axes:
+          gaze_yaw: [-15, 15]
+          gaze_pitch: [0, 8]
+          lid_upper: [3]
+          lid_lower: [-4.5]
+        render: {{quality: draft}}
+        """))
+    _build(tmp / "out", str(source))
+    return tmp / "out"
+
+
+def _mask(folder: Path, name: str) -> np.ndarray:
+    return np.round(read_image(folder / "truth" / f"{name}-mask.png")[0][..., 0] * 255).astype(int)
+
+
+def test_lids_are_a_mask_class_and_a_coco_category_and_hide_part_of_the_iris(lidded):
+    from pycocotools.coco import COCO
+    from iriscompile.compiler.labelscene import MASK_VALUES
+
+    coco = COCO(str(lidded / "annotations.json"))
+    lid_cat = next(c["id"] for c in coco.dataset["categories"] if c["name"] == "eyelid")
+    for img in coco.dataset["images"]:
+        name = Path(img["file_name"]).stem
+        sc = json.loads((lidded / "truth" / f"{name}.json").read_text())
+        classes = _mask(lidded, name)
+        anns = coco.loadAnns(coco.getAnnIds(imgIds=img["id"], catIds=[lid_cat]))
+        assert len(anns) == 1 and np.array_equal(coco.annToMask(anns[0]).astype(bool), classes == MASK_VALUES["eyelid"])
+        assert 0.3 < sc["fractions"]["eyelid"] < 0.95
+        # the upper lid at 3 mm covers the iris's top (radius 6 mm): less usable iris, the circles whole
+        assert sc["quality"]["measures"]["usable_iris_area"] < 90
+        assert 2 * sc["iris"]["radius"] >= 0.97 * CAMERA["iris_px"], sc["iris"]
+        cx, cy = sc["iris"]["center"]
+        assert classes[int(cy - 0.9 * sc["iris"]["radius"]), int(cx)] == MASK_VALUES["eyelid"]   # above the iris
+        assert classes[int(cy), int(cx + 0.5 * sc["iris"]["radius"])] == MASK_VALUES["iris"]      # beside the pupil
+
+
+def test_lids_stay_with_the_head_when_the_eye_turns_and_the_upper_lid_follows_its_pitch(lidded):
+    from iriscompile.compiler.labelscene import MASK_VALUES
+
+    sides = {p.stem: json.loads(p.read_text()) for p in sorted((lidded / "truth").glob("lid-*[0-9].json"))}
+    level = {n: sc for n, sc in sides.items() if sc["gaze"]["pitch"] == 0}
+    (a, sa), (b, sb) = sorted(level.items(), key=lambda kv: kv[1]["gaze"]["yaw"])
+    assert sb["iris"]["center"][0] - sa["iris"]["center"][0] > 8            # the eye turned ...
+    la, lb = _mask(lidded, a) == MASK_VALUES["eyelid"], _mask(lidded, b) == MASK_VALUES["eyelid"]
+    assert (la & lb).sum() / (la | lb).sum() > 0.97                          # ... the lids did not
+    up = next(sc for sc in sides.values() if sc["gaze"]["pitch"] == 8)
+    assert up["lids"]["upper"] - sa["lids"]["upper"] > 0.8                   # the upper lid rose with the gaze
+    assert 0 < up["lids"]["lower"] - sa["lids"]["lower"] < up["lids"]["upper"] - sa["lids"]["upper"]

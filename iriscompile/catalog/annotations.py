@@ -22,7 +22,7 @@ from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
-CATEGORIES = (("pupil", 1), ("iris", 2), ("sclera", 3), ("highlight", 4))
+CATEGORIES = (("pupil", 1), ("iris", 2), ("sclera", 3), ("highlight", 4), ("eyelid", 5))
 MAX_SIDECAR_BYTES = 1024 * 1024
 _PLAIN_NAME = re.compile(r"^[a-z0-9][a-z0-9._-]{0,79}\.png$")
 
@@ -206,7 +206,7 @@ def coco(folder: str) -> Dict:
         images.append({"id": image_id, "file_name": it["image"], "width": shape[1], "height": shape[0],
                        "attributes": attributes})
         classes = _read_mask(os.path.join(folder, it["mask"]), shape)
-        regions = [(name, classes == MASK_VALUES[name]) for name in ("pupil", "iris", "sclera")]
+        regions = [(name, classes == MASK_VALUES[name]) for name in ("pupil", "iris", "sclera", "eyelid")]
         if attributes["highlight_mask"]:
             regions.append(("highlight", _read_mask(os.path.join(folder, highlight), shape) >= 128))
         for name, region in regions:

@@ -163,6 +163,9 @@ def item_recipe(cat: Catalog, item: Item, bases: BaseRecipes) -> dict:
             render[key] = axes[key]
     if "gaze_yaw" in axes or "gaze_pitch" in axes:
         render["gaze"] = [float(axes.get("gaze_yaw", 0.0)), float(axes.get("gaze_pitch", 0.0))]
+    if "lid_upper" in axes or "lid_lower" in axes:       # lids: both margins, the other at a usual height
+        render["lids"] = {"upper": float(axes.get("lid_upper", LIDS_USUAL[0])),
+                          "lower": float(axes.get("lid_lower", LIDS_USUAL[1]))}
     if cat.camera:
         camera = dict(cat.camera)
         render["width"], render["height"] = camera["width"], camera["height"]
@@ -184,6 +187,9 @@ def item_recipe(cat: Catalog, item: Item, bases: BaseRecipes) -> dict:
 # major axis keeps that size while its area shrinks (by sqrt(cos yaw cos pitch)): at 0.935 the circle
 # of the same area is still >= iris_px up to about 15 degrees of gaze (197.4 px of 200 at 14 with 0.94).
 IRIS_SEEN_SHARE = 0.935
+
+
+LIDS_USUAL = (4.5, -5.0)    # mm: an open eye's upper lid covers the iris's top, the lower sits at its rim
 
 
 def camera_frame(iris_diameter_mm: float, camera: dict) -> float:

@@ -147,7 +147,7 @@ def _thumb(path: str, size: int) -> np.ndarray:
 # The mask thumbnail: each class of the sidecar's mask tinted over the item's picture (its NIR render
 # when it has one: what an iris camera records), and the highlight mask over that.
 MASK_TINTS = {"pupil": (0.95, 0.2, 0.2), "iris": (0.2, 0.9, 0.3), "sclera": (0.25, 0.45, 1.0),
-              "highlight": (1.0, 0.9, 0.1)}
+              "eyelid": (0.8, 0.35, 0.95), "highlight": (1.0, 0.9, 0.1)}
 MASK_TINT_SHARE = 0.45
 
 
@@ -158,7 +158,7 @@ def _mask_thumb(folder: str, it: Dict, size: int) -> np.ndarray:
     picture = _thumb(os.path.join(folder, it.get("nir") or it["image"]), size)
     classes = np.round(_thumb(os.path.join(folder, it["mask"]), size)[..., 0] * 255)
     out = picture.copy()
-    layers = [(classes == MASK_VALUES[k], k) for k in ("pupil", "iris", "sclera")]
+    layers = [(classes == MASK_VALUES[k], k) for k in MASK_TINTS if k != "highlight"]
     if it.get("highlight"):
         layers.append((_thumb(os.path.join(folder, it["highlight"]), size)[..., 0] > 0.5, "highlight"))
     for where, key in layers:

@@ -6,7 +6,8 @@ A label render (`Options(label=True)`) draws the same eye with flat emissive col
 the pupil is the black region at the centre. The cornea keeps its geometry and index of refraction,
 so boundaries are where the camera sees them. From the label image:
 
-    mask:     8-bit grey PNG, pupil 0, iris 128, sclera 255 (anything else, e.g. a gap, 64)
+    mask:     8-bit grey PNG, pupil 0, iris 128, eyelid 192 (the lids and the skin round them, red in
+              the label render), sclera 255 (anything else, e.g. a gap, 64)
     circles:  centre = centroid, radius = sqrt(area / pi) of the filled pupil disc and the filled
               iris disc (iris + pupil); `boundary_rms` is the RMS distance of the region's boundary
               pixels from that circle (about 0.3 px for a round boundary; larger in an oblique view,
@@ -65,10 +66,12 @@ def classify(label: np.ndarray) -> np.ndarray:
     r, g, b = (label[..., k].astype(np.int16) for k in range(3))
     iris = (g > 127) & (g > b) & (g > r)
     sclera = (b > 127) & (b > g) & (b > r)
-    dark = ~iris & ~sclera
+    lid = (r > 127) & (r > g) & (r > b)              # the eyelids and the skin round them
+    dark = ~iris & ~sclera & ~lid
     out = np.full(label.shape[:2], MASK_VALUES["other"], np.uint8)
     out[iris] = MASK_VALUES["iris"]
     out[sclera] = MASK_VALUES["sclera"]
+    out[lid] = MASK_VALUES["eyelid"]
     if iris.any():
         ys, xs = np.nonzero(iris)
         seed = (int(round(ys.mean())), int(round(xs.mean())))
@@ -319,7 +322,7 @@ def write_mask(path: str, classes: np.ndarray) -> None:
     from iriscompile.files.store import write_png
 
     write_png(path, (classes.astype(np.float32) / 255.0)[..., None], bits=8,
-              metadata={"ImageDescription": "iriscompile ground-truth mask: pupil 0, other 64, iris 128, sclera 255"})
+              metadata={"ImageDescription": "iriscompile ground-truth mask: pupil 0, other 64, iris 128, eyelid 192, sclera 255"})
 
 
 def write_highlight(path: str, highlight: np.ndarray) -> None:
@@ -365,10 +368,13 @@ class TruthPasses:
     label: pipeline.Pass
     highlight: Optional[pipeline.Pass]
     keep_label: bool
+    # with lids: the label pass without them, whose iris and pupil the circles and ellipses are fitted
+    # to (the boundaries as a segmenter wants them: whole, the lids an occlusion over them)
+    open_label: Optional[pipeline.Pass] = None
 
     @property
     def passes(self) -> list:
-        return [self.label] + ([self.highlight] if self.highlight else [])
+        return [self.label] + ([self.highlight] if self.highlight else []) + ([self.open_label] if self.open_label else [])
 
 
 def truth_passes(recipe: Recipe, sidecar: str, label: Optional[str] = None, highlight: bool = False,
@@ -383,7 +389,13 @@ def truth_passes(recipe: Recipe, sidecar: str, label: Optional[str] = None, high
     hi = None
     if highlight and scene.show_cornea and scene.lights:
         hi = pipeline.Pass("highlight", scene, emit_highlight(scene), hidden + ".highlight.png")
-    return TruthPasses(scene, lab, hi, bool(label))
+    opened = None
+    if scene.lids is not None:
+        from dataclasses import replace as _replace
+
+        open_scene = _replace(scene, lids=None)
+        opened = pipeline.Pass("label", open_scene, emit(open_scene), hidden + ".open.png")
+    return TruthPasses(scene, lab, hi, bool(label), opened)
 
 
 def presentation(scene: Scene) -> Dict:
@@ -450,6 +462,7 @@ def finish_truth(recipe: Recipe, planned: TruthPasses, sidecar: str, mask: str, 
     # the hidden renders are read (and removed) first, whatever fails after
     reflection = _read_pass(planned.highlight.output, False) / 255.0 if planned.highlight else None
     classes = classify(_read_pass(planned.label.output, planned.keep_label))
+    opened = classify(_read_pass(planned.open_label.output, False)) if planned.open_label else classes
     h, w = classes.shape
     lit = None
     if highlight:
@@ -461,7 +474,8 @@ def finish_truth(recipe: Recipe, planned: TruthPasses, sidecar: str, mask: str, 
     write_mask(mask, classes)
     if lit is not None:
         write_highlight(highlight, lit)
-    fit = truth_from_label(classes)
+    fit = truth_from_label(opened)
+    fit["fractions"] = truth_from_label(classes)["fractions"] if planned.open_label else fit["fractions"]
     fractions = dict(fit["fractions"])
     if lit is not None:
         fractions["highlight"] = round(float(lit.sum()) / lit.size, 5)
@@ -494,6 +508,11 @@ def finish_truth(recipe: Recipe, planned: TruthPasses, sidecar: str, mask: str, 
     if label:
         data["label"] = rel(label)
     data["gaze"] = gaze_truth(scene)
+    if scene.lids is not None:
+        data["lids"] = {"upper": scene.lids.upper, "lower": scene.lids.lower,
+                        "as": "the margins' heights at the middle, mm from the eye's centre as the head sees it "
+                              "(+ up), after following the gaze; the mask's eyelid class is the lids and the skin "
+                              "round them; pupil and iris circles are fitted without the lids"}
     if sensor is not None:
         data["sensor"] = sensor
     if lit is not None and fit["pupil"] and fit["iris"]:

@@ -16,7 +16,7 @@ from iriscompile.eye import dilation, geometry
 from iriscompile.colour import kubelka_munk, paint
 from iriscompile.files import places
 from iriscompile.diagnostics import Diagnostic, RecipeError, UserError
-from iriscompile.model import FRAME_MM, MAX_GAZE_DEG, PMMA_IOR, RGB, SUBJECTS, BaseLayer, Camera, ColourSpec, GeometrySpec, Light, Mask, Options, PaintedLayer, PupilShape, Recipe, Scene
+from iriscompile.model import FRAME_MM, LID_WIDTH_MM, LOWER_LID_RANGE_MM, MAX_GAZE_DEG, UPPER_LID_RANGE_MM, Lids, PMMA_IOR, RGB, SUBJECTS, BaseLayer, Camera, ColourSpec, GeometrySpec, Light, Mask, Options, PaintedLayer, PupilShape, Recipe, Scene
 
 CAMERA_DISTANCE_MM = 70.0
 OBLIQUE_DEGREES = 40.0
@@ -51,8 +51,9 @@ def recipe_hash(recipe: Recipe) -> str:
     # likewise the later render keys and `sensor:` at their defaults (no gaze, the standard frame, none)
     if tuple(data["render"]["gaze"]) == (0.0, 0.0):
         del data["render"]["gaze"]
-    if data["render"]["frame"] is None:
-        del data["render"]["frame"]
+    for key in ("frame", "lids"):
+        if data["render"][key] is None:
+            del data["render"][key]
     if data["sensor"] is None:
         del data["sensor"]
 
@@ -202,6 +203,7 @@ def resolve(recipe: Recipe, options: Options = Options(), texture_specs=None) ->
     gaze = _gaze(options.gaze if tuple(options.gaze) != (0.0, 0.0) else r.gaze)
     if gaze != (0.0, 0.0):
         camera, lights = _gazed(camera, lights, gaze, geometry.rotation_centre_z(g))
+    lids = _lids(recipe, r.lids, gaze, geometry.rotation_centre_z(g), iris_centre_z, options.nir) if r.lids else None
     # Final: adaptive antialiasing at 0.6, so that it follows edges (the cornea's rim and
     # catch-lights, vessels, the strongest paint) rather than every step of the filtered paint
     # (at 512 px, 0.3 traced 1.5 extra samples per pixel, 0.6 traces 0.25).
@@ -252,6 +254,7 @@ def resolve(recipe: Recipe, options: Options = Options(), texture_specs=None) ->
         search_path=tuple(search),
         prosthesis=prosthesis,
         gaze=gaze,
+        lids=lids,
     )
 
 
@@ -299,6 +302,39 @@ def _camera(view: str, width: int, height: int, iris_z: float, frame_mm: float =
     dist = math.dist(loc, (0.0, 0.0, iris_z))
     angle = round(math.degrees(2 * math.atan(frame / 2 / dist)), 6)
     return Camera(loc, (0.0, 0.0, round(iris_z, 6)), angle, width, height)
+
+
+SKIN_SRGB = (0.78, 0.60, 0.52)     # fair skin in daylight
+SKIN_NIR = 0.6                     # skin reflects about 60% at 850 nm (melanin absorbs little there)
+LID_CLEARANCE_MM = 0.15            # the lids' inner surface this far outside the corneal apex
+LID_THICKNESS_MM = 1.0
+FACE_CAP = 0.55                    # the lids' shell reaches back to (centre - 0.55 x its radius), the skin's plane
+# How far the margins follow a vertical gaze, as a share of the iris centre's own rise: the upper lid
+# rides on the cornea (it follows it almost fully), the lower lid much less.
+LID_FOLLOW = (0.9, 0.3)
+
+
+def _lids(recipe: Recipe, lids: Tuple[float, float], gaze: Tuple[float, float], centre_z: float,
+          iris_z: float, nir: bool) -> Lids:
+    """The eyelids of `render: lids: {upper, lower}` (model.Lids): each margin a circular arc through
+    the fissure's corners (+-LID_WIDTH_MM / 2 at the centre's height) and its height at the middle,
+    which follows the gaze's pitch (LID_FOLLOW) as lids do."""
+    rise = (centre_z - iris_z) * math.sin(math.radians(gaze[1]))
+    upper = min(UPPER_LID_RANGE_MM[1], max(UPPER_LID_RANGE_MM[0], lids[0] + LID_FOLLOW[0] * rise))
+    lower = min(LOWER_LID_RANGE_MM[1], max(LOWER_LID_RANGE_MM[0], lids[1] + LID_FOLLOW[1] * rise))
+    half = LID_WIDTH_MM / 2
+
+    def arc(h: float) -> Tuple[float, float]:          # (centre y, radius) of the circle through the corners
+        radius = (h * h + half * half) / (2 * abs(h))
+        return (round(h - math.copysign(radius, h), 6), round(radius, 6))
+
+    (uc, ur), (lc, lr) = arc(upper), arc(lower)
+    inner = centre_z + LID_CLEARANCE_MM        # the corneal apex is at z = 0, centre_z from the centre
+    colour = (SKIN_NIR,) * 3 if nir else paint.to_linear(SKIN_SRGB)
+    return Lids(round(centre_z, 6), round(inner, 6), round(inner + LID_THICKNESS_MM, 6),
+                round(centre_z - FACE_CAP * (inner + LID_THICKNESS_MM), 6), uc, ur, lc, lr,
+                (gaze[0], gaze[1]), tuple(round(c, 6) for c in colour), recipe.seed % 100_000,
+                round(upper, 6), round(lower, 6))
 
 
 def _gaze(gaze) -> Tuple[float, float]:

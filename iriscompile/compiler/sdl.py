@@ -105,6 +105,13 @@ def light_calls(scene: Scene) -> str:
                    f"{'true' if light.panel else 'false'})\n" for light in scene.lights)
 
 
+def lids_args(scene: Scene) -> str:
+    """The numbers of IC_LidsShape for the scene's lids (model.Lids)."""
+    d = scene.lids
+    return ", ".join(num(v) for v in (d.centre_z, d.inner, d.outer, d.face_z, d.upper_centre, d.upper_radius,
+                                     d.lower_centre, d.lower_radius, d.turn[0], d.turn[1]))
+
+
 def emit(scene: Scene) -> str:
     out: List[str] = []
     w = out.append
@@ -159,6 +166,9 @@ def emit(scene: Scene) -> str:
         w(f"  IC_PupilMarginMap(IC_Pupil_Cone, {string(scene.pupil_margin_mask)})\n")
     else:
         w(f"  IC_PupilMargin(IC_Pupil_Cone, {num(scene.pupil_radius)}, {num(PUPIL_MARGIN_MM)})\n")
+    if scene.lids is not None:
+        w("\n  // The eyelids and the skin round the eye\n")
+        w(f"  IC_Lids({lids_args(scene)}, {rgb(scene.lids.colour)}, {scene.lids.seed})\n")
     w("  scale IC_Unit\n}\n")
     return "".join(out)
 

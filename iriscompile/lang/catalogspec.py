@@ -12,7 +12,7 @@ from typing import Any, List, Optional, Tuple
 
 
 from iriscompile.diagnostics import RecipeError
-from iriscompile.model import LIGHTINGS, MAX_GAZE_DEG, QUALITIES, SENSOR_RANGES, STYLES, SUBJECTS, VIEWS, Pos
+from iriscompile.model import LIGHTINGS, LOWER_LID_RANGE_MM, MAX_GAZE_DEG, UPPER_LID_RANGE_MM, QUALITIES, SENSOR_RANGES, STYLES, SUBJECTS, VIEWS, Pos
 from iriscompile.lang.yamlnodes import Node, load_file
 
 CATALOG_VERSION = 1
@@ -30,12 +30,14 @@ NUMERIC_AXES = {
     "pupil_diameter": (1.0, 9.0, False, 0.5, "mm"),
     "gaze_yaw": (-MAX_GAZE_DEG, MAX_GAZE_DEG, False, 1.0, "degrees"),
     "gaze_pitch": (-MAX_GAZE_DEG, MAX_GAZE_DEG, False, 1.0, "degrees"),
+    "lid_upper": (*UPPER_LID_RANGE_MM, False, 0.5, "mm"),
+    "lid_lower": (*LOWER_LID_RANGE_MM, False, 0.5, "mm"),
     **{k: (lo, hi, integer, 1 if integer else 0.5, unit)
        for k, (lo, hi, integer, unit) in SENSOR_RANGES.items() if k != "seed"},
 }
 SENSOR_AXES = tuple(k for k in SENSOR_RANGES if k != "seed")
 AXIS_KEYS = ("seed", "paints", "style", "pupil_diameter", "layers", "view", "lighting", "as",
-             "gaze_yaw", "gaze_pitch") + SENSOR_AXES
+             "gaze_yaw", "gaze_pitch", "lid_upper", "lid_lower") + SENSOR_AXES
 CAMERA_KEYS = ("width", "height", "iris_px")
 # An iris camera: 640 x 480 (VGA, what ISO/IEC 19794-6 and most iris cameras record) with the iris at
 # least 200 px across (19794-6's "good" quality; 150 px is its floor).

@@ -16,7 +16,7 @@ from typing import Callable, Dict, List, Optional, Sequence, Tuple
 from iriscompile.colour import paint as paintlib
 from iriscompile.diagnostics import Diagnostic, RecipeError, did_you_mean
 from iriscompile.model import BASE_FAMILIES, COMPONENT_KINDS, LIGHTINGS, QUALITIES, STYLES, SUBJECTS, VIEWS, BaseSpec, ColourSpec, ComponentSpec, GeometrySpec, LayerSpec, Paint, Pos, Profile, Recipe, RenderSpec, SensorSpec
-from iriscompile.model import FRAME_RANGE_MM, MAX_GAZE_DEG, SENSOR_RANGES
+from iriscompile.model import FRAME_RANGE_MM, LOWER_LID_RANGE_MM, MAX_GAZE_DEG, UPPER_LID_RANGE_MM, SENSOR_RANGES
 from iriscompile.lang.yamlnodes import BigInt, Node, load_file, load_text
 
 LANGUAGE_VERSION = 1
@@ -44,7 +44,8 @@ GEOMETRY_KEYS = ("iris_diameter", "pupil_diameter", "reference_pupil_diameter", 
 EYES = ("right", "left")
 PUPIL_RANGE_MM = (1.5, 8.0)      # a living pupil, from bright light to the dark (dilation.py)
 PROFILE_KEYS = ("sclera", "cornea_front", "cornea_back", "iris")
-RENDER_KEYS = ("width", "height", "quality", "view", "lighting", "cornea", "as", "gaze", "frame")
+RENDER_KEYS = ("width", "height", "quality", "view", "lighting", "cornea", "as", "gaze", "frame", "lids")
+LIDS_KEYS = ("upper", "lower")
 
 
 class Checker:
@@ -578,7 +579,18 @@ def _render(c: Checker, node: Optional[Node]) -> RenderSpec:
         gaze=_gaze(c, m.get("gaze")),
         frame=None if m.get("frame") is None else
         float(c.number(m["frame"], "render frame (mm across the shorter side)", 16.0, *FRAME_RANGE_MM)),
+        lids=_lids(c, m.get("lids")),
     )
+
+
+def _lids(c: Checker, node: Optional[Node]) -> Optional[Tuple[float, float]]:
+    """{upper, lower}: the lid margins' heights at the middle, mm from the eye's centre as seen."""
+    if node is None:
+        return None
+    m = c.mapping(node, "render lids", LIDS_KEYS, required=LIDS_KEYS)
+    upper = float(c.number(m.get("upper"), "render lids upper (mm)", 4.5, *UPPER_LID_RANGE_MM))
+    lower = float(c.number(m.get("lower"), "render lids lower (mm)", -5.0, *LOWER_LID_RANGE_MM))
+    return (upper + 0.0, lower + 0.0)
 
 
 def _gaze(c: Checker, node: Optional[Node]) -> Tuple[float, float]:
