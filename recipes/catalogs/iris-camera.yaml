@@ -1,13 +1,13 @@
 # An iris camera's data set: NIR pictures at 640 x 480 with the iris 200 px across (ISO/IEC 19794-6),
-# the eye looking a little off the camera, and a sensor's faults drawn per picture: defocus, motion
-# blur, exposure, shot and read noise, JPEG. Thirty eyes (three painted recipes, ten seeds each), each
+# eyelids, the eye looking a little off the camera, and a sensor's faults drawn per picture: defocus,
+# motion blur, exposure, shot and read noise, JPEG. Thirty eyes (three painted recipes, ten seeds each), each
 # seen about three times, so a recogniser has genuine pairs across gaze, pupil and faults.
 # `make iris-camera` builds the 100 items into build/iris-camera and prints bench/realism.py's table;
 # `iriscompile catalog build recipes/catalogs/iris-camera.yaml -o DIR --count 24 --width 128 --height 96`
 # builds the first 24 of the same draw, small. Each item's clean render is kept in clean/.
 catalog: 1
 name: iris-camera
-description: NIR iris-camera pictures with gaze and sensor faults, about three of each of thirty eyes.
+description: NIR iris-camera pictures with lids, gaze and sensor faults, about three of each of thirty eyes.
 recipes: [../brown-12.yaml, ../green-30.yaml, ../blue-50.yaml]
 order: random
 seed: 2027
@@ -19,6 +19,10 @@ axes:
   pupil_diameter: {from: 2.5, to: 6.5, step: 0.25}
   gaze_yaw: {from: -15, to: 15, step: 1}
   gaze_pitch: {from: -8, to: 8, step: 1}
+  # the lid margins, mm above and below the eye's centre: from a half-blink (the upper lid over the
+  # pupil's top) to wide open; the margins then follow the gaze's pitch
+  lid_upper: {from: 1.5, to: 6.5, step: 0.5}
+  lid_lower: {from: -6.5, to: -3.5, step: 0.5}
   # a sharp focus to a few px of defocus (a 640 x 480 iris camera's depth of field is a few cm)
   defocus: {from: 0, to: 4, step: 0.5}
   motion_length: [0, 0.5, 1, 2, 3]
