@@ -41,9 +41,11 @@ def _tinted(picture: np.ndarray, mask: np.ndarray, highlight) -> np.ndarray:
 
 def caption(sc: dict) -> str:
     s, g = sc["sensor"], sc["gaze"]
-    return (f"{sc['name']}: gaze {g['yaw']:+g}/{g['pitch']:+g} deg, defocus {s['defocus']:g} px, motion "
-            f"{s['motion_length']:g} px at {s['motion_angle']:g} deg, gain {s['gain']:g}, {s['photons']:g} e- full well "
-            f"+ {s['read_noise']:g} e- read, JPEG {s['jpeg'] or 'none'}; iris {2 * sc['iris']['radius']:.0f} px")
+    lids = f", lids {sc['lids']['upper']:+.1f}/{sc['lids']['lower']:+.1f} mm" if "lids" in sc else ""
+    return (f"{sc['name']}: gaze {g['yaw']:+g}/{g['pitch']:+g} deg{lids}, iris {2 * sc['iris']['radius']:.0f} px, "
+            f"usable iris {sc['quality']['measures']['usable_iris_area']:.0f}%\n"
+            f"defocus {s['defocus']:g} px, motion {s['motion_length']:g} px at {s['motion_angle']:g} deg, gain "
+            f"{s['gain']:g}, {s['photons']:g} e- full well + {s['read_noise']:g} e- read, JPEG {s['jpeg'] or 'none'}")
 
 
 def main(argv=None) -> int:
@@ -70,7 +72,7 @@ def main(argv=None) -> int:
         hi = _fit(os.path.join(a.folder, it["highlight"]), a.width) if it.get("highlight") else None
         rows.append(np.concatenate([clean, seen, _tinted(seen, mask, hi)], axis=1))
         captions.append(caption(sc))
-    gap, text_h = 6, 18
+    gap, text_h = 6, 34
     w = rows[0].shape[1]
     h = sum(r.shape[0] + text_h + gap for r in rows) + gap
     canvas = np.full((h, w + 2 * gap, 3), 0.08, np.float32)
@@ -82,12 +84,13 @@ def main(argv=None) -> int:
     y = gap
     for r, text in zip(rows, captions):
         y += r.shape[0]
-        oiio.ImageBufAlgo.render_text(buf, gap, y + 13, text, 12, find_font(), (0.9, 0.9, 0.86))
+        for k, line in enumerate(text.split("\n")):
+            oiio.ImageBufAlgo.render_text(buf, gap, y + 13 + 15 * k, line, 12, find_font(), (0.9, 0.9, 0.86))
         y += text_h + gap
     write_png(a.output, np.asarray(buf.get_pixels(oiio.FLOAT)).reshape(canvas.shape))
     print(f"wrote {a.output}: {len(rows)} items of {a.folder}, clean NIR | after the faults | truth over it")
     for text in captions:
-        print("  " + text)
+        print("  " + text.replace("\n", "; "))
     return 0
 
 
