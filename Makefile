@@ -138,7 +138,7 @@ realism: $(READY)
 
 # An iris camera's data set (README "An iris camera's pictures"): 100 NIR items at 640 x 480 with gaze
 # and sensor faults, then the same table against the real images, and the README's figure.
-# iris-camera-small: the first 24 items of the same draw at 128 x 96, draft (a minute or two).
+# iris-camera-small: the first 24 items of the same draw at 128 x 96, draft.
 iris-camera: $(READY)
 	$(IRIS) catalog build recipes/catalogs/iris-camera.yaml -o build/iris-camera
 	$(PY) bench/realism.py build/iris-camera
