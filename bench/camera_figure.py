@@ -2,7 +2,7 @@
 clean NIR render, the picture after the faults, and the ground truth tinted over it (the index
 page's mask thumbnail), one row per item, with the faults and the gaze written under each row.
 
-    python bench/camera_figure.py CATALOG_DIR [-o docs/iris-camera.png] [--items 4] [--width 320]
+    python bench/camera_figure.py CATALOG_DIR [-o docs/iris-camera.png] [--items 4] [--width 256]
 """
 from __future__ import annotations
 
@@ -57,7 +57,7 @@ def main(argv=None) -> int:
     ap.add_argument("folder", metavar="CATALOG_DIR")
     ap.add_argument("-o", "--output", default="docs/iris-camera.png")
     ap.add_argument("--items", type=int, default=4)
-    ap.add_argument("--width", type=int, default=320)
+    ap.add_argument("--width", type=int, default=256)
     a = ap.parse_args(argv)
     doc = load_catalog_json(a.folder)
     rows, captions = [], []
