@@ -45,7 +45,7 @@ def caption(sc: dict) -> str:
     return (f"{sc['name']}: gaze {g['yaw']:+g}/{g['pitch']:+g} deg{lids}, iris {2 * sc['iris']['radius']:.0f} px, "
             f"usable iris {sc['quality']['measures']['usable_iris_area']:.0f}%\n"
             f"defocus {s['defocus']:g} px, motion {s['motion_length']:g} px at {s['motion_angle']:g} deg, gain "
-            f"{s['gain']:g}, {s['photons']:g} e- full well + {s['read_noise']:g} e- read, JPEG {s['jpeg'] or 'none'}")
+            f"{s['gain']:g}, black {s.get('black', 0):g}, {s['photons']:g} e- full well + {s['read_noise']:g} e- read, JPEG {s['jpeg'] or 'none'}")
 
 
 def main(argv=None) -> int:

@@ -35,6 +35,7 @@ LID_WIDTH_MM = 22.0              # the palpebral fissure, corner to corner: an a
 SENSOR_RANGES = {
     "defocus": (0.0, 64.0, False, "px"), "motion_length": (0.0, 64.0, False, "px"),
     "motion_angle": (-180.0, 180.0, False, "degrees"), "gain": (0.05, 20.0, False, "x"),
+    "black": (0.0, 0.5, False, "share of full scale"),
     "photons": (0.0, 1e7, False, "electrons"), "read_noise": (0.0, 1000.0, False, "electrons"),
     "jpeg": (0, 100, True, "quality"), "seed": (0, 2**31 - 1, True, ""),
 }
@@ -161,6 +162,7 @@ class SensorSpec:
     motion_length: float = 0.0    # motion blur, px the image moves during the exposure
     motion_angle: float = 0.0     # its direction, degrees from +x (image right) towards +y (down)
     gain: float = 1.0             # exposure: the linear signal times this, clipped at full scale
+    black: float = 0.0            # flare and black level: added to the linear signal (share of full scale)
     photons: float = 0.0          # full well: photo-electrons at full scale (Poisson shot noise); 0 none
     read_noise: float = 0.0       # Gaussian read noise, electrons rms (needs photons)
     jpeg: int = 0                 # JPEG quality 1-100 the image went through; 0 none

@@ -108,6 +108,10 @@ def test_gain_scales_the_linear_signal_and_clips_at_full_scale():
     assert (out[0, lin[0, :, 0] >= 0.5, 0] == 1.0).all()
     dark = sensor.degrade(ramp, SensorSpec(gain=0.5), "image", "/tmp")
     assert dark.max() < 0.75
+    # the black level lifts everything by a share of full scale, in linear light: a black pupil too
+    lifted = sensor.degrade(ramp, SensorSpec(gain=0.5, black=0.01), "image", "/tmp")
+    assert np.array_equal(lifted, np.round(linear_to_srgb(np.clip(lin * 0.5 + 0.01, 0, 1)) * 255) / 255)
+    assert lifted[0, 0, 0] == round(float(linear_to_srgb(np.array(0.01))) * 255) / 255 > 0.09
 
 
 def test_jpeg_quality_sets_how_much_it_changes(tmp_path):
@@ -174,7 +178,7 @@ def test_iris_camera_catalog_has_several_pictures_per_eye_and_a_small_draw_is_it
     eyes = Counter((it.recipe, dict(it.axes)["seed"]) for it in items)
     assert len(eyes) >= 25 and sum(n >= 3 for n in eyes.values()) >= 15, eyes
     names = {a.name for a in cat.axes}
-    assert {"gaze_yaw", "gaze_pitch", "defocus", "motion_length", "gain", "photons", "read_noise", "jpeg"} <= names
+    assert {"gaze_yaw", "gaze_pitch", "defocus", "motion_length", "gain", "black", "photons", "read_noise", "jpeg"} <= names
     ex = expand(cat.path, str(tmp_path / "small"), count=24, width=128, height=96)
     assert [it.axes for it in ex.items] == [it.axes for it in items[:24]]
     data = (tmp_path / "small" / "items" / f"{items[0].name}.yaml").read_text()

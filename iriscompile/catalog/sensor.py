@@ -4,7 +4,8 @@ in the order light meets them:
     optics   defocus: a disc of the circle of confusion's diameter (px), on the linear radiance
              motion:  a line `motion_length` px long at `motion_angle` (the eye or the head moved
                       during the exposure), on the linear radiance
-    exposure gain: the linear signal times `gain`; what passes full scale clips there
+    exposure gain: the linear signal times `gain`, then `black` added: veiling glare and the sensor's
+             black level lift every pixel, the black pupil too; what passes full scale clips there
     sensor   shot noise: a pixel at full scale collects `photons` photo-electrons, Poisson-distributed;
              read noise: Gaussian, `read_noise` electrons rms; then clipped to 0..full scale
     file     8-bit sRGB, then through a JPEG encoder at quality `jpeg` (and decoded back)
@@ -112,7 +113,7 @@ def degrade(srgb: np.ndarray, spec: SensorSpec, stream: str, folder: str) -> np.
         lin = convolve(lin, disc_kernel(spec.defocus))
     if spec.motion_length > 0:
         lin = convolve(lin, line_kernel(spec.motion_length, spec.motion_angle))
-    lin = np.clip(lin * spec.gain, 0.0, 1.0)
+    lin = np.clip(lin * spec.gain + spec.black, 0.0, 1.0)
     if spec.photons > 0:
         rng = np.random.Generator(np.random.PCG64([spec.seed, STREAMS[stream]]))
         electrons = rng.poisson(lin * spec.photons).astype(np.float64)
@@ -155,9 +156,9 @@ def describe(spec: SensorSpec, clean: Dict[str, str], folder: str) -> Dict:
     d = asdict(spec)
     d["clean"] = {os.path.relpath(os.path.abspath(r), folder): os.path.relpath(os.path.abspath(c), folder)
                   for r, c in sorted(clean.items())}
-    d["order"] = "defocus, motion, gain (clipped), shot noise + read noise, 8-bit sRGB, JPEG"
+    d["order"] = "defocus, motion, gain and black level (clipped), shot noise + read noise, 8-bit sRGB, JPEG"
     d["units"] = {"defocus": "px (circle of confusion diameter)", "motion_length": "px",
-                  "motion_angle": "degrees from +x towards +y (image down)", "gain": "x linear signal",
+                  "motion_angle": "degrees from +x towards +y (image down)", "gain": "x linear signal", "black": "added to the linear signal, share of full scale",
                   "photons": "photo-electrons at full scale (0: no shot noise)", "read_noise": "electrons rms",
                   "jpeg": "JPEG quality (0: not compressed)"}
     return d

@@ -30,6 +30,9 @@ axes:
   # the exposure: the clean NIR renders' iris is about twice as bright as real NIR iris pictures'
   # (mean grey 136 against 74 in bench/realism.py's table, linear 0.25 against 0.07), so gains below 1
   gain: {from: 0.2, to: 0.6, step: 0.05}
+  # flare and black level, a share of full scale: a real NIR camera's pupil is grey (about 23 of 255
+  # in the real images: their iris-pupil contrast), a render's is black
+  black: [0.002, 0.004, 0.006, 0.008, 0.010, 0.012, 0.014]
   # full wells of small NIR sensors' pixels; at these gains the iris collects a tenth of it
   photons: [1000, 2000, 4000, 8000]
   read_noise: [2, 4, 8]
