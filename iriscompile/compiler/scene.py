@@ -16,7 +16,7 @@ from iriscompile.eye import dilation, geometry
 from iriscompile.colour import kubelka_munk, paint
 from iriscompile.files import places
 from iriscompile.diagnostics import Diagnostic, RecipeError, UserError
-from iriscompile.model import FRAME_MM, MAX_GAZE_DEG, PMMA_IOR, RGB, SUBJECTS, BaseLayer, Camera, ColourSpec, GeometrySpec, Light, Mask, Options, PaintedLayer, PupilShape, Recipe, Scene
+from iriscompile.model import FRAME_MM, LID_WIDTH_MM, LOWER_LID_RANGE_MM, MAX_GAZE_DEG, UPPER_LID_RANGE_MM, Lids, PMMA_IOR, RGB, SUBJECTS, BaseLayer, Camera, ColourSpec, GeometrySpec, Light, Mask, Options, PaintedLayer, PupilShape, Recipe, Scene
 
 CAMERA_DISTANCE_MM = 70.0
 OBLIQUE_DEGREES = 40.0
@@ -48,6 +48,14 @@ def recipe_hash(recipe: Recipe) -> str:
         # the default, left out so that every recipe written before `mixing:` existed keeps its
         # hash (it is in each scene's header and the catalog's records)
         del data["mixing"]
+    # likewise the later render keys and `sensor:` at their defaults (no gaze, the standard frame, none)
+    if tuple(data["render"]["gaze"]) == (0.0, 0.0):
+        del data["render"]["gaze"]
+    for key in ("frame", "lids"):
+        if data["render"][key] is None:
+            del data["render"][key]
+    if data["sensor"] is None:
+        del data["sensor"]
 
     def strip(o):
         if isinstance(o, dict):
@@ -189,11 +197,13 @@ def resolve(recipe: Recipe, options: Options = Options(), texture_specs=None) ->
     sclera_colour = paint.to_linear(sclera_srgb) if not options.nir else (0.85, 0.85, 0.85)
 
     iris_centre_z = geometry.iris_z_at(eye.profile.iris, eye.pupil_radius)
-    camera = _camera(view, width, height, iris_centre_z)
+    camera = _camera(view, width, height, iris_centre_z, r.frame or FRAME_MM)
     lights = _lights(quality, lighting, camera)
-    gaze = _gaze(options.gaze)
+    # --gaze turns the eye; without it, the recipe's `render: gaze:` (a catalog item's axis)
+    gaze = _gaze(options.gaze if tuple(options.gaze) != (0.0, 0.0) else r.gaze)
     if gaze != (0.0, 0.0):
         camera, lights = _gazed(camera, lights, gaze, geometry.rotation_centre_z(g))
+    lids = _lids(recipe, r.lids, gaze, geometry.rotation_centre_z(g), iris_centre_z, options.nir) if r.lids else None
     # Final: adaptive antialiasing at 0.6, so that it follows edges (the cornea's rim and
     # catch-lights, vessels, the strongest paint) rather than every step of the filtered paint
     # (at 512 px, 0.3 traced 1.5 extra samples per pixel, 0.6 traces 0.25).
@@ -244,6 +254,7 @@ def resolve(recipe: Recipe, options: Options = Options(), texture_specs=None) ->
         search_path=tuple(search),
         prosthesis=prosthesis,
         gaze=gaze,
+        lids=lids,
     )
 
 
@@ -279,7 +290,7 @@ def _aqueous(eye: geometry.EyeProfile, chamber_back, gap: float):
     return cf(front), cf(back), cf(((zb, rb), back[-1]))
 
 
-def _camera(view: str, width: int, height: int, iris_z: float) -> Camera:
+def _camera(view: str, width: int, height: int, iris_z: float, frame_mm: float = FRAME_MM) -> Camera:
     # Slightly off the axis: a ray exactly on it can hit a cone apex's undefined normal.
     d = CAMERA_DISTANCE_MM
     if view == "front":
@@ -287,10 +298,43 @@ def _camera(view: str, width: int, height: int, iris_z: float) -> Camera:
     else:
         a = math.radians(OBLIQUE_DEGREES)
         loc = (round(d * math.sin(a), 6), 0.007, round(iris_z - (d + iris_z) * math.cos(a), 6))
-    frame = FRAME_MM * max(1.0, width / height)
+    frame = frame_mm * max(1.0, width / height)
     dist = math.dist(loc, (0.0, 0.0, iris_z))
     angle = round(math.degrees(2 * math.atan(frame / 2 / dist)), 6)
     return Camera(loc, (0.0, 0.0, round(iris_z, 6)), angle, width, height)
+
+
+SKIN_SRGB = (0.78, 0.60, 0.52)     # fair skin in daylight
+SKIN_NIR = 0.6                     # skin reflects about 60% at 850 nm (melanin absorbs little there)
+LID_CLEARANCE_MM = 0.15            # the lids' inner surface this far outside the corneal apex
+LID_THICKNESS_MM = 1.0
+FACE_CAP = 0.55                    # the lids' shell reaches back to (centre - 0.55 x its radius), the skin's plane
+# How far the margins follow a vertical gaze, as a share of the iris centre's own rise: the upper lid
+# rides on the cornea (it follows it almost fully), the lower lid much less.
+LID_FOLLOW = (0.9, 0.3)
+
+
+def _lids(recipe: Recipe, lids: Tuple[float, float], gaze: Tuple[float, float], centre_z: float,
+          iris_z: float, nir: bool) -> Lids:
+    """The eyelids of `render: lids: {upper, lower}` (model.Lids): each margin a circular arc through
+    the fissure's corners (+-LID_WIDTH_MM / 2 at the centre's height) and its height at the middle,
+    which follows the gaze's pitch (LID_FOLLOW) as lids do."""
+    rise = (centre_z - iris_z) * math.sin(math.radians(gaze[1]))
+    upper = min(UPPER_LID_RANGE_MM[1], max(UPPER_LID_RANGE_MM[0], lids[0] + LID_FOLLOW[0] * rise))
+    lower = min(LOWER_LID_RANGE_MM[1], max(LOWER_LID_RANGE_MM[0], lids[1] + LID_FOLLOW[1] * rise))
+    half = LID_WIDTH_MM / 2
+
+    def arc(h: float) -> Tuple[float, float]:          # (centre y, radius) of the circle through the corners
+        radius = (h * h + half * half) / (2 * abs(h))
+        return (round(h - math.copysign(radius, h), 6), round(radius, 6))
+
+    (uc, ur), (lc, lr) = arc(upper), arc(lower)
+    inner = centre_z + LID_CLEARANCE_MM        # the corneal apex is at z = 0, centre_z from the centre
+    colour = (SKIN_NIR,) * 3 if nir else paint.to_linear(SKIN_SRGB)
+    return Lids(round(centre_z, 6), round(inner, 6), round(inner + LID_THICKNESS_MM, 6),
+                round(centre_z - FACE_CAP * (inner + LID_THICKNESS_MM), 6), uc, ur, lc, lr,
+                (gaze[0], gaze[1]), tuple(round(c, 6) for c in colour), recipe.seed % 100_000,
+                round(upper, 6), round(lower, 6))
 
 
 def _gaze(gaze) -> Tuple[float, float]:
