@@ -154,3 +154,18 @@ def test_the_sclera_colour_beside_the_limbus():
         img[150:240, x:x + 2] = 0.02
     got = measure.sclera_colour(img, Circle(320, 215, 80))
     assert np.allclose(got, (0.70, 0.62, 0.55), atol=0.02), got
+
+
+def test_a_grey_photo_is_matched_with_a_note(tmp_path):
+    """An NIR or greyscale photo has no colour to match: match says so, and still writes the recipe
+    of its greys."""
+    from conftest import run_cli
+    from iriscompile.colour import srgb
+    from iriscompile.files import store
+
+    photo = tmp_path / "nir.png"
+    grey = draw_eye(w=320, h=210, cx=160, cy=107, r=40, iris=(0.2,) * 3, sclera=(0.6,) * 3, skin=(0.4,) * 3, grey=True)
+    store.write_png(photo, srgb.linear_to_srgb(np.repeat(grey[..., None], 3, axis=2)))
+    done = run_cli("match", photo, "-o", tmp_path / "r.yaml", "--rounds", "1", timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert "the iris shows no colour" in done.stdout, done.stdout

@@ -83,6 +83,10 @@ def match_photo(photo: str, output: str, *, sheet_path: Optional[str] = None, js
     line(f"usable iris: {mask.share:.0%} (eyelids {mask.eyelid:.0%}, highlights {mask.highlight:.0%}, "
          f"unlike the iris {mask.outlier:.0%}, outside the photo {mask.outside:.0%}; "
          f"at least {photograph.MIN_USABLE:.0%} is needed)")
+    chroma = np.hypot(*linear_to_lab(reading.annulus[mask.usable])[:, 1:].T)
+    if chroma.size and float(np.median(chroma)) < GREY_CHROMA:
+        line(f"note: the iris shows no colour (median chroma {float(np.median(chroma)):.1f}; a greyscale or "
+             "NIR photo?): the recipe matches its greys, not the eye's colours")
     name = recipe_name(output)
     seed = sum((i + 1) * ord(ch) for i, ch in enumerate(name)) % 100000
     plan, fitted = fit.fit(reading, palette, name, seed, rounds=rounds or fit.ROUNDS, progress=progress)
@@ -122,6 +126,9 @@ def match_photo(photo: str, output: str, *, sheet_path: Optional[str] = None, js
     if json_path:
         write_text(json_path, json.dumps(data, indent=1) + "\n")
     return MatchResult(lines, data, plan, fitted, kept)
+
+
+GREY_CHROMA = 3.0     # CIELAB C*: below it in most of the iris, the photo has no colour to match
 
 
 def _sclera_report(photo: measure.Reading, render: measure.Reading) -> Optional[dict]:
