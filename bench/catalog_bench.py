@@ -11,7 +11,7 @@ textures are generated as in a new catalog. Every povray run is counted and its 
 kept (POVRAY_WRAPPER, through IRISCOMPILE_POVRAY: a shell script that copies povray's messages to a
 file per run, a few ms each), which gives povray start-ups per item and the part of the work
 that is povray tracing rays (its "Trace Time"); CPU-seconds per item are those of the build's
-processes (getrusage of the waited-for children). Then one item of each recipe is built again
+processes and of the build itself (getrusage of the waited-for children and of this process). Then one item of each recipe is built again
 alone (the build's own process, jobprocess.py), timed: its wall time, start-ups and the share of
 that wall time povray spent tracing.
 `run(report)` is for bench/run.py: it appends markdown lines to `report` (a list) and returns the
@@ -101,8 +101,10 @@ def measure(quality: str, size: int = 192, seeds: int = 2, jobs: int = 2, nir: b
     from iriscompile.files.places import library_dir
 
     ensure_library()
-    keys = ("IRISCOMPILE_CACHE", "IRISCOMPILE_TEXTURES", "IRISCOMPILE_POVRAY", "IRISCOMPILE_BENCH_POVLOG")
+    keys = ("IRISCOMPILE_CACHE", "IRISCOMPILE_TEXTURES", "IRISCOMPILE_POVRAY", "IRISCOMPILE_BENCH_POVLOG", "PYTHONPATH")
     saved = {k: os.environ.get(k) for k in keys}
+    # the items' processes run this checkout's code, not whichever the venv's install points at
+    os.environ["PYTHONPATH"] = os.pathsep.join([str(ROOT)] + ([saved["PYTHONPATH"]] if saved["PYTHONPATH"] else []))
     with tempfile.TemporaryDirectory(prefix="catalog-bench-") as tmp:
         if cold:       # the builds' commands inherit this environment
             os.environ["IRISCOMPILE_TEXTURES"] = str(library_dir())
@@ -120,9 +122,9 @@ def measure(quality: str, size: int = 192, seeds: int = 2, jobs: int = 2, nir: b
             out = os.path.join(tmp, "out")
             ex = expand(str(c), out, width=size, height=size, quality=quality, nir=nir)
             t_expand = time.monotonic() - t0
-            before = resource.getrusage(resource.RUSAGE_CHILDREN)
+            before = resource.getrusage(resource.RUSAGE_CHILDREN), resource.getrusage(resource.RUSAGE_SELF)
             res = run_jobs(ex.jobs, out, workers=jobs)
-            after = resource.getrusage(resource.RUSAGE_CHILDREN)
+            after = resource.getrusage(resource.RUSAGE_CHILDREN), resource.getrusage(resource.RUSAGE_SELF)
             if res.failed:
                 raise RuntimeError("; ".join(res.failed))
             logs = _povray_logs(logdir)
@@ -134,7 +136,8 @@ def measure(quality: str, size: int = 192, seeds: int = 2, jobs: int = 2, nir: b
                 else:
                     os.environ[k] = v
     n = len(ex.jobs)
-    cpu = after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime
+    # the items' processes and povray's, and the build's own (it prepares what the items share)
+    cpu = sum(a.ru_utime - b.ru_utime + a.ru_stime - b.ru_stime for a, b in zip(after, before))
     trace_wall, trace_cpu = _trace(logs)
     return {"quality": quality, "size": size, "items": n, "jobs": jobs, "nir": nir, "seconds": round(res.seconds, 1),
             "items_per_minute": round(60 * n / res.seconds, 2), "expand_s": round(t_expand, 3), "steps": steps,

@@ -49,9 +49,14 @@ def main(argv: Optional[List[str]] = None) -> int:
     if parsed is None:
         return _usage()
     timeout, spec = parsed
+    from iriscompile.cli import _one_blas_thread, main as guarded_main
+
+    # Before catalog.item imports numpy: OpenBLAS reads its thread count when it loads, and its
+    # threads spinning on tiny products were ~1 CPU-s of a cold blue-50 item's 3.8 (an item
+    # started from a Python that never set it, as bench/catalog_bench.py's builds were).
+    _one_blas_thread()
     from iriscompile.catalog.item import build_item
     from iriscompile.catalog.jobs import make_job
-    from iriscompile.cli import main as guarded_main
 
     job = make_job(spec["name"], spec.get("nir", False), spec.get("threads", 1))
     def action() -> int:

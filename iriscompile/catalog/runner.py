@@ -136,7 +136,14 @@ class LocalRunner(Runner):
 
     def run(self, jobs: Iterator["Job"], folder: str, finished: Finished) -> None:
         from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
+        from itertools import chain
 
+        first = next(jobs, None)
+        if first is None:
+            return
+        if self.run_one is run_job:       # the items share this machine's cache
+            prepare_shared(first, folder)
+        jobs = chain([first], jobs)
         in_flight = {}
         with ThreadPoolExecutor(max_workers=self.workers) as pool:
             try:
@@ -233,6 +240,27 @@ def run_jobs(jobs: Sequence["Job"], folder: str, workers: int = 2,
              runner: Callable[["Job", str], None] = run_job) -> BuildResult:
     """The local build: `build` on a LocalRunner (`runner` runs one job; tests replace it)."""
     return build(jobs, folder, LocalRunner(workers, runner), progress)
+
+
+def prepare_shared(job: "Job", folder: str) -> None:
+    """Make, once, what every item makes alike and the first `workers` items of a build with an
+    empty cache each made at the same moment: the package's import graph, from which dependency
+    files list the compiler's modules (0.25 CPU-s), and the sclera's vessel map filtered to the
+    image size (0.3-0.4 CPU-s). `job`: the first item to build. Best effort: what goes wrong here
+    goes wrong in the item too, which reports it."""
+    from iriscompile import pipeline
+    from iriscompile.compiler import scene as scenelib
+    from iriscompile.compiler.buildinputs import code_sources
+    from iriscompile.eye.resolution import match_sclera
+    from iriscompile.model import Options
+    from iriscompile.textures import load_manifest
+
+    try:
+        code_sources()
+        recipe = pipeline.load(os.path.join(folder, job.recipe))
+        match_sclera(scenelib.resolve(recipe, Options(), load_manifest()))
+    except (RecipeError, UserError, OSError):
+        pass
 
 
 def ensure_library() -> None:

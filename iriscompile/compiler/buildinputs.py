@@ -116,21 +116,60 @@ def code_sources() -> List[str]:
 @lru_cache(maxsize=1)
 def _import_graph() -> Dict[str, Tuple[Path, Tuple[str, ...]]]:
     """module -> (its file, the package modules it imports anywhere in its source, and the
-    packages that hold it, whose __init__ runs first)."""
-    import ast
+    packages that hold it, whose __init__ runs first).
+
+    Parsing and walking every module's syntax tree took 0.64 s of each catalog item's process, so
+    the graph is kept in the cache under the digest of the package's sources (every file's path
+    and bytes): any edit makes a new one; a cache that cannot be written only costs the parse."""
+    import hashlib
+    import json
+
+    from iriscompile.files import store
 
     package = Path(__file__).resolve().parents[1]
     files = {}
-    for path in package.rglob("*.py"):
+    for path in sorted(package.rglob("*.py")):
         parts = path.relative_to(package.parent).with_suffix("").parts
         files[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = path
+    sources = {}
+    digest = hashlib.sha256(f"{IMPORT_GRAPH_FORMAT}|{package}".encode())
+    for name, path in files.items():
+        try:
+            sources[name] = path.read_bytes()
+        except OSError:
+            sources[name] = None
+        digest.update(f"\0{name}\0".encode() + (b"-" if sources[name] is None else sources[name]))
+    kept = cache_root() / "code" / f"imports-{digest.hexdigest()[:24]}.json"
+    try:
+        saved = json.loads(kept.read_text(encoding="utf-8"))
+        return {name: (files[name], tuple(saved[name])) for name in files}
+    except (OSError, ValueError, KeyError, TypeError):
+        pass
+    graph = _parse_imports(files, sources)
+    try:
+        kept.parent.mkdir(parents=True, exist_ok=True)
+        store.write_text(kept, json.dumps({name: list(t) for name, (_, t) in graph.items()}, sort_keys=True))
+    except (OSError, UserError):
+        pass
+    return graph
+
+
+IMPORT_GRAPH_FORMAT = 1      # the kept graph's layout; a new value makes every kept one stale
+
+
+def _parse_imports(files: Dict[str, Path], sources: Dict[str, Optional[bytes]]) -> Dict[str, Tuple[Path, Tuple[str, ...]]]:
+    """The import graph from the modules' syntax trees (see _import_graph)."""
+    import ast
+
     graph = {}
     for name, path in files.items():
         is_package = path.name == "__init__.py"
         targets = {".".join(name.split(".")[:i]) for i in range(1, name.count(".") + 1)}
         try:
-            tree = ast.parse(path.read_bytes(), str(path))
-        except (OSError, SyntaxError, ValueError):
+            if sources[name] is None:
+                raise ValueError
+            tree = ast.parse(sources[name], str(path))
+        except (SyntaxError, ValueError):
             tree = ast.Module(body=[], type_ignores=[])
         for node in ast.walk(tree):
             if isinstance(node, ast.Import):

@@ -322,7 +322,9 @@ def _support(m: np.ndarray) -> Tuple[float, float]:
     return max(0.0, math.sqrt(float(r2.min())) - footprint), math.sqrt(float(r2.max())) + footprint
 
 
-@lru_cache(maxsize=32)
+# Enough for every map of a catalog item's scene (blue-50's has 52): the NIR pass composites the
+# same maps again, and with 32 kept each of its 52 was decoded a second time.
+@lru_cache(maxsize=128)
 def _mask_data(path: str, mtime: float) -> _MaskData:
     m = _decode_mask(path)
     r_min, r_max = _support(m)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import os
 from dataclasses import replace
 from pathlib import Path
 from typing import Dict
@@ -33,17 +34,13 @@ def _matched(name: str, span_mm: float, scene: Scene, folder: Path, done: Dict[s
     key = (name, span_mm)
     if key in done:
         return done[key]
-    import OpenImageIO as oiio
-    from OpenImageIO import ImageBufAlgo
+    from iriscompile.files.imagefiles import MAX_TEXTURE_SIDE, ImageProblem, probe_png
 
     src = composite.find_file(name, scene.search_path)
-    spec = oiio.ImageInput.open(str(src))
-    if spec is None:
-        _verify(src)        # says what is wrong with it
-        done[key] = name
-        return name
-    width = spec.spec().width
-    spec.close()
+    try:         # the header alone: a map's width (OpenImageIO's open cost 2 ms a map)
+        width = probe_png(str(src), max_side=MAX_TEXTURE_SIDE, max_pixels=MAX_TEXTURE_SIDE ** 2).width
+    except ImageProblem as e:
+        raise _unreadable(src, e) from None
     size = needed_size(span_mm, scene)
     if size >= width:
         _verify(src)
@@ -56,9 +53,10 @@ def _matched(name: str, span_mm: float, scene: Scene, folder: Path, done: Dict[s
     from iriscompile.files import store
 
     if not store.cached(out):
+        import OpenImageIO as oiio
+        from OpenImageIO import ImageBufAlgo
 
         _verify(src)
-
         small = ImageBufAlgo.resize(oiio.ImageBuf(str(src)), roi=oiio.ROI(0, size, 0, size, 0, 1, 0, 1))
         store.write_via(out, lambda tmp: small.write(tmp, "uint16"),
                         lambda tmp: store.verify_png(tmp, size, size), seal=True)
@@ -66,19 +64,42 @@ def _matched(name: str, span_mm: float, scene: Scene, folder: Path, done: Dict[s
     return out_name
 
 
+# Maps this process has inflated and found whole, by path -> (device, inode, size, mtime): a
+# catalog item resolves its scene three times (image, NIR, truth), and each looked at its ~50
+# seeded maps again. A map replaced since (another inode, size or time) is looked at afresh.
+_WHOLE: Dict[str, tuple] = {}
+
+
+def _identity(src: Path) -> tuple:
+    st = os.stat(src)
+    return (st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns)
+
+
 def _verify(src: Path) -> None:
     """The whole map inflated and checked, when it is resized or used as it is: a truncated map
     would send OpenImageIO's resize into megabytes of libpng errors. A filtered map already in
     the cache was made from a source with the same content (its name hashes it), so it needs
     no second look: inflating 20 maps was most of a 70-layer compile."""
-    from iriscompile.diagnostics import UserError
     from iriscompile.files.imagefiles import MAX_TEXTURE_SIDE, ImageProblem, probe_png
 
+    key = os.path.abspath(src)
     try:
+        identity = _identity(src)
+        if _WHOLE.get(key) == identity:
+            return
         probe_png(str(src), max_side=MAX_TEXTURE_SIDE, max_pixels=MAX_TEXTURE_SIDE ** 2, verify=True)
     except ImageProblem as e:
-        raise UserError(f"the texture {src} {e}", "restore it, or regenerate the library: "
-                        "`iriscompile textures --force`") from None
+        raise _unreadable(src, e) from None
+    except OSError as e:
+        raise _unreadable(src, f"cannot be read: {e.strerror}") from None
+    _WHOLE[key] = identity
+
+
+def _unreadable(src: Path, problem) -> Exception:
+    from iriscompile.diagnostics import UserError
+
+    return UserError(f"the texture {src} {problem}", "restore it, or regenerate the library: "
+                     "`iriscompile textures --force`")
 
 
 def match_resolution(scene: Scene) -> Scene:
@@ -99,3 +120,15 @@ def match_resolution(scene: Scene) -> Scene:
     vessels = (_matched(scene.sclera_vessels, SCLERA_SPAN_MM, lookup, folder, done)
                if scene.sclera_vessels else None)
     return replace(scene, base=base, layers=layers, sclera_vessels=vessels, search_path=search)
+
+
+def match_sclera(scene: Scene) -> None:
+    """Make the sclera's vessel map filtered to this output in the cache, as match_resolution
+    would: a catalog build does it once before its items start (runner.prepare_shared), where each
+    of the first items used to filter it at the same moment (0.3-0.4 CPU-s each)."""
+    from iriscompile.files import places
+
+    if scene.sclera_vessels:
+        folder = places.cache_dir("masks")
+        lookup = replace(scene, search_path=tuple(scene.search_path) + (str(folder),))
+        _matched(scene.sclera_vessels, SCLERA_SPAN_MM, lookup, folder, {})

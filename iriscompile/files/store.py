@@ -142,12 +142,19 @@ def _sha256_nofollow(path: str) -> Optional[str]:
     with os.fdopen(fd, "rb") as f:
         import stat
 
-        if not stat.S_ISREG(os.fstat(f.fileno()).st_mode):
+        st = os.fstat(f.fileno())
+        if not stat.S_ISREG(st.st_mode):
             return None
-        h = hashlib.sha256()
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
+        # the same memo as content_digest's (this is no link, so its real path is its own): a
+        # compile checked each library map here and then hashed it again to name its filtered copy
+        key = (os.path.realpath(path), st.st_size, st.st_mtime_ns)
+        digest = _DIGESTS.get(key)
+        if digest is None:
+            h = hashlib.sha256()
+            for block in iter(lambda: f.read(1 << 20), b""):
+                h.update(block)
+            digest = _DIGESTS[key] = h.hexdigest()
+    return digest
 
 
 def cached(path: PathLike) -> bool:
