@@ -3,6 +3,7 @@ near-infrared render and the ground truth (sidecar, mask, label and highlight re
 each of an item's commands costs.
 
     python bench/catalog_bench.py [--size 192] [--seeds 2] [--jobs N ...] [--no-nir] [--quality Q]
+                                  [--dataset N [--dataset-only]]
 
 An item is everything the build makes for it: the RGB render, the NIR render, the label render,
 mask and sidecar. The catalog is the three bundled paper recipes x N seeds, built from scratch in a
@@ -92,9 +93,11 @@ def _alone(jobs, folder: str, seeds: int, logdir: Path) -> List[Dict]:
 
 
 def measure(quality: str, size: int = 192, seeds: int = 2, jobs: int = 2, nir: bool = True,
-            time_steps: bool = True, cold: bool = True) -> Dict:
+            time_steps: bool = True, cold: bool = True, dataset: int = 0) -> Dict:
     """One build from scratch. `cold`: with an empty cache (the texture library kept), so every
-    seeded texture and composite is made afresh, as in a new catalog's build."""
+    seeded texture and composite is made afresh, as in a new catalog's build. `dataset`: instead of
+    the three recipes x `seeds`, the first `dataset` items of recipes/catalogs/dataset-1000.yaml
+    (every axis drawn at random: views, layers, pupils, lighting)."""
     import resource
     from iriscompile.catalog.catalogdir import expand
     from iriscompile.catalog.runner import ensure_library, run_jobs
@@ -117,7 +120,7 @@ def measure(quality: str, size: int = 192, seeds: int = 2, jobs: int = 2, nir: b
         os.environ["IRISCOMPILE_POVRAY"] = str(wrapper)
         os.environ["IRISCOMPILE_BENCH_POVLOG"] = str(logdir)
         try:
-            c = _catalog(Path(tmp), seeds)
+            c = _dataset(Path(tmp), dataset) if dataset else _catalog(Path(tmp), seeds)
             t0 = time.monotonic()
             out = os.path.join(tmp, "out")
             ex = expand(str(c), out, width=size, height=size, quality=quality, nir=nir)
@@ -128,7 +131,7 @@ def measure(quality: str, size: int = 192, seeds: int = 2, jobs: int = 2, nir: b
             if res.failed:
                 raise RuntimeError("; ".join(res.failed))
             logs = _povray_logs(logdir)
-            steps = _alone(ex.jobs, out, seeds, logdir) if time_steps else []
+            steps = _alone(ex.jobs, out, seeds, logdir) if time_steps and not dataset else []
         finally:
             for k, v in saved.items():
                 if v is None:
@@ -142,7 +145,46 @@ def measure(quality: str, size: int = 192, seeds: int = 2, jobs: int = 2, nir: b
     return {"quality": quality, "size": size, "items": n, "jobs": jobs, "nir": nir, "seconds": round(res.seconds, 1),
             "items_per_minute": round(60 * n / res.seconds, 2), "expand_s": round(t_expand, 3), "steps": steps,
             "cold": cold, "cpu_per_item": cpu / n, "startups_per_item": len(logs) / n,
-            "trace_cpu_per_item": trace_cpu / n, "trace_wall_per_item": trace_wall / n}
+            "trace_cpu_per_item": trace_cpu / n, "trace_wall_per_item": trace_wall / n,
+            "trace_share": trace_cpu / (res.seconds * _cores()), "dataset": dataset}
+
+
+DATASET = ROOT / "recipes" / "catalogs" / "dataset-1000.yaml"
+DATASET_TARGET = (10_000, 60.0)        # issue 26: 10,000 preview items (256 px, NIR, truth) in <= 60 min
+
+
+def _dataset(folder: Path, count: int) -> Path:
+    """recipes/catalogs/dataset-1000.yaml drawn to `count` items, its recipes named absolutely."""
+    import re
+
+    text = DATASET.read_text()
+    text = re.sub(r"(?m)^count: \d+$", f"count: {count}", text)
+    text = text.replace("recipes: [../", f"recipes: [{DATASET.parent.parent}/").replace(
+        ", ../", f", {DATASET.parent.parent}/")
+    p = folder / "dataset.yaml"
+    p.write_text(text)
+    return p
+
+
+def measure_dataset(count: int, jobs: Optional[int] = None) -> Dict:
+    """A timed build of `count` items of the data set (256 px preview, NIR and truth, an empty
+    cache, the build's default jobs), and the time 10,000 such items would take at that rate."""
+    from iriscompile.catalog.runner import default_jobs
+
+    r = measure("preview", 256, jobs=jobs or default_jobs(), time_steps=False, dataset=count)
+    r["extrapolated_minutes"] = DATASET_TARGET[0] * r["seconds"] / r["items"] / 60
+    return r
+
+
+def dataset_lines(r: Dict) -> List[str]:
+    n, limit = DATASET_TARGET
+    return [f"The first {r['items']} items of recipes/catalogs/dataset-1000.yaml (every axis drawn at random; "
+            f"256 px preview, NIR and truth; an empty cache; {r['jobs']} jobs) built in {r['seconds']} s: "
+            f"{r['items_per_minute']} items/minute, {r['cpu_per_item']:.2f} CPU-s per item, "
+            f"{r['startups_per_item']:.2f} povray start-ups per item, povray tracing "
+            f"{100 * r['trace_share']:.0f} % of the cores' time. At that rate {n:,} items take "
+            f"{r['extrapolated_minutes']:.0f} min (extrapolated from {r['items']} items; target <= {limit:g} min: "
+            f"{'met' if r['extrapolated_minutes'] <= limit else 'not met'})."]
 
 
 def measure_expand(count: int = 1000) -> float:
@@ -177,8 +219,8 @@ def table(rows: List[Dict], expand_1000: Optional[float], idle: Optional[Dict] =
     cache = "an empty cache" if all(r.get("cold") for r in rows) else "the cache as it was"
     lines = [f"Each build from scratch, with {cache}:", "",
              "| quality | size | NIR | items | parallel jobs | build time (s) | items/minute | against jobs = cores "
-             "| CPU-s per item | of it povray tracing | povray start-ups per item |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| CPU-s per item | of it povray tracing | povray tracing, share of the cores' time | povray start-ups per item |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     base = {r["quality"]: r["items_per_minute"] for r in rows if r["jobs"] == _cores()}
     for r in rows:
         b = base.get(r["quality"])
@@ -186,7 +228,7 @@ def table(rows: List[Dict], expand_1000: Optional[float], idle: Optional[Dict] =
         lines.append(f"| {r['quality']} | {r['size']}² | {'yes' if r['nir'] else 'no'} | {r['items']} | {r['jobs']} | "
                      f"{r['seconds']} | {r['items_per_minute']} | {against} | {r['cpu_per_item']:.2f} | "
                      f"{r['trace_cpu_per_item']:.2f} s ({100 * r['trace_cpu_per_item'] / r['cpu_per_item']:.0f} %) | "
-                     f"{r['startups_per_item']:.2f} |")
+                     f"{100 * r['trace_share']:.0f} % | {r['startups_per_item']:.2f} |")
     if idle is not None:
         lines += ["", f"One povray run of a 16 px sphere (`povray +W16 +H16 -D +WT1`, median of 3): {idle['wall']:.2f} s wall, "
                       f"{idle['cpu']:.2f} s CPU, whatever the scene: POV-Ray's frontend waits in 50 ms steps. An item's "
@@ -219,13 +261,20 @@ def job_counts(jobs: Optional[Sequence[int]] = None) -> List[int]:
 
 
 def run(report: Optional[list] = None, qualities=("preview", "final"), size: int = 192, seeds: int = 2,
-        jobs: Optional[Sequence[int]] = None, nir: bool = True, cold: bool = True) -> List[Dict]:
+        jobs: Optional[Sequence[int]] = None, nir: bool = True, cold: bool = True,
+        dataset: int = 0) -> List[Dict]:
+    """The table; with `dataset` > 0, also a timed build of that many data-set items and the
+    10,000-item extrapolation."""
     rows = []
     for q in qualities:
         for j in job_counts(jobs):
             first = not rows or rows[-1]["quality"] != q       # the same commands: timed once per quality
             rows.append(measure(q, size, seeds, j, nir, time_steps=first, cold=cold))
     lines = ["### Catalog build (bench/catalog_bench.py)", ""] + table(rows, measure_expand(), povray_idle())
+    if dataset:
+        d = measure_dataset(dataset)
+        rows.append(d)
+        lines += ["", "#### A 10,000-item data set, extrapolated", ""] + dataset_lines(d)
     if report is not None:
         report.extend(lines)
     return rows
@@ -240,9 +289,17 @@ def main(argv=None) -> List[Dict]:
     ap.add_argument("--no-nir", action="store_true")
     ap.add_argument("--warm", action="store_true", help="use the cache as it is (seeded textures may exist)")
     ap.add_argument("--quality", action="append", choices=("draft", "preview", "final"))
+    ap.add_argument("--dataset", type=int, default=0, metavar="N",
+                    help="also build N items of recipes/catalogs/dataset-1000.yaml (256 px) and extrapolate 10,000")
+    ap.add_argument("--dataset-only", action="store_true", help="only that build (with --dataset N)")
     a = ap.parse_args(argv)
     report: List[str] = []
-    rows = run(report, tuple(a.quality or ("preview", "final")), a.size, a.seeds, a.jobs, not a.no_nir, not a.warm)
+    if a.dataset_only:
+        d = measure_dataset(a.dataset or 500)
+        print("\n".join(dataset_lines(d)))
+        return [d]
+    rows = run(report, tuple(a.quality or ("preview", "final")), a.size, a.seeds, a.jobs, not a.no_nir, not a.warm,
+               a.dataset)
     print("\n".join(report))
     return rows
 

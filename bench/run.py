@@ -8,6 +8,7 @@ POV-Ray's own statistics (pixels, antialiasing samples, rays, shadow-ray tests, 
 with every render; they do not depend on the load and say where the time goes.
 
     python bench/run.py [--runs 2] [--size 512] [--recipe NAME ...] [--no-layers] [--no-catalog] [--quick]
+                        [--dataset-items 500]
 """
 from __future__ import annotations
 
@@ -348,10 +349,13 @@ def main(argv=None) -> int:
     ap.add_argument("--no-other", action="store_true")
     ap.add_argument("--no-catalog", action="store_true")
     ap.add_argument("--no-match", action="store_true")
+    ap.add_argument("--dataset-items", type=int, default=500, metavar="N",
+                    help="items of recipes/catalogs/dataset-1000.yaml built to extrapolate a 10,000-item "
+                         "catalog (default 500; 0: not measured)")
     ap.add_argument("--output", default=str(ROOT / "bench" / "results.md"))
     a = ap.parse_args(argv)
     if a.quick:
-        a.runs, a.size, a.exact_size, a.solos, a.no_catalog = 1, 128, 64, 1, True
+        a.runs, a.size, a.exact_size, a.solos, a.no_catalog, a.dataset_items = 1, 128, 64, 1, True, 0
 
     def say(msg: str) -> None:
         print(msg, file=sys.stderr, flush=True)
@@ -387,7 +391,7 @@ def main(argv=None) -> int:
             import catalog_bench
 
             out = ["## Catalog throughput", ""]
-            catalog_bench.run(out)
+            catalog_bench.run(out, dataset=a.dataset_items)
             import catalog_identity        # the same files as the branch point's build
 
             out.append("")
