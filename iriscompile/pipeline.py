@@ -156,8 +156,11 @@ def _seeded_texture(spec, seed: int, scene: Scene, options: Options, folder: Pat
     name = f"{spec.name}-seed{seed}-{size}px.png"
     out = folder / name
     if not store.cached(out):
+        from iriscompile.eye.resolution import written_whole
+
         image = generate_texture(replace(spec, seed=seed), size)
         write_opacity_png(out, image, seal=True)      # written beside the target, then renamed
+        written_whole(out)
     return name
 
 

@@ -95,6 +95,12 @@ def _verify(src: Path) -> None:
     _WHOLE[key] = identity
 
 
+def written_whole(path) -> None:
+    """A map this process has just written through the store (its writer checked every chunk, its
+    CRCs and the inflated size before publishing it): not inflated again before use."""
+    _WHOLE[os.path.abspath(path)] = _identity(Path(path))
+
+
 def _unreadable(src: Path, problem) -> Exception:
     from iriscompile.diagnostics import UserError
 

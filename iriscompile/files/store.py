@@ -180,7 +180,8 @@ def _seal(tmp: str, path: str) -> None:
     digest = _sha256_nofollow(tmp)
     if digest is None:
         raise UserError(f"cannot read back the cache entry {path}")
-    write_text(path + DIGEST_SUFFIX, digest + "\n")
+    # not flushed, as the entry is not (publish): a record lost with it only means making it again
+    write_bytes(path + DIGEST_SUFFIX, (digest + "\n").encode("ascii"), durable=False)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -341,11 +342,14 @@ def _shortened(base: str, folder: str, extra: int) -> str:
 
 
 def publish(tmp: str, path: PathLike, verify: Optional[Callable[[str], None]] = verify_any,
-            seal: bool = False) -> str:
+            seal: bool = False, durable: Optional[bool] = None) -> str:
     """Verify a finished temporary file, make it readable as a normal file is (mkstemp makes 0600;
     renders and catalogs are meant to be shared), flush it to the disk and rename it to `path`.
     On any failure the temporary file is removed and `path` is untouched. `seal`: a cache entry,
-    whose digest is recorded beside it (`cached`)."""
+    whose digest is recorded beside it (`cached`). `durable` (default: not a cache entry): flushed
+    to the disk before the rename. A cache entry is not: its digest is checked before every use,
+    so one that a crash or a full disk spoilt after the fact is made again; and a catalog item
+    wrote ~120 of them, each fsync a wait on a shared disk."""
     path = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(path))
     try:
@@ -360,11 +364,12 @@ def publish(tmp: str, path: PathLike, verify: Optional[Callable[[str], None]] = 
             _seal(tmp, path)
         try:
             os.chmod(tmp, _mode_for(path))
-            fd = os.open(tmp, os.O_RDONLY)
-            try:
-                os.fsync(fd)       # a delayed-allocation disk reports "full" here, not at write()
-            finally:
-                os.close(fd)
+            if durable if durable is not None else not seal:
+                fd = os.open(tmp, os.O_RDONLY)
+                try:
+                    os.fsync(fd)       # a delayed-allocation disk reports "full" here, not at write()
+                finally:
+                    os.close(fd)
             os.replace(tmp, path)
         except OSError as e:
             raise _cannot(path, e.strerror, folder) from None
@@ -397,7 +402,8 @@ def _discard(path: str) -> None:
         pass
 
 
-def write_bytes(path: PathLike, data: bytes, verify: Optional[Callable[[str], None]] = None) -> str:
+def write_bytes(path: PathLike, data: bytes, verify: Optional[Callable[[str], None]] = None,
+                durable: bool = True) -> str:
     path = os.fspath(path)
     tmp = temp_path(path)
     try:
@@ -409,7 +415,7 @@ def write_bytes(path: PathLike, data: bytes, verify: Optional[Callable[[str], No
     except BaseException:
         _discard(tmp)
         raise
-    return publish(tmp, path, verify or verify_size(len(data)))
+    return publish(tmp, path, verify or verify_size(len(data)), durable=durable)
 
 
 def write_text(path: PathLike, text: str) -> str:
