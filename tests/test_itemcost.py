@@ -1,0 +1,111 @@
+"""What a catalog item no longer does twice (issue 26): the package's import graph kept in the
+cache, maps verified once per process, cache entries not flushed to the disk, one OpenBLAS thread
+in an item's process, and what every item shares made once before a local build's items start.
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from iriscompile.compiler import buildinputs
+from iriscompile.diagnostics import UserError
+from iriscompile.eye import resolution
+from iriscompile.files import store
+from iriscompile.textures.library import write_opacity_png
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture
+def cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("IRISCOMPILE_CACHE", str(tmp_path / "cache"))
+    buildinputs._import_graph.cache_clear()
+    yield tmp_path / "cache"
+    buildinputs._import_graph.cache_clear()
+
+
+def _parsed():
+    package = ROOT / "iriscompile"
+    files = {}
+    for path in sorted(package.rglob("*.py")):
+        parts = path.relative_to(package.parent).with_suffix("").parts
+        files[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = path
+    return buildinputs._parse_imports(files, {n: p.read_bytes() for n, p in files.items()})
+
+
+def test_import_graph_is_kept_in_the_cache_and_is_the_parsed_one(cache):
+    made = buildinputs._import_graph()
+    kept = list((cache / "code").glob("imports-*.json"))
+    assert len(kept) == 1
+    assert made == _parsed()
+    buildinputs._import_graph.cache_clear()
+    assert buildinputs._import_graph() == made          # read back from the kept file
+    assert "iriscompile.eye.composite" in made["iriscompile.eye.depthgroups"][1]
+
+
+def test_a_spoilt_kept_import_graph_is_parsed_again(cache):
+    buildinputs._import_graph()
+    (kept,) = (cache / "code").glob("imports-*.json")
+    for spoilt in ("{not json", json.dumps({"iriscompile": 3})):
+        kept.write_text(spoilt)
+        buildinputs._import_graph.cache_clear()
+        assert buildinputs._import_graph() == _parsed()
+
+
+def test_a_map_verified_once_is_verified_again_when_replaced(tmp_path):
+    good = tmp_path / "m.png"
+    write_opacity_png(good, np.linspace(0, 1, 96 * 96, dtype=np.float32).reshape(96, 96))
+    resolution._verify(good)
+    assert resolution._WHOLE[os.path.abspath(good)] == resolution._identity(good)
+    data = good.read_bytes()
+    good.unlink()
+    good.write_bytes(data[:len(data) // 2])          # another file in its place, cut short
+    with pytest.raises(UserError, match="truncated"):
+        resolution._verify(good)
+
+
+def test_cache_entries_are_not_flushed_and_outputs_are(tmp_path, monkeypatch):
+    calls = []
+    real = os.fsync
+    monkeypatch.setattr(os, "fsync", lambda fd: (calls.append(fd), real(fd))[1])
+    image = np.full((64, 64), 0.5, np.float32)
+    write_opacity_png(tmp_path / "entry.png", image, seal=True)
+    assert calls == [] and store.cached(tmp_path / "entry.png")
+    write_opacity_png(tmp_path / "output.png", image)
+    assert len(calls) == 1
+
+
+def test_an_items_process_keeps_openblas_on_one_thread(tmp_path):
+    env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "OMP_NUM_THREADS")}
+    env["PYTHONPATH"] = str(ROOT)
+    code = ("import os, sys; from iriscompile import jobprocess; "
+            "rc = jobprocess.main(['{\"name\": \"nothing-here\"}']); "
+            "print(rc, os.environ.get('OPENBLAS_NUM_THREADS'), 'numpy' in sys.modules)")
+    r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert r.stdout.split() == ["1", "1", "True"], (r.stdout, r.stderr)
+
+
+def test_a_local_build_makes_the_shared_maps_before_its_items(tmp_path, monkeypatch):
+    from iriscompile.catalog import catalogdir, runner
+    from iriscompile.files.places import library_dir
+
+    runner.ensure_library()
+    monkeypatch.setenv("IRISCOMPILE_TEXTURES", str(library_dir()))     # the library as it is, a new cache
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("IRISCOMPILE_CACHE", str(cache))
+    buildinputs._import_graph.cache_clear()        # as in a new process
+    catalog = tmp_path / "c.yaml"
+    catalog.write_text(f"catalog: 1\nname: s\nrecipes: [{ROOT}/recipes/minimal.yaml]\naxes: {{seed: [3]}}\n"
+                       "render: {width: 96, height: 96, quality: draft}\n")
+    ex = catalogdir.expand(str(catalog), str(tmp_path / "out"))
+    runner.prepare_shared(ex.jobs[0], str(tmp_path / "out"))
+    assert list((cache / "code").glob("imports-*.json"))
+    (made,) = (cache / "masks").glob("sclera-vessels-*px-*.png")
+    assert store.cached(made)
+    buildinputs._import_graph.cache_clear()
