@@ -59,10 +59,11 @@ def up_to_date(job: "Job", folder: str) -> bool:
     return True
 
 
-# How many items a local build renders at once, per core. An item runs povray four times (image,
-# NIR, label, highlight), and each run spends about 0.6 s waiting in POV-Ray 3.7's own start-up and
-# message loop whatever the scene: a 16 px sphere takes 0.69 s wall for 0.02 s of CPU
-# (bench/catalog_bench.py measures it). Items beyond the cores fill that idle time. Measured there on
+# How many items a local build renders at once, per core. An item's passes (image, NIR, label,
+# highlight) are one povray run at preview and two at final (pipeline.render_passes), and each run
+# spends about 0.6 s waiting in POV-Ray 3.7's own start-up and message loop whatever the scene: a
+# 16 px sphere takes 0.69 s wall for 0.02 s of CPU (bench/catalog_bench.py measures it). Items
+# beyond the cores fill that idle time. Measured there, when an item was four runs, on
 # 2 cores, 12 items of 192 px with NIR from an empty cache, at 2 and 6 jobs: preview 23.2 and 40.7
 # items per minute, final 19.7 and 30.5 (bench/results.md).
 JOBS_PER_CORE = 3
@@ -140,7 +141,14 @@ class LocalRunner(Runner):
 
     def run(self, jobs: Iterator["Job"], folder: str, finished: Finished) -> None:
         from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
+        from itertools import chain
 
+        first = next(jobs, None)
+        if first is None:
+            return
+        if self.run_one is run_job:       # the items share this machine's cache
+            prepare_shared(first, folder)
+        jobs = chain([first], jobs)
         in_flight = {}
         with ThreadPoolExecutor(max_workers=self.workers) as pool:
             try:
@@ -237,6 +245,27 @@ def run_jobs(jobs: Sequence["Job"], folder: str, workers: int = 2,
              runner: Callable[["Job", str], None] = run_job) -> BuildResult:
     """The local build: `build` on a LocalRunner (`runner` runs one job; tests replace it)."""
     return build(jobs, folder, LocalRunner(workers, runner), progress)
+
+
+def prepare_shared(job: "Job", folder: str) -> None:
+    """Make, once, what every item makes alike and the first `workers` items of a build with an
+    empty cache each made at the same moment: the package's import graph, from which dependency
+    files list the compiler's modules (0.25 CPU-s), and the sclera's vessel map filtered to the
+    image size (0.3-0.4 CPU-s). `job`: the first item to build. Best effort: what goes wrong here
+    goes wrong in the item too, which reports it."""
+    from iriscompile import pipeline
+    from iriscompile.compiler import scene as scenelib
+    from iriscompile.compiler.buildinputs import code_sources
+    from iriscompile.eye.resolution import match_sclera
+    from iriscompile.model import Options
+    from iriscompile.textures import load_manifest
+
+    try:
+        code_sources()
+        recipe = pipeline.load(os.path.join(folder, job.recipe))
+        match_sclera(scenelib.resolve(recipe, Options(), load_manifest()))
+    except (RecipeError, UserError, OSError):
+        pass
 
 
 def ensure_library() -> None:
