@@ -1,13 +1,14 @@
-"""`make bench`: what final renders cost against their first layer, where that time goes, how the
-exact and optimised scenes grow with layers, the other timings issue 6 sets targets for, and catalog
-throughput. Prints one markdown report and writes it to bench/results.md.
+"""`make bench`: what final renders cost against their first layer, where that time goes, the oblique
+view against the front view at every quality, how the exact and optimised scenes grow with layers,
+the other timings issue 6 sets targets for, and catalog throughput. Prints one markdown report
+and writes it to bench/results.md.
 
 The machine is shared and noisy, so renders that are compared are timed side by side: every run
 renders each cut of a recipe once, in turn (alternating), and the report gives medians and ratios.
 POV-Ray's own statistics (pixels, antialiasing samples, rays, shadow-ray tests, CPU-seconds) come
 with every render; they do not depend on the load and say where the time goes.
 
-    python bench/run.py [--runs 2] [--size 512] [--recipe NAME ...] [--no-layers] [--no-catalog] [--quick]
+    python bench/run.py [--runs 2] [--size 512] [--recipe NAME ...] [--no-views] [--no-layers] [--no-catalog] [--quick]
 """
 from __future__ import annotations
 
@@ -168,6 +169,33 @@ def final_section(size: int, runs: int, solos: int, names: Optional[List[str]], 
             "Pixels include antialiasing's extra row and column; AA samples are the extra camera rays "
             "antialiasing shot; rays are every ray traced (camera, AA, reflected, refracted, transmitted); "
             "shadow-ray tests are what the area lights cost.", ""] + where
+
+
+# -- the oblique view against the front view ---------------------------------------------------------
+
+VIEW_RECIPE = ROOT / "recipes" / "blue-50.yaml"
+QUALITIES = ("draft", "preview", "final")
+
+
+def views_section(size: int, runs: int, tmp: str, say) -> List[str]:
+    """blue-50 in the front and the oblique view at each quality, rendered alternately: the oblique
+    view's depth groups (its parallax budget, eye/depthgroups.py) decide what it costs."""
+    table = ["| quality | front groups | oblique groups | front s | oblique s | oblique / front (wall) | "
+             "oblique / front (CPU) | target |", "|---|---|---|---|---|---|---|---|"]
+    for quality in QUALITIES:
+        say(f"front and oblique views of {VIEW_RECIPE.stem} at {quality} quality, {size} px ...")
+        cases = [Case(view, VIEW_RECIPE, Options(width=size, height=size, quality=quality, view=view),
+                      f"{tmp}/{VIEW_RECIPE.stem}-{quality}-{view}.png") for view in ("front", "oblique")]
+        alternate(cases, runs, say)
+        front, oblique = cases
+        wall, cpu = oblique.wall / front.wall, oblique.cpu / front.cpu
+        table.append(f"| {quality} | {front.groups} | {oblique.groups} | {front.wall:.1f} | {oblique.wall:.1f} | "
+                     f"{wall:.2f} | {cpu:.2f} | {'pass' if max(wall, cpu) <= TARGET_RATIO else 'FAIL'} "
+                     f"(<= {TARGET_RATIO:g}) |")
+    return ["## The oblique view against the front view", "",
+            f"`render {VIEW_RECIPE.relative_to(ROOT)} --width {size} --height {size} --quality Q --view V`, "
+            f"povray alone, median of {runs} alternating runs (wall), and povray's CPU-seconds. "
+            f"Target: oblique <= {TARGET_RATIO:g}x front at every quality.", ""] + table
 
 
 # -- exact and optimised against layers -----------------------------------------------------------------
@@ -344,6 +372,7 @@ def main(argv=None) -> int:
     ap.add_argument("--exact-size", type=int, default=96)
     ap.add_argument("--quick", action="store_true", help="one run, small images, no catalog (a smoke test)")
     ap.add_argument("--no-final", action="store_true")
+    ap.add_argument("--no-views", action="store_true", help="skip the oblique against front section")
     ap.add_argument("--no-layers", action="store_true")
     ap.add_argument("--no-other", action="store_true")
     ap.add_argument("--no-catalog", action="store_true")
@@ -380,6 +409,8 @@ def main(argv=None) -> int:
 
     if not a.no_final:
         section("Final renders", lambda: final_section(a.size, a.runs, a.solos, a.recipe, tmp, say))
+    if not a.no_views:
+        section("The oblique view against the front view", lambda: views_section(a.size, a.runs, tmp, say))
     if not a.no_catalog:
         def catalog():
             say("catalog ...")

@@ -195,6 +195,17 @@ class Cone:
 
 
 @dataclass(frozen=True)
+class SphereZone:
+    """The part of a sphere centred on the eye axis between two planes z0 <= z <= z1 (POV-Ray
+    `sphere` clipped by two planes): a smooth surface of revolution where a chain of cones would
+    show its facets (stepped shading on the sclera, rings in the cornea's catch-lights)."""
+    centre_z: float
+    radius: float
+    z0: float
+    z1: float
+
+
+@dataclass(frozen=True)
 class Mask:
     """An opacity map placed on the iris disc: image file name (found on the library path),
     rotation about the axis in degrees."""
@@ -300,6 +311,10 @@ class Scene:
     maps_warped: bool = False                # the maps already show the pupil's deformation (pupilmaps.py)
     pupil_hole_mask: Optional[str] = None    # 1 on the iris, 0 in a pupil that is not round and centred
     prosthesis: bool = False                 # the ocularist's prosthesis: PMMA cap and shell, painted pupil
+    # The same sclera and corneal front as smooth spheres (the default profile's, geometry.py);
+    # None for a recipe's own profile, whose points are drawn as the cones above.
+    sclera_sphere: Optional[SphereZone] = None
+    cornea_sphere: Optional[SphereZone] = None
     gaze: Tuple[float, float] = (0.0, 0.0)   # the eye turned (yaw, pitch) degrees (Options.gaze)
 
     @property

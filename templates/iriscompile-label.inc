@@ -2,7 +2,7 @@
 //
 // Flat emissive colours, no lights, no reflection, antialiasing off: each pixel says which part of
 // the eye it shows *through the cornea*. The cornea keeps its geometry and index of refraction
-// (the same cone arrays as the normal scene), so the boundaries land where the camera sees them.
+// (the same surfaces as the normal scene), so the boundaries land where the camera sees them.
 //   iris (the base layer, the painted layers left out)  IC_LabelIrisColour   (green)
 //   sclera                                               IC_LabelScleraColour (blue)
 //   pupil (the eye's black interior seen through the hole in the iris), anything else: black
@@ -16,21 +16,22 @@
 #declare IC_LabelScleraColour = rgb <0, 0, 1>;
 #declare IC_LabelFinish = finish { ambient 0 diffuse 0 specular 0 phong 0 emission 1 }
 
-#macro IC_LabelFlat(Cones, Colour)
+#macro IC_LabelFlat(Shape, Colour)
   object {
-    IC_Revolution(Cones)
+    Shape
     texture { pigment { color Colour } finish { IC_LabelFinish } }
     interior_texture { pigment { rgb 0 } finish { ambient 0 diffuse 0 emission 0 } }
     no_shadow
   }
 #end
 
-#macro IC_LabelSclera(Cones)
-  IC_LabelFlat(Cones, IC_LabelScleraColour)
+// Surface: the sclera's shape (IC_Sclera_Surface: a smooth sphere zone, or a custom profile's cones)
+#macro IC_LabelSclera(Surface)
+  IC_LabelFlat(Surface, IC_LabelScleraColour)
 #end
 
 #macro IC_LabelBase(Cones)
-  IC_LabelFlat(Cones, IC_LabelIrisColour)
+  IC_LabelFlat(IC_Revolution(Cones), IC_LabelIrisColour)
 #end
 
 // The base cut to the shape of a pupil that is not round and centred: Hole is 1 on the iris and
@@ -47,10 +48,11 @@
   }
 #end
 
-// The anterior chamber of IC_Cornea without its tear-film reflection: one closed solid, one interior.
+// The anterior chamber of IC_Cornea without its tear-film reflection: one closed solid, one interior
+// (Front is the corneal front's shape, as in IC_Cornea).
 #macro IC_LabelCornea(Front, Back, Rim, Ior)
   union {
-    object { IC_Revolution(Front) }
+    object { Front }
     object { IC_Revolution(Back) }
     object { IC_Revolution(Rim) }
     texture { pigment { rgbf <1, 1, 1, 1> } finish { ambient 0 diffuse 0 specular 0 reflection 0 } }
@@ -72,14 +74,15 @@
 
 // Behind the pupil: black, as in the eye (IC_PupilBackstop).
 #macro IC_LabelBackstop(Cones)
-  IC_LabelFlat(Cones, rgb 0)
+  IC_LabelFlat(IC_Revolution(Cones), rgb 0)
 #end
 
 // The highlight pass (groundtruth.emit_highlight): every surface of the eye black and matte under
 // the real IC_Cornea and the scene's lights, so what shows is the cornea's reflection of them.
-#macro IC_LabelBlack(Cones)
+// Shape: an object (IC_Sclera_Surface, or IC_Revolution of a cone array).
+#macro IC_LabelBlack(Shape)
   object {
-    IC_Revolution(Cones)
+    Shape
     texture { pigment { rgb 0 } finish { ambient 0 diffuse 0 specular 0 phong 0 reflection 0 emission 0 } }
     no_shadow
   }

@@ -57,6 +57,15 @@
   #end
 #end
 
+// A zone of a sphere centred on the axis, Z0 <= z <= Z1 (mm): the default profile's sclera and
+// corneal front. Its normals are smooth, where a chain of cones shows its facets: stepped bands in
+// the sclera's shading and concentric rings in the cornea's catch-lights (a cone 0.1 mm long turns
+// the normal by 0.7 degrees, its reflection by 1.5, against a highlight ~5 degrees wide).
+// Clipped, it is an open surface, as the cones it stands for.
+#macro IC_SphereZone(Centre, Radius, Z0, Z1)
+  sphere { <0, 0, Centre>, Radius clipped_by { intersection { plane { -z, -Z0 } plane { z, Z1 } } } }
+#end
+
 // -- opacity maps --------------------------------------------------------------------------------
 
 // An opacity map laid on the iris disc as a function of (x, y, z), for combining two maps.
@@ -218,10 +227,11 @@
   }
 #end
 
-// The sclera: opaque, wet (a small highlight), with its blood vessels.
-#macro IC_Sclera(Cones, Colour, Vessels, SpanRadius, VesselColour, InsideDark)
+// The sclera: opaque, wet (a small highlight), with its blood vessels. Surface is its shape
+// (IC_Sclera_Surface: a smooth IC_SphereZone, or IC_Revolution of a custom profile's cones).
+#macro IC_Sclera(Surface, Colour, Vessels, SpanRadius, VesselColour, InsideDark)
   object {
-    IC_Revolution(Cones)
+    Surface
     texture {
       IC_ScleraPigment(Colour, Vessels, SpanRadius, VesselColour)
       finish { ambient IC_Ambient diffuse 0.9 specular 0.25 roughness 0.02 }
@@ -233,9 +243,9 @@
 // A prosthesis's sclera: a white PMMA shell, matte, its veins (silk fibres laid by the ocularist)
 // sealed under a layer of clear PMMA, polished: a second, clear texture over the paint whose sharp
 // highlight and weak, grazing-angle reflection are the clear coat's (no tear film, no wet sheen).
-#macro IC_ProsthesisSclera(Cones, Colour, Vessels, SpanRadius, VesselColour, InsideDark)
+#macro IC_ProsthesisSclera(Surface, Colour, Vessels, SpanRadius, VesselColour, InsideDark)
   object {
-    IC_Revolution(Cones)
+    Surface
     texture {
       IC_ScleraPigment(Colour, Vessels, SpanRadius, VesselColour)
       finish { ambient IC_Ambient diffuse 0.85 specular 0 }
@@ -257,10 +267,12 @@
 // its back face: open surfaces inside a closed dielectric corrupt POV-Ray's list of media.
 // Only the front face reflects (the tear film's catch-lights): with a reflecting back face, rays
 // bounce inside to max_trace_level, each bounce a few percent, for no visible change.
+// Front is the corneal front's shape (IC_Cornea_Surface, smooth: its catch-lights show no rings);
+// Back and Rim are cone arrays.
 #macro IC_Cornea(Front, Back, Rim, Ior)
   #local Clear = pigment { rgbf <1, 1, 1, 1> }
   union {
-    object { IC_Revolution(Front)
+    object { Front
       texture { pigment { Clear }
         finish { ambient 0 diffuse 0 specular 0.8 roughness 0.0015 reflection { 0, 1 fresnel on } conserve_energy } } }
     object { IC_Revolution(Back) texture { pigment { Clear } finish { ambient 0 diffuse 0 } } }

@@ -1,5 +1,6 @@
 """Profile -> cones (paper 3.1) and the iris stack."""
 import math
+from pathlib import Path
 
 import pytest
 
@@ -112,3 +113,39 @@ def test_the_backstop_closes_the_pupil_behind_the_base():
     assert stop[0][1] == geometry.AXIS_EPSILON and stop[1][1] == 1.5 and stop[-1][1] == eye.iris_radius
     for (z, r), (zb, rb) in zip(stop[1:], eye.profile.iris):
         assert r == rb and abs(z - zb - 0.005) < 1e-9
+
+
+def test_the_default_sclera_and_cornea_are_drawn_as_smooth_spheres():
+    """Cones showed their facets (bands on the sclera, rings in the catch-lights): the default
+    profile's sclera and corneal front are sphere zones in the SDL, through the profile's end points;
+    a recipe's own profile keeps its cones."""
+    from iriscompile import pipeline
+    from iriscompile.lang.recipe import load_recipe_text
+    from iriscompile.model import Options
+
+    root = Path(__file__).resolve().parent.parent
+    recipe = pipeline.load(str(root / "recipes" / "minimal.yaml"))
+    scene = pipeline.resolve(recipe, Options(width=64, height=64))
+    eye = geometry.default_profile(GeometrySpec())
+    assert scene.cornea_sphere == geometry.SphereZone(7.8, 7.8, 0.0, eye.profile.cornea_front[-1][0])
+    assert scene.sclera_sphere == geometry.SphereZone(12.5, 11.5, eye.profile.sclera[0][0], 24.0)
+    for zone in (scene.cornea_sphere, scene.sclera_sphere):      # the cones' ends lie on the sphere
+        for z in (zone.z0, zone.z1):
+            pts = eye.profile.cornea_front if zone is scene.cornea_sphere else eye.profile.sclera
+            r = dict(pts)[z]
+            assert abs(math.hypot(r, z - zone.centre_z) - zone.radius) < 1e-5
+    sdl = pipeline.emit(scene)
+    assert "#declare IC_Cornea_Surface = IC_SphereZone(7.800000, 7.800000, 0.000000," in sdl
+    assert "IC_Sclera(IC_Sclera_Surface," in sdl and "IC_Cornea(IC_Cornea_Surface," in sdl
+    assert "IC_Sclera_Surface_Cones" not in sdl
+
+    custom = load_recipe_text(         # a custom profile (test_hostile's valid one): its points are its cones
+        "base: {colour: titanium_white}\nlayers: [{component: stroma, colour: cobalt_blue, repeat: 3}]\n"
+        "geometry:\n  profile:\n    sclera: [[2.4, 5.65], [12.5, 11.5], [24, 0.5]]\n"
+        "    cornea_front: [[0, 0], [1.2, 4.2], [2.5, 5.8]]\n    cornea_back: [[0.55, 0], [1.5, 4.0], [2.6, 5.7]]\n"
+        "    iris: [[2.9, 2.0], [3.1, 4.0], [3.3, 6.0]]\n")
+    scene = pipeline.resolve(custom, Options(width=64, height=64))
+    assert scene.cornea_sphere is None and scene.sclera_sphere is None
+    sdl = pipeline.emit(scene)
+    assert "#declare IC_Sclera_Surface = IC_Revolution(IC_Sclera_Surface_Cones);" in sdl
+    assert "#declare IC_Cornea_Surface = IC_Revolution(IC_Cornea_Surface_Cones);" in sdl

@@ -212,6 +212,8 @@ def resolve(recipe: Recipe, options: Options = Options(), texture_specs=None) ->
         camera=camera,
         lights=lights,
         sclera=cf(eye.profile.sclera),
+        sclera_sphere=geometry.sphere_zone(eye.sclera_sphere, eye.profile.sclera),
+        cornea_sphere=geometry.sphere_zone(eye.cornea_sphere, eye.profile.cornea_front),
         sclera_colour=sclera_colour,
         sclera_vessels=None if options.nir else SCLERA_VESSELS,
         cornea_front=cf(eye.profile.cornea_front),

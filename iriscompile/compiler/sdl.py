@@ -12,12 +12,12 @@ groundtruth.py is built from them, and the caller (pipeline.emit) picks which em
 from __future__ import annotations
 
 import re
-from typing import Iterable, List, Sequence
+from typing import Iterable, List, Optional, Sequence
 
 from iriscompile import __version__
 from iriscompile.eye.composite import PAINT_THRESHOLD, limbus_ramp_start
 from iriscompile.eye.geometry import PUPIL_MARGIN_MM
-from iriscompile.model import RGB, SCLERA_SPAN_MM, Cone, Scene
+from iriscompile.model import RGB, SCLERA_SPAN_MM, Cone, Scene, SphereZone
 
 VESSEL_COLOUR = (0.35, 0.03, 0.025)    # linear rgb of the sclera's blood vessels
 
@@ -74,11 +74,20 @@ def camera(c) -> str:
             f"  look_at {vec(c.look_at)} * IC_Unit\n}}\n\n")
 
 
+def surface(name: str, sphere: Optional[SphereZone], cones: Iterable[Cone]) -> str:
+    """`#declare name` as the smooth sphere zone when there is one, else as the chain of cones."""
+    if sphere is not None:
+        return (f"#declare {name} = IC_SphereZone({num(sphere.centre_z)}, {num(sphere.radius)}, "
+                f"{num(sphere.z0)}, {num(sphere.z1)});\n")
+    return cone_array(name + "_Cones", cones) + f"#declare {name} = IC_Revolution({name}_Cones);\n"
+
+
 def eye_arrays(scene: Scene) -> str:
-    """The cone arrays of the parts every scene of an eye shares: sclera, anterior chamber (and the
-    aqueous, when its index differs), the black behind the pupil."""
-    out = [cone_array("IC_Sclera_Cones", scene.sclera),
-           cone_array("IC_Cornea_Front", scene.cornea_front),
+    """The surfaces of the parts every scene of an eye shares: sclera and corneal front (smooth
+    spheres, or a custom profile's cones), the anterior chamber's cones (and the aqueous's, when its
+    index differs), the black behind the pupil."""
+    out = [surface("IC_Sclera_Surface", scene.sclera_sphere, scene.sclera),
+           surface("IC_Cornea_Surface", scene.cornea_sphere, scene.cornea_front),
            cone_array("IC_Chamber_Back", scene.chamber_back),
            cone_array("IC_Chamber_Rim", scene.chamber_rim),
            cone_array("IC_Pupil_Backstop", scene.pupil_backstop)]
@@ -93,7 +102,7 @@ def chamber_calls(scene: Scene, cornea: str = "IC_Cornea", aqueous: str = "IC_Aq
     """The calls that place the anterior chamber (and the aqueous inside it)."""
     if not scene.show_cornea:
         return ""
-    out = f"  {cornea}(IC_Cornea_Front, IC_Chamber_Back, IC_Chamber_Rim, {num(scene.cornea_ior)})\n"
+    out = f"  {cornea}(IC_Cornea_Surface, IC_Chamber_Back, IC_Chamber_Rim, {num(scene.cornea_ior)})\n"
     if scene.aqueous is not None:
         out += f"  {aqueous}(IC_Aqueous_Front, IC_Aqueous_Back, IC_Aqueous_Rim, {num(scene.aqueous_ior)})\n"
     return out
@@ -124,7 +133,7 @@ def emit(scene: Scene) -> str:
     b = scene.base
     root_z = max(c.z1 for c in b.cones)
     sclera = "IC_ProsthesisSclera" if scene.prosthesis else "IC_Sclera"   # PMMA under a clear coat
-    w(f"  {sclera}(IC_Sclera_Cones, {rgb(scene.sclera_colour)}, {vessels}, {num(SCLERA_SPAN_MM)}, "
+    w(f"  {sclera}(IC_Sclera_Surface, {rgb(scene.sclera_colour)}, {vessels}, {num(SCLERA_SPAN_MM)}, "
       f"{rgb(VESSEL_COLOUR)}, {num(root_z)})\n")
     w(chamber_calls(scene))
     w("  IC_PupilBackstop(IC_Pupil_Backstop)\n")

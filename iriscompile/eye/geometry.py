@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import List, Sequence, Tuple
+from typing import List, Optional, Sequence, Tuple
 
-from iriscompile.model import Cone, GeometrySpec, Profile
+from iriscompile.model import Cone, GeometrySpec, Profile, SphereZone
 
 Point = Tuple[float, float]
 AXIS_EPSILON = 1e-3     # mm: a radius of exactly 0 puts a NaN normal at a cone's apex
@@ -54,6 +54,10 @@ class EyeProfile:
     iris_radius: float
     inner_radius: float = 0.0    # where the iris cones begin (the pupil hole's nearest point)
     outer_pupil: float = 0.0     # the farthest the pupil's boundary reaches from the axis
+    # (centre z, radius) of the spheres the default profile's sclera and corneal front lie on, so
+    # that the scene draws them smooth (sphere_zone); None for a recipe's own profile.
+    sclera_sphere: Optional[Tuple[float, float]] = None
+    cornea_sphere: Optional[Tuple[float, float]] = None
 
 
 def cut_iris(points: Sequence[Point], inner: float) -> Tuple[Point, ...]:
@@ -68,8 +72,7 @@ def cut_iris(points: Sequence[Point], inner: float) -> Tuple[Point, ...]:
 def with_pupil(eye: EyeProfile, inner: float, outer: float) -> EyeProfile:
     """The eye with the iris cut at the rendered pupil (dilation.edge_extent)."""
     iris = cut_iris(eye.profile.iris, inner)
-    return EyeProfile(replace(eye.profile, iris=iris), eye.junction, eye.pupil_radius, eye.iris_radius,
-                      inner, outer)
+    return replace(eye, profile=replace(eye.profile, iris=iris), inner_radius=inner, outer_pupil=outer)
 
 
 def rotation_centre_z(g: GeometrySpec) -> float:
@@ -87,8 +90,10 @@ def default_profile(g: GeometrySpec) -> EyeProfile:
     rj = math.sqrt(g.cornea_radius ** 2 - (zj - cornea_centre) ** 2)
     seg = g.segment_length
 
-    # The front of the cornea shows its facets in every reflection; its back face (no reflection)
-    # and the sclera (diffuse) hide them at coarser steps, and each cone costs render time.
+    # The scene draws the corneal front and the sclera as the spheres these points lie on
+    # (sphere_zone): as cones, the front showed its facets as rings in every catch-light and the
+    # sclera as stepped bands. The points still give the landmarks (the rim, the limbus) and the
+    # cones of a label or a custom profile; the back face (no reflection) stays cones.
     # The front runs on a little past the junction, under the sclera (the cornea's sphere lies
     # inside the sclera's there): ending exactly where the two surfaces meet left a seam of
     # coincident edges that rays slipped through, a dotted dark line round the limbus.
@@ -111,7 +116,17 @@ def default_profile(g: GeometrySpec) -> EyeProfile:
     iris = ((round(iris_root_z - g.iris_rise, 6), r_pupil), (round(iris_root_z, 6), r_iris))
     prof = Profile(sclera=tuple(sclera), cornea_front=tuple(cornea_front), cornea_back=tuple(cornea_back),
                    iris=iris)
-    return EyeProfile(prof, (round(zj, 6), round(rj, 6)), r_pupil, r_iris)
+    return EyeProfile(prof, (round(zj, 6), round(rj, 6)), r_pupil, r_iris,
+                      sclera_sphere=(sclera_centre, g.sclera_radius), cornea_sphere=(cornea_centre, g.cornea_radius))
+
+
+def sphere_zone(sphere: Optional[Tuple[float, float]], points: Sequence[Point]) -> Optional[SphereZone]:
+    """The smooth surface a profile's points were traced from: its sphere between the first and the
+    last point (None when the profile is the recipe's own, a chain of cones)."""
+    if sphere is None:
+        return None
+    centre, radius = sphere
+    return SphereZone(round(centre, 6), round(radius, 6), points[0][0], points[-1][0])
 
 
 def resolve_profile(g: GeometrySpec) -> EyeProfile:
