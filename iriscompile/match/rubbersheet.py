@@ -50,24 +50,60 @@ def disc_circles(size: int, pupil_ratio: float) -> Tuple[Circle, Circle]:
 # 5. What is iris
 
 
-def kmeans(points: np.ndarray, k: int, iterations: int = 25) -> Tuple[np.ndarray, np.ndarray]:
-    """Deterministic k-means: seeds spread along lightness (sorted quantiles), then Lloyd's steps.
-    Returns (centres, label of each point)."""
-    k = max(1, min(k, len(points)))
-    order = np.argsort(points[:, 0], kind="stable")
-    centres = points[order[((np.arange(k) + 0.5) * len(points) / k).astype(int)]].copy()
-    labels = np.zeros(len(points), np.intp)
+KMEANS_RESTARTS = 6        # k-means starts: the lightness quantiles, then seeded k-means++ draws
+KMEANS_ITERATIONS = 100    # Lloyd's steps at most per start (a start stops when no label changes)
+
+
+def _lloyd(points: np.ndarray, centres: np.ndarray, iterations: int) -> Tuple[np.ndarray, np.ndarray, float]:
+    """Lloyd's steps from the given centres: (centres, labels, mean squared distance)."""
+    centres = centres.copy()
+    labels = np.full(len(points), -1, np.intp)
     for _ in range(iterations):
         d = ((points[:, None, :] - centres[None, :, :]) ** 2).sum(axis=2)
         new = np.argmin(d, axis=1)
-        for j in range(k):
-            members = points[new == j]
-            if len(members):
-                centres[j] = members.mean(axis=0)
         if np.array_equal(new, labels):
             break
         labels = new
-    return centres, labels
+        for j in range(len(centres)):
+            members = points[labels == j]
+            if len(members):
+                centres[j] = members.mean(axis=0)
+    d = ((points[:, None, :] - centres[None, :, :]) ** 2).sum(axis=2)
+    labels = np.argmin(d, axis=1)
+    return centres, labels, float(d[np.arange(len(points)), labels].mean())
+
+
+def _plus_plus(points: np.ndarray, k: int, rng: np.random.Generator) -> np.ndarray:
+    """k-means++ seeds: each next centre drawn with probability its squared distance to the nearest."""
+    centres = [points[rng.integers(len(points))]]
+    nearest = ((points - centres[0]) ** 2).sum(axis=1)
+    for _ in range(1, k):
+        total = float(nearest.sum())
+        pick = rng.integers(len(points)) if total <= 0 else rng.choice(len(points), p=nearest / total)
+        centres.append(points[pick])
+        nearest = np.minimum(nearest, ((points - points[pick]) ** 2).sum(axis=1))
+    return np.array(centres, dtype=points.dtype)
+
+
+def kmeans(points: np.ndarray, k: int, iterations: int = KMEANS_ITERATIONS,
+           restarts: int = KMEANS_RESTARTS) -> Tuple[np.ndarray, np.ndarray]:
+    """Deterministic k-means: the partition with the least squared error of `restarts` starts (seeds
+    spread along lightness, as sorted quantiles, then k-means++ draws from fixed seeds), each run by
+    Lloyd's steps to convergence. One start alone fell into a poor local minimum on a small change:
+    a render whose catch-light moved by a few pixels clustered its brown iris as (45.7, 26.0, 11.6,
+    35.1) L* at a squared error of 172.5 instead of (33.9, 14.7, 33.4, 58.6) at 106.4, and match's
+    dominant colours with it. Returns (centres, label of each point)."""
+    k = max(1, min(k, len(points)))
+    order = np.argsort(points[:, 0], kind="stable")
+    starts = [points[order[((np.arange(k) + 0.5) * len(points) / k).astype(int)]]]
+    rng = np.random.default_rng(0)
+    starts += [_plus_plus(points, k, rng) for _ in range(restarts - 1)]
+    best = None
+    for seeds in starts:
+        centres, labels, error = _lloyd(points, seeds, iterations)
+        if best is None or error < best[2] - 1e-9:
+            best = (centres, labels, error)
+    return best[0], best[1]
 
 
 @dataclass(frozen=True)
@@ -111,15 +147,15 @@ def iris_mask(lab: np.ndarray, inside: np.ndarray, lidded: Optional[np.ndarray] 
     halo = ok & ~lidded & (L > med + max(8.0, 1.5 * (q75 - q25)))
     highlight = core
     for _ in range(6):
-        highlight = _grow(highlight, 1) & halo | core
-    highlight = _grow(highlight, 2) & ~lidded
+        highlight = grow(highlight, 1) & halo | core
+    highlight = grow(highlight, 2) & ~lidded
     ref &= ~highlight
     centres, _ = kmeans(lab[ref].reshape(-1, 3), 6)
     near = np.sqrt(((lab[..., None, :] - centres) ** 2).sum(axis=-1)).min(axis=-1)
     limit = max(14.0, 1.5 * float(np.percentile(near[ref], 98)))
     unlike = ok & ~highlight & (near > limit)
     eyelid = (_lids(unlike, ok) | lidded) if eyelids else lidded
-    usable = ok & ~highlight & ~eyelid & ~_grow(unlike, 1)
+    usable = ok & ~highlight & ~eyelid & ~grow(unlike, 1)
     total = inside.size
     return MaskReport(usable, float((highlight & ok).sum() / total), float((eyelid & ~highlight).sum() / total),
                       float((unlike & ~eyelid).sum() / total), float((~inside).sum() / total))
@@ -200,7 +236,7 @@ def find_lids(lab: np.ndarray, pupil: Circle, iris: Circle) -> Tuple[Lid, ...]:
     return tuple(found)
 
 
-def _grow(m: np.ndarray, n: int) -> np.ndarray:
+def grow(m: np.ndarray, n: int) -> np.ndarray:
     """Dilate a bins x angles mask n samples (angles wrap round)."""
     out = m.copy()
     for _ in range(n):
