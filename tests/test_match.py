@@ -295,6 +295,54 @@ def test_the_paint_list_is_what_paint_gives_under_three_lights(photo_case):
                                                                 and r["delta_e"] <= mixing.REACHABLE_DE)
 
 
+def test_kmeans_finds_the_clusters_where_one_start_along_lightness_does_not():
+    """Half the samples one dark colour spread along L*, three light ones, two at the same L*: seeds
+    at the lightness quantiles split the dark colour and merge the two light ones (a poor local
+    minimum, as a brown test render fell into); the restarts find the four colours."""
+    from iriscompile.match import rubbersheet
+
+    rng = np.random.default_rng(3)
+    want = np.array([(25, 0, 0), (60, 0, -30), (60, 0, 30), (75, 0, 0)], float)
+    spread = [(8, 1, 1), (2, 2, 2), (2, 2, 2), (2, 2, 2)]
+    pts = np.concatenate([c + rng.normal(0, 1, (n, 3)) * s for c, s, n in zip(want, spread, (5000, 1700, 1700, 1600))])
+    one_start = pts[np.argsort(pts[:, 0], kind="stable")[((np.arange(4) + 0.5) * len(pts) / 4).astype(int)]]
+    _, _, poor = rubbersheet._lloyd(pts, one_start, rubbersheet.KMEANS_ITERATIONS)
+    centres, labels = rubbersheet.kmeans(pts, 4)
+    error = float(((pts - centres[labels]) ** 2).sum(axis=1).mean())
+    assert error < 0.5 * poor, (error, poor)
+    for c in want:
+        assert np.abs(centres - c).max(axis=1).min() < 1.0, (c, centres)
+    again, _ = rubbersheet.kmeans(pts, 4)
+    assert np.array_equal(again, centres)                        # deterministic
+
+
+def test_a_renders_catch_lights_are_left_out_as_its_black_render_shows_them():
+    """A light iris with a soft catch-light whose core stays under the photo's highlight lightness:
+    read as a photo, its halo counts as iris; given the reflections alone (what the fit's black
+    render shows), the reading leaves them out and measures the paint."""
+    from iriscompile.match.detect import Detection
+
+    size, iris_colour = 160, np.array([0.30, 0.42, 0.55])
+    yy, xx = np.mgrid[0:size, 0:size] + 0.5
+    r = np.hypot(xx - 80, yy - 80)
+    image = np.full((size, size, 3), 0.8, np.float32)                     # sclera
+    image[r < 60] = iris_colour
+    image[r < 25] = 0.01                                                  # pupil
+    glare = (0.35 * np.exp(-((xx - 58) ** 2 + (yy - 66) ** 2) / (2 * 8.0 ** 2)))[..., None] * np.ones(3)
+    circles = Detection(photograph.Circle(80, 80, 25), photograph.Circle(80, 80, 60), 1.0, 1.0, ("pupil", "iris"))
+    plain = measure.read_render((image + glare).astype(np.float32), circles)
+    masked = measure.read_render((image + glare).astype(np.float32), circles, glare.astype(np.float32))
+    assert plain.mask.highlight == 0.0 and masked.mask.highlight > 0.05   # its peak is L* 89.6, under 90
+    want = mixing.linear_to_lab(iris_colour)
+    for reading, most in ((plain, None), (masked, 0.3)):
+        got = mixing.linear_to_lab(np.array(reading.measurement.thirds["inner third"]))
+        de = float(mixing.delta_e(want, got))
+        if most is None:
+            assert de > 1.0, de              # the halo lightens the paint as read from the render
+        else:
+            assert de <= most, de
+
+
 # ---------------------------------------------------------------------------------------------
 # The mix solver
 

@@ -202,9 +202,10 @@ def _ray_to_iris(slope: float, camera_z: float, cornea_radius: float, ior: float
     return r
 
 
-def render_reading(recipe, width: int, folder: str, circles: Optional[detect.Detection] = None
-                   ) -> Tuple[measure.Reading, np.ndarray, object]:
-    """A povray preview of the recipe (front view, its lighting), read as a photo is; and its camera."""
+def render_reading(recipe, width: int, folder: str, circles: Optional[detect.Detection] = None,
+                   reflections: Optional[np.ndarray] = None) -> Tuple[measure.Reading, np.ndarray, object]:
+    """A povray preview of the recipe (front view, its lighting), read as a photo is; and its camera.
+    `reflections`: the black render's image, whose catch-lights the reading leaves out."""
     from iriscompile.model import Options
     from iriscompile.pipeline import emit, render_scene, resolve
 
@@ -214,7 +215,7 @@ def render_reading(recipe, width: int, folder: str, circles: Optional[detect.Det
     image = photograph.read_photo(out)
     # a render has no eyelids, and once the first render's circles are known, the others' follow
     # (see _expected): a dark sphincter in a later render cannot be taken for the pupil's edge
-    return measure.read_render(image, circles), image, scene.camera
+    return measure.read_render(image, circles, reflections), image, scene.camera
 
 
 # ---------------------------------------------------------------------------------------------
@@ -297,15 +298,22 @@ def fit(reading: measure.Reading, palette: Sequence[Paint], name: str, seed: int
         n_rings = len(measure.profile_zones())
         most = MAX_STEP
         first = None               # the first render's circles, and its pupil diameter
+        reflections = None         # the black render's image: the cornea's reflections alone
         for k in range(rounds):
             recipe = space.recipe(plan)
-            rendered, image, camera = render_reading(recipe, width, space.folder, _expected(first, plan))
+            rendered, image, camera = render_reading(recipe, width, space.folder, _expected(first, plan), reflections)
             if first is None:
                 first = (rendered.detection, plan.pupil_diameter)
             if k == 0 and rounds > 1:
                 # what the render shows of an iris painted black: the cornea's reflections and the
-                # limbus blending into the sclera, which no paint changes (the calibration's offset)
-                black, _, _ = render_reading(space.recipe(_black(plan)), width, space.folder, rendered.detection)
+                # limbus blending into the sclera, which no paint changes (the calibration's offset).
+                # Its catch-lights are left out of every render's reading: they are the render's
+                # light, not paint, and where the photo has none the fit would darken the paint
+                # under them (the photo's own are masked as its reading finds them).
+                black, reflections, _ = render_reading(space.recipe(_black(plan)), width, space.folder,
+                                                       rendered.detection)
+                black = measure.without(black, measure.catch_lights(reflections, black.detection))
+                rendered = measure.without(rendered, measure.catch_lights(reflections, rendered.detection))
                 black_rings, _ = features(black.annulus, black.mask.usable, [])
                 black_rings = np.nan_to_num(black_rings)
             errors = zone_errors(m, rendered.measurement)

@@ -4,7 +4,7 @@ whole reading of a photo (detect, unwrap, mask, measure).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Dict, Optional, Tuple
 
 import numpy as np
@@ -13,7 +13,7 @@ from iriscompile.diagnostics import UserError
 from iriscompile.colour.mixing import delta_e, linear_to_lab
 from iriscompile.match.photograph import Circle, MIN_USABLE, THIRDS, WORK_SIZE, ZONES
 from iriscompile.match.detect import Detection, _block_mean, detect, detect_legacy
-from iriscompile.match.rubbersheet import Lid, MaskReport, find_lids, iris_mask, kmeans, rho_centres, unwrap, unwrap_coordinates
+from iriscompile.match.rubbersheet import Lid, MaskReport, find_lids, grow, iris_mask, kmeans, rho_centres, unwrap, unwrap_coordinates
 
 
 
@@ -190,11 +190,42 @@ def read_iris(image_linear: np.ndarray, pupil: Optional[Circle] = None, iris: Op
     return Reading(found, mask, measure(annulus, lab, mask.usable), annulus)
 
 
-def read_render(image_linear: np.ndarray, circles: Optional[Detection] = None) -> Reading:
+# A render's catch-lights are known exactly: the same render with every paint black shows nothing
+# but the cornea's reflections. Where they add more than this lightness (CIELAB L*, on black), a
+# render's sample is the light's, not the paint's. The photo's own are found by their lightness
+# (rubbersheet.iris_mask), which on a light iris misses a smooth catch-light's soft edge.
+REFLECTION_L = 12.0
+
+
+def catch_lights(reflections: np.ndarray, found: Detection) -> np.ndarray:
+    """bins x angles: the samples of an annulus unwrapped on `found`'s circles where the image of
+    the cornea's reflections alone (`reflections`, linear) is brighter than REFLECTION_L, and one
+    sample round them."""
+    annulus, _ = unwrap(reflections, found.pupil, found.iris)
+    bright = linear_to_lab(annulus)[..., 0] > REFLECTION_L
+    return grow(bright, 1)
+
+
+def without(reading: Reading, excluded: np.ndarray) -> Reading:
+    """The reading measured again with the `excluded` samples left out (counted as highlights)."""
+    m = reading.mask
+    usable = m.usable & ~excluded
+    extra = float((m.usable & excluded).sum() / usable.size)
+    mask = replace(m, usable=usable, highlight=m.highlight + extra)
+    return replace(reading, mask=mask,
+                   measurement=measure(reading.annulus, linear_to_lab(reading.annulus), usable))
+
+
+def read_render(image_linear: np.ndarray, circles: Optional[Detection] = None,
+                reflections: Optional[np.ndarray] = None) -> Reading:
     """One of the project's own renders (a front view, no eyelids, lashes or glare) read as a photo
     is, but for the finder: the integro-differential search alone finds its circles, unless they
     are given (the real-photo finder's checks are for photographs, and refused a green iris in a
-    white sclera by its hue spread)."""
+    white sclera by its hue spread). `reflections`: the same view with every paint black, whose
+    catch-lights are left out (catch_lights)."""
     if circles is None:
         circles = detect_legacy(image_linear)
-    return read_iris(image_linear, circles.pupil, circles.iris, minimum=0.0, eyelids=False)
+    reading = read_iris(image_linear, circles.pupil, circles.iris, minimum=0.0, eyelids=False)
+    if reflections is not None:
+        reading = without(reading, catch_lights(reflections, reading.detection))
+    return reading
