@@ -56,3 +56,65 @@ def test_groups_follow_the_parallax_budget():
     n_small = len(depthgroups.group_layers(small, spacing, "front"))
     assert n_small <= n_front < n_oblique
     assert sum(len(g) for g in depthgroups.group_layers(oblique, spacing, "oblique")) == 50
+
+
+def test_the_parallax_field_is_where_the_camera_meets_each_layer():
+    """parallax.field: without a cornea, a layer lifted by L towards the camera is read at
+    p + L F with F = -d_xy / (d_z - grad f . d_xy), d the straight ray from the camera to p; through
+    the cornea, each aimed ray lands on its texel, and the field reads the near side's paint towards
+    the camera (+x in the oblique view)."""
+    import numpy as np
+    from dataclasses import replace
+    from iriscompile.compiler import scene as scenelib
+    from iriscompile.eye import parallax
+    from iriscompile.eye.composite import disc_coordinates
+    from iriscompile.textures import load_manifest
+
+    recipe = pipeline.load(str(ROOT / "recipes" / "blue-50.yaml"))
+    oblique = scenelib.resolve(recipe, Options(width=256, height=256, exact=True, view="oblique"), load_manifest())
+    assert parallax.applies(oblique) and not parallax.applies(replace(oblique, view="front"))
+    size, depth = 64, 0.1
+    bare = replace(oblique, show_cornea=False)
+    fx, fy, fr = parallax.field(bare, size, depth)
+    x, y = disc_coordinates(size, bare.iris_radius)
+    (r0, z0), (r1, z1) = [(c.r0, c.z0) for c in bare.base.cones[:1]][0], [(c.r1, c.z1) for c in bare.base.cones[-1:]][0]
+    slope = (z1 - z0) / (r1 - r0)
+    r = np.hypot(x, y)
+    ring = (r > r0 + 0.5) & (r < r1 - 0.5)
+    z = z0 + (r - r0) * slope - depth
+    cam = np.array(bare.camera.location)
+    d = np.stack([x - cam[0], y - cam[1], z - cam[2]])
+    grad = slope * (x * d[0] + y * d[1]) / r
+    want = -d[:2] / (d[2] - grad)
+    # traced every FIELD_STEP texels and interpolated: within 0.5%, 0.3 um at a group's largest lift
+    assert np.abs(fx - want[0])[ring].max() < 5e-3 and np.abs(fy - want[1])[ring].max() < 5e-3
+    assert np.abs(fr - (x * fx + y * fy) / r)[ring].max() < 1e-4    # float32 differences over 0.01 mm
+
+    fx, fy, fr = parallax.field(oblique, size, depth)
+    assert np.all(np.isfinite(fx)) and np.median(fx[ring]) > 0.5          # the camera is at +x
+    knots = parallax._profile(oblique.base.cones)
+    pick = np.nonzero(ring.ravel())[0][::37]
+    target = np.stack([x.ravel()[pick], y.ravel()[pick], (z0 + (r.ravel()[pick] - r0) * slope - depth)])
+    aim = target.copy()
+    for _ in range(parallax.AIM_STEPS):
+        p, _, _ = parallax._trace(oblique, aim, (knots[0], knots[1] - depth))
+        aim[:2] += np.nan_to_num(target[:2] - p[:2])
+    p, _, _ = parallax._trace(oblique, aim, (knots[0], knots[1] - depth))
+    seen = np.isfinite(p[0])
+    assert seen.mean() > 0.8 and np.abs(p[:2] - target[:2])[:, seen].max() < 1e-3     # 1 um; a 512 px pixel is 27
+
+
+def test_oblique_groups_with_the_parallax_baked_in_span_what_front_ones_do():
+    from iriscompile.eye import parallax
+
+    recipe = pipeline.load(str(ROOT / "recipes" / "blue-50.yaml"))
+    from iriscompile.compiler import scene as scenelib
+    from iriscompile.textures import load_manifest
+
+    specs = load_manifest()
+    front = scenelib.resolve(recipe, Options(width=512, height=512, exact=True), specs)
+    oblique = scenelib.resolve(recipe, Options(width=512, height=512, exact=True, view="oblique"), specs)
+    spacing = recipe.geometry.layer_spacing
+    baked = depthgroups.group_layers(oblique, spacing, "oblique", baked=parallax.applies(oblique))
+    assert len(baked) == len(depthgroups.group_layers(front, spacing, "front")) == 2
+    assert len(depthgroups.group_layers(oblique, spacing, "oblique")) == 11      # without it

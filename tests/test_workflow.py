@@ -192,6 +192,28 @@ def test_depth_group_textures_equal_reference(engine):
     assert fast.transmit.min() < 0.5          # the group really paints something
 
 
+def test_oblique_group_with_its_parallax_equals_reference(engine):
+    """An oblique depth group with the camera's parallax baked in (parallax.py): each layer read
+    where the camera meets it, lit down the axis there or along the key light's way, the base under
+    them; both engines against `composite`, and really not the axial composite."""
+    from iriscompile.eye import parallax
+
+    _, scene = scene_of(RECIPES / "blue-50.yaml", view="oblique", width=128, height=128)
+    group = list(reversed(scene.layers[:20]))
+    spacing, depth = 0.005, 10 * 0.005
+    lifts = parallax.lifts([l.number for l in group], spacing, depth)
+    camera = parallax.field(scene, 128, depth)
+    for light in (None, parallax.light_field(scene, 128, depth)):     # down the axis, or the key light's way
+        seen = composite.Parallax(lifts, -depth, *camera, *(light or (None, None, None)))
+        fast = composite.composite_fast(scene, group, 128, with_base=True, clip_to_ring=False, engine=engine,
+                                        parallax=seen)
+        ref = composite.composite(scene, group, 128, with_base=True, clip_to_ring=False, parallax=seen)
+        for name in ("colour", "transmit", "light"):
+            assert np.abs(getattr(fast, name) - getattr(ref, name)).max() < 1e-3, (name, light is None)
+        axial = composite.composite(scene, group, 128, with_base=True, clip_to_ring=False)
+        assert np.abs(axial.colour - ref.colour).max() > 0.05
+
+
 def test_engines_agree_on_the_flattened_disc():
     """What `flatten` writes, straight alpha, from both engines, where there is paint."""
     from iriscompile.eye import kernel

@@ -213,13 +213,52 @@ def base_colours(scene, g: Grid) -> np.ndarray:
     return under + d * (colour - under)
 
 
+@dataclass(frozen=True)
+class Parallax:
+    """Where the camera sees each layer of an oblique depth group (parallax.py): layer i's paint is
+    read at (sx, sy) + lifts[i] (fx, fy), the base's at + base_lift (fx, fy), and each is cut at the
+    pupil where its own hole shows: the pixel's radius moved by lift x fr. lifts: mm in front of the
+    group's cone, one per layer, top first; fx, fy (where the painting is read) and fr (radially,
+    on the cone): size x size, mm per mm of lift."""
+    lifts: Tuple[float, ...]
+    base_lift: float
+    fx: np.ndarray
+    fy: np.ndarray
+    fr: np.ndarray
+    # the light's way down the same (parallax.light_field): the light reaching layer i crossed layer
+    # j at + (lifts[j] - lifts[i]) (gx, gy); None: straight down the axis
+    gx: Optional[np.ndarray] = None
+    gy: Optional[np.ndarray] = None
+    gr: Optional[np.ndarray] = None
+
+
+def _lifted(g: Grid, parallax: Optional[Parallax], lift: float, rows: slice) -> Grid:
+    """The grid as a layer `lift` mm in front of the group's cone is seen (Parallax)."""
+    if parallax is None or lift == 0.0:
+        return g
+    lift = np.float32(lift)
+    return Grid(g.x, g.y, g.sx + lift * parallax.fx[rows], g.sy + lift * parallax.fy[rows],
+                g.edge - lift * parallax.fr[rows], g.step)
+
+
+def _lit(seen: Grid, parallax: Parallax, rise: float, rows: slice) -> Grid:
+    """Where the light reaching `seen` crossed a layer `rise` mm above it (Parallax.gx)."""
+    if parallax.gx is None or rise == 0.0:
+        return seen
+    rise = np.float32(rise)
+    return Grid(seen.x, seen.y, seen.sx + rise * parallax.gx[rows], seen.sy + rise * parallax.gy[rows],
+                seen.edge - rise * parallax.gr[rows], seen.step)
+
+
 def composite(scene, layers_top_down, size: int, *, with_base: bool, with_top: bool = False,
-              clip_to_ring: bool = True, rows: slice = None) -> Stack:
+              clip_to_ring: bool = True, rows: slice = None, parallax: Optional[Parallax] = None) -> Stack:
     """Composite the given painted layers (top first) of a scene on a size x size grid spanning the
     iris disc (or the band `rows` of it). with_top adds the limbus and pupil-margin cones above them
     (flatten); with_base puts the opaque base below them. The pupil is always cut out (its shape
-    may not be the cone's round hole); clip_to_ring also cuts at the root, for a 2D image."""
+    may not be the cone's round hole); clip_to_ring also cuts at the root, for a 2D image.
+    `parallax`: each layer read where the camera sees it (the light then goes along the same path)."""
     r = scene.iris_radius
+    rows = rows or slice(0, size)
     g = grid(scene, size, rows)
     inside = ring(g, r, clip_outer=clip_to_ring)
     stack = Stack.empty_like(g.x)
@@ -227,10 +266,33 @@ def composite(scene, layers_top_down, size: int, *, with_base: bool, with_top: b
         stack.paint(radial_ramp(g.x, g.y, limbus_ramp_start(scene), scene.limbus_outer) * inside,
                     scene.limbus_colour)
         stack.paint(margin_alpha(g) * inside, (0.0, 0.0, 0.0))
-    for layer in layers_top_down:
-        stack.paint(layer_alpha(layer, g, r, scene.search_path) * inside, layer.colour)
-    if with_base:
-        stack.opaque(base_colours(scene, g), inside)
+    if parallax is None:
+        for layer in layers_top_down:
+            stack.paint(layer_alpha(layer, g, r, scene.search_path) * inside, layer.colour)
+        if with_base:
+            stack.opaque(base_colours(scene, g), inside)
+        return stack
+    # Seen obliquely: the camera meets layer i where it lies (its lift along F); the light reaching
+    # it there came through the layers above along G (or down the axis, at that same place).
+    def alpha_at(layer, seen):
+        return layer_alpha(layer, seen, r, scene.search_path) * ring(seen, r, clip_outer=clip_to_ring)
+
+    lifts = list(parallax.lifts) + ([parallax.base_lift] if with_base else [])
+    for i, lift in enumerate(lifts):
+        seen = _lifted(g, parallax, lift, rows)
+        light = np.ones(g.x.shape + (3,), np.float32)
+        for above, above_lift in zip(layers_top_down[:i], lifts):
+            light *= shadow_factor(alpha_at(above, _lit(seen, parallax, above_lift - lift, rows)), above.colour)
+        if i < len(layers_top_down):
+            layer = layers_top_down[i]
+            a = alpha_at(layer, seen)
+            stack.colour += (stack.transmit * a)[..., None] * np.asarray(layer.colour, np.float32) * light
+            stack.transmit *= 1.0 - a
+        else:
+            cut = ring(seen, r, clip_outer=clip_to_ring)
+            stack.colour += (stack.transmit * cut)[..., None] * base_colours(scene, seen) * light
+            stack.transmit *= 1.0 - cut
+    # stack.light is left at 1: what a group passes down is the axial composite's (its shadow copy)
     return stack
 
 
@@ -336,20 +398,22 @@ def _mask_path(scene, mask) -> Tuple[str, float]:
 
 def composite_fast(scene, layers_top_down, size: int, *, with_base: bool, with_top: bool = False,
                    clip_to_ring: bool = True, workers: Optional[int] = None,
-                   engine: Optional[str] = None) -> Stack:
+                   engine: Optional[str] = None, parallax: Optional[Parallax] = None) -> Stack:
     """`composite(...)` on all cores, the same Stack (HxWx3 colour and light): through the compiled
     kernel (kernel.c) when it is built, else band by band through `composite`. engine: "kernel" or
     "numpy" to choose (tests compare both with `composite`); by default whichever is there."""
     stack = None
     for stack, _ in composite_in_bands(scene, layers_top_down, size, with_base=with_base, with_top=with_top,
-                                       clip_to_ring=clip_to_ring, workers=workers, engine=engine):
+                                       clip_to_ring=clip_to_ring, workers=workers, engine=engine,
+                                       parallax=parallax):
         pass
     return stack
 
 
 def composite_in_bands(scene, layers_top_down, size: int, *, with_base: bool, with_top: bool = False,
                        clip_to_ring: bool = True, workers: Optional[int] = None,
-                       engine: Optional[str] = None) -> Iterator[Tuple[Stack, slice]]:
+                       engine: Optional[str] = None, parallax: Optional[Parallax] = None
+                       ) -> Iterator[Tuple[Stack, slice]]:
     """composite_fast as it goes: yields (stack, rows) for each band of rows, top to bottom, as soon
     as that band is done, while the other cores go on with the bands below; `stack` is the whole
     result, complete in the rows yielded so far. flatten writes a band's PNG rows meanwhile."""
@@ -378,11 +442,12 @@ def composite_in_bands(scene, layers_top_down, size: int, *, with_base: bool, wi
             data = dict(zip(unique, pool.map(lambda p: _mask_data(*p), unique)))
             maps = [[(data[p], float(m.rotate)) for p, m in zip(ps, ms)] for ps, ms in zip(paths, masks)]
             base_map = maps.pop()[0] if with_base else None
-            work = _kernel_work(lib, scene, layers_top_down, maps, base_map, size, with_top, clip_to_ring, out)
+            work = _kernel_work(lib, scene, layers_top_down, maps, base_map, size, with_top, clip_to_ring, out,
+                                parallax)
         else:
             def work(rows: slice) -> None:
                 band = composite(scene, layers_top_down, size, with_base=with_base, with_top=with_top,
-                                 clip_to_ring=clip_to_ring, rows=rows)
+                                 clip_to_ring=clip_to_ring, rows=rows, parallax=parallax)
                 out.colour[rows], out.transmit[rows], out.light[rows] = band.colour, band.transmit, band.light
         futures = [(rows, pool.submit(work, rows)) for rows in bands]
         try:
@@ -395,7 +460,7 @@ def composite_in_bands(scene, layers_top_down, size: int, *, with_base: bool, wi
 
 
 def _kernel_work(lib, scene, layers_top_down, maps, base_map, size: int, with_top: bool,
-                 clip_to_ring: bool, out: Stack):
+                 clip_to_ring: bool, out: Stack, parallax: Optional[Parallax] = None):
     """composite_fast through kernel.c: the scene, maps and layers as the C structs, the grid's
     sampling coordinates and pupil edge per pixel (`grid`), and a function that composites one band
     of rows into `out` (one call, run on a pool thread)."""
@@ -415,13 +480,25 @@ def _kernel_work(lib, scene, layers_top_down, maps, base_map, size: int, with_to
         c_maps[i] = k.Map(framed.ctypes.data_as(ctypes.POINTER(ctypes.c_float)), w, h, math.cos(t), math.sin(t))
     layers = (k.Layer * max(1, len(layers_top_down)))()
     first = 0
-    for i, (layer, ms) in enumerate(zip(layers_top_down, maps)):
+    lifts = parallax.lifts if parallax is not None else (0.0,) * len(layers_top_down)
+    for i, (layer, ms, lift) in enumerate(zip(layers_top_down, maps, lifts)):
         layers[i] = k.Layer(first, len(ms), float(layer.opacity), (ctypes.c_double * 3)(*layer.colour),
-                            min(d.r_min for d, _ in ms) * r, max(d.r_max for d, _ in ms) * r)
+                            min(d.r_min for d, _ in ms) * r, max(d.r_max for d, _ in ms) * r, float(lift))
         first += len(ms)
     g = grid(scene, size)
     where = [np.ascontiguousarray(a, dtype=np.float32) for a in (g.sx, g.sy, g.edge)]
+    if parallax is not None:
+        where += [np.ascontiguousarray(a, dtype=np.float32) for a in (parallax.fx, parallax.fy, parallax.fr)]
+        if parallax.gx is not None:
+            where += [np.ascontiguousarray(a, dtype=np.float32) for a in (parallax.gx, parallax.gy, parallax.gr)]
     f32 = ctypes.POINTER(ctypes.c_float)
+    shifts = {}
+    if parallax is not None:
+        shifts = dict(shift_x=where[3].ctypes.data_as(f32), shift_y=where[4].ctypes.data_as(f32),
+                      shift_r=where[5].ctypes.data_as(f32), base_lift=float(parallax.base_lift))
+        if parallax.gx is not None:
+            shifts.update(light_x=where[6].ctypes.data_as(f32), light_y=where[7].ctypes.data_as(f32),
+                          light_r=where[8].ctypes.data_as(f32))
     b = scene.base
     spec = k.Scene(size=size, radius=r, clip_to_ring=int(clip_to_ring),
                    with_top=int(with_top), limbus_r0=limbus_ramp_start(scene), limbus_r1=scene.limbus_outer,
@@ -430,7 +507,7 @@ def _kernel_work(lib, scene, layers_top_down, maps, base_map, size: int, with_to
                    base_under=(ctypes.c_double * 3)(*b.under), base_colour=(ctypes.c_double * 3)(*b.colour),
                    paint_threshold=PAINT_THRESHOLD,
                    sample_x=where[0].ctypes.data_as(f32), sample_y=where[1].ctypes.data_as(f32),
-                   edge=where[2].ctypes.data_as(f32))
+                   edge=where[2].ctypes.data_as(f32), **shifts)
     pointers = [a.ctypes.data_as(f32) for a in (out.colour, out.transmit, out.light)]
 
     def work(rows: slice) -> None:

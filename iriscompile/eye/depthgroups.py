@@ -6,7 +6,8 @@ wide flat cones are awkward for spatial subdivision). Layers closer together tha
 current view can show are composited here with the same equations (1) and (2) (composite.py), so the
 ray tracer sees a few depth groups instead of 50 layers.
 
-Within a group, light is assumed to arrive along the axis and at one strength for all its layers;
+Within a group, light is assumed to arrive along the axis (in an oblique view, with the camera's
+parallax baked in, along the brightest light's way: parallax.py) and at one strength for all its layers;
 what reaches the group's top (through higher groups, the cornea, from each light) is still traced
 by POV-Ray. The error is the parallax between layers of one group, kept under about a pixel.
 """
@@ -21,14 +22,18 @@ from typing import List, Sequence, Tuple
 
 import numpy as np
 
-from iriscompile.eye import composite
+from iriscompile.eye import composite, parallax
 from iriscompile.model import CompositeLayer, Cone, PaintedLayer, Scene
+from iriscompile.eye.geometry import AXIS_EPSILON
 from iriscompile.files.store import content_digest
 
 # The steepest a camera ray meets the iris (after refraction by the cornea): about 10 degrees in
 # the front view, far more in the oblique one.
 MAX_INCIDENCE_DEG = {"front": 12.0, "oblique": 50.0}
 PARALLAX_BUDGET_PX = 1.0
+# With the camera's parallax baked into each composite (parallax.py), what is left within a group
+# is the light's direction, as in the front view: an oblique group spans what a front one does.
+BAKED_INCIDENCE_DEG = MAX_INCIDENCE_DEG["front"]
 
 
 def texture_size(scene: Scene) -> int:
@@ -40,14 +45,15 @@ def texture_size(scene: Scene) -> int:
     return max(128, min(1024, size))
 
 
-def group_layers(scene: Scene, spacing: float, view: str) -> List[Tuple[PaintedLayer, ...]]:
-    """Consecutive layers whose depth span stays within the parallax budget of this view."""
+def group_layers(scene: Scene, spacing: float, view: str, baked: bool = False) -> List[Tuple[PaintedLayer, ...]]:
+    """Consecutive layers whose depth span stays within the parallax budget of this view (`baked`:
+    with the camera's parallax baked into the composites, BAKED_INCIDENCE_DEG)."""
     from iriscompile.model import FRAME_MM
 
     pixel_mm = FRAME_MM / max(scene.camera.width, scene.camera.height)
     # a turned eye (a gaze) is seen that much more steeply
     turned = math.degrees(math.acos(math.cos(math.radians(scene.gaze[0])) * math.cos(math.radians(scene.gaze[1]))))
-    incidence = min(80.0, MAX_INCIDENCE_DEG[view] + turned)
+    incidence = BAKED_INCIDENCE_DEG if baked else min(80.0, MAX_INCIDENCE_DEG[view] + turned)
     max_depth = PARALLAX_BUDGET_PX * pixel_mm / math.tan(math.radians(incidence))
     per_group = max(1, int(max_depth / spacing))
     layers = list(scene.layers)
@@ -64,13 +70,13 @@ def group_layers(scene: Scene, spacing: float, view: str) -> List[Tuple[PaintedL
     return groups
 
 
-def _group_key(scene: Scene, layers: Sequence[PaintedLayer], with_base: bool, size: int) -> str:
+def _group_key(scene: Scene, layers: Sequence[PaintedLayer], with_base: bool, size: int, seen: str = "") -> str:
     """Name of the cached composite: a hash of everything that goes into it."""
     def stamp(name: str) -> str:
         return content_digest(composite.find_file(name, scene.search_path))
 
     data = {
-        "v": 6, "paint_threshold": composite.PAINT_THRESHOLD, "size": size, "radius": scene.iris_radius,
+        "v": 6, **({"seen": seen} if seen else {}), "paint_threshold": composite.PAINT_THRESHOLD, "size": size, "radius": scene.iris_radius,
         "pupil": asdict(scene.pupil),
         "layers": [(l.number, [(m.file, m.rotate, stamp(m.file)) for m in l.masks], l.colour, l.opacity)
                    for l in layers],
@@ -92,7 +98,7 @@ def optimise(scene: Scene) -> Scene:
     if not scene.layers:
         return scene
     spacing = _spacing(scene)
-    groups = group_layers(scene, spacing, scene.view)
+    groups = group_layers(scene, spacing, scene.view, baked=parallax.applies(scene))
     size = texture_size(scene)
     from iriscompile.files import places
 
@@ -106,8 +112,19 @@ def optimise(scene: Scene) -> Scene:
 
 def _group(scene: Scene, group: Sequence[PaintedLayer], with_base: bool, size: int, folder: Path,
            spacing: float) -> CompositeLayer:
-    """One depth group composited in 2D (cached by content) and placed on its cone."""
-    key = _group_key(scene, group, with_base, size)
+    """One depth group composited in 2D (cached by content) and placed on its cone. In an oblique
+    view its composite shows each layer where the camera sees it (parallax.py); its shadow copy,
+    what light lower groups get, stays axial."""
+    # The group sits at the mean depth of its layers (the base counts as layer 0).
+    numbers = [l.number for l in group] + ([0] if with_base else [])
+    depth = sum(numbers) / len(numbers) * spacing
+    seen = None
+    f = parallax.field(scene, size, depth) if group else None
+    if f is not None:
+        lifts = parallax.lifts([l.number for l in reversed(group)], spacing, depth)
+        lit = parallax.light_field(scene, size, depth)
+        seen = composite.Parallax(lifts, -depth, *f, *(lit or (None, None, None)))
+    key = _group_key(scene, group, with_base, size, _field_digest(seen))
     image = f"group-{key}.png"
     shadow = f"group-{key}-shadow.png"
     from iriscompile.files import store
@@ -115,19 +132,52 @@ def _group(scene: Scene, group: Sequence[PaintedLayer], with_base: bool, size: i
     if not store.cached(folder / image) or not store.cached(folder / shadow):
         stack = composite.composite_fast(scene, list(reversed(group)), size, with_base=with_base,
                                          clip_to_ring=False)
-        alpha = 1.0 - stack.transmit
+        if seen is not None:
+            camera = composite.composite_fast(scene, list(reversed(group)), size, with_base=with_base,
+                                              clip_to_ring=False, parallax=seen)
+        else:
+            camera = stack
+        alpha = 1.0 - camera.transmit
         # Premultiplied colour (read with `premultiplied on`): bilinear interpolation of straight
         # colour would bleed the undefined colour of clear texels into painted ones.
         _write_png(folder / shadow, np.clip(stack.light, 0, 1))
-        _write_png(folder / image, np.concatenate([np.clip(stack.colour, 0, 1), alpha[..., None]], axis=2))
-    # The group sits at the mean depth of its layers (the base counts as layer 0).
-    numbers = [l.number for l in group] + ([0] if with_base else [])
-    depth = sum(numbers) / len(numbers) * spacing
+        _write_png(folder / image, np.concatenate([np.clip(camera.colour, 0, 1), alpha[..., None]], axis=2))
     cones = tuple(Cone(round(c.z0 - depth, 6), c.r0, round(c.z1 - depth, 6), c.r1) for c in scene.base.cones)
+    if seen is not None:
+        cones = _inward(cones, _reach(seen, size, scene.iris_radius))
     first, last = (group[0].number, group[-1].number) if group else (0, 0)
     return CompositeLayer(f"layers {first}-{last}" if group else "the base", cones, image, shadow, first, last,
                           tuple(m.source or m.file for l in group for m in l.masks),
                           tuple(l.number for l in group))
+
+
+def _reach(seen, size: int, radius: float) -> float:
+    """How far inside its cone's inner edge (mm) a group seen obliquely shows paint: each layer's
+    pupil edge lies lift x Fr from where the axis puts it (and a texel more)."""
+    most = max(abs(v) for v in seen.lifts + (seen.base_lift,))
+    return most * float(np.abs(seen.fr).max()) + 2.0 * radius / size
+
+
+def _inward(cones: Tuple[Cone, ...], reach: float) -> Tuple[Cone, ...]:
+    """The cones with the innermost one carried on inwards by `reach` mm, on its own slope: where
+    the camera sees the pupil edges of the group's layers that lie off its depth (seen obliquely,
+    the stack's inner wall, which the cone's edge would cut)."""
+    c = cones[0]
+    r0 = max(AXIS_EPSILON, c.r0 - reach)
+    slope = (c.z1 - c.z0) / (c.r1 - c.r0)
+    return (Cone(round(c.z0 - slope * (c.r0 - r0), 6), round(r0, 6), c.z0, c.r0),) + tuple(cones)
+
+
+def _field_digest(seen) -> str:
+    """What the cache key needs of a baked parallax: its lifts and its field (rounded to 1e-5)."""
+    if seen is None:
+        return ""
+    h = hashlib.sha256(json.dumps([round(v, 9) for v in seen.lifts + (seen.base_lift,)]).encode())
+    for a in (seen.fx, seen.fy, seen.fr, seen.gx, seen.gy, seen.gr):
+        if a is None:
+            continue
+        h.update(np.round(a.astype(np.float64), 5).tobytes())
+    return h.hexdigest()[:20]
 
 
 def base_group(scene: Scene) -> Scene:

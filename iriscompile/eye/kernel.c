@@ -13,6 +13,13 @@
  *
  *   s(a, c) = (1 - a) (1 - ramp (1 - c)),  ramp = min(1, a / paint_threshold)
  *
+ * With a parallax (an oblique depth group, parallax.py; composite.composite's `parallax`), layer i
+ * is read where the camera meets it: at (sx, sy) + lift_i (fx, fy), cut at the pupil edge moved by
+ * -lift_i fr; the light reaching it there is S = the product of s(a_j, c_j) of the layers above,
+ * each read where that light crossed it: + (lift_j - lift_i) (light_x, light_y) (or at that same
+ * place, the light down the axis, without them), and the base the same with base_lift. That is n^2 / 2 lookups for n layers; `light` is then left at 1 (the group's shadow
+ * copy is the axial composite's).
+ *
  * Why C: numpy needs ~45 passes over memory per layer (sampling and the three channels), and
  * 1024 px x 50 layers took ~0.6 s on two cores; here a tile's state stays in the L1 cache, the
  * compiler turns the lookups into vector gathers, and the same work takes ~0.15 s (bench/run.py).
@@ -21,7 +28,7 @@
  */
 #include <math.h>
 
-#define IC_ABI 2
+#define IC_ABI 4
 
 typedef struct {
     const float *values;        /* (h + 4) x (w + 4): the map, row 0 at the top (image order),
@@ -35,6 +42,7 @@ typedef struct {
     double opacity;
     double colour[3];
     double r_lo, r_hi;          /* mm: outside these radii every map is exactly 0 */
+    double lift;                /* mm in front of the group's cone (with a parallax) */
 } ic_layer;
 
 typedef struct {
@@ -51,6 +59,13 @@ typedef struct {
     /* size x size, row 0 at the top (composite.grid, from dilation.py): where each pixel reads the
      * painting (mm), and the pupil margin's distance from the axis in its direction (mm) */
     const float *sample_x, *sample_y, *edge;
+    /* size x size, or all NULL: the parallax (mm per mm of lift: where the painting is read, and
+     * radially where a layer's pupil edge shows), and the base's lift */
+    const float *shift_x, *shift_y, *shift_r;
+    double base_lift;
+    /* size x size, or all NULL (the light straight down the axis): the light's way down, as the
+     * shift (the light reaching layer i crossed layer j at + (lift_j - lift_i) (light_x, light_y)) */
+    const float *light_x, *light_y, *light_r;
 } ic_scene;
 
 int ic_abi(void) { return IC_ABI; }
@@ -74,6 +89,11 @@ typedef struct {
     float colour[3][TILE], light[3][TILE], transmit[TILE];
     float alpha[TILE];
     double r_min, r_max;                     /* the tile's radii where it reads the painting */
+    float fx[TILE], fy[TILE], fr[TILE];      /* the parallax at each pixel (when there is one) */
+    float seen_x[TILE], seen_y[TILE], seen_inside[TILE];   /* where the current layer is met */
+    float gx[TILE], gy[TILE], gr[TILE];      /* the light's way down (when given) */
+    float lit_x[TILE], lit_y[TILE], lit_inside[TILE];      /* where its light crossed a layer above */
+    float seen_r[TILE];                      /* the pupil edge test's radius where it is met */
 } tile;
 
 static inline void paint_tile(tile *t, const double c[3], float gain) {
@@ -98,7 +118,8 @@ static inline void paint_tile(tile *t, const double c[3], float gain) {
 /* composite.sample_mask at every pixel of the tile, into out: bilinear, 0 outside the map.
  * Branch-free, so that the compiler turns it into vector gathers: every index is clamped into the
  * frame of zeros, where a lookup beyond the map reads 0. */
-static void sample_tile(const tile *t, const ic_map *m, double radius, float *restrict out) {
+static void sample_at(int n, const float *restrict xs, const float *restrict ys, const ic_map *m, double radius,
+                      float *restrict out) {
     const int w = m->w, h = m->h, stride = m->w + 4;
     /* image_pattern: u = x / 2R + 0.5 from the left, v = y / 2R + 0.5 from the bottom row;
      * fx = xr w / 2R + w/2 - 0.5, fy = -yr h / 2R + h/2 - 0.5, and + 2 for the frame */
@@ -106,8 +127,7 @@ static void sample_tile(const tile *t, const ic_map *m, double radius, float *re
     const float ayx = (float)(m->sin_t * h / (2.0 * radius)), ayy = (float)(-m->cos_t * h / (2.0 * radius));
     const float bx = (float)(0.5 * w + 1.5), by = (float)(0.5 * h + 1.5);
     const float *restrict v = m->values;
-    const float *restrict xs = t->x, *restrict ys = t->y;
-    for (int p = 0; p < t->n; p++) {
+    for (int p = 0; p < n; p++) {
         float fx = axx * xs[p] + axy * ys[p] + bx;
         float fy = ayx * xs[p] + ayy * ys[p] + by;
         float x0 = floorf(fx), y0 = floorf(fy);
@@ -121,6 +141,115 @@ static void sample_tile(const tile *t, const ic_map *m, double radius, float *re
         float bottom = t10 + (t11 - t10) * ax;
         out[p] = top + (bottom - top) * ay;
     }
+}
+
+static void sample_tile(const tile *t, const ic_map *m, double radius, float *restrict out) {
+    sample_at(t->n, t->x, t->y, m, radius, out);
+}
+
+/* A layer's opacity at (xs, ys): its maps combined as 1-(1-a)(1-b), times its opacity and `inside`. */
+static void layer_alpha_at(const tile *t, const ic_layer *L, const ic_map *maps, double R, const float *xs,
+                           const float *ys, const float *inside, float *restrict out, float *restrict other) {
+    const ic_map *m = &maps[L->first_map];
+    sample_at(t->n, xs, ys, m, R, out);
+    for (int k = 1; k < L->n_maps; k++) {
+        sample_at(t->n, xs, ys, m + k, R, other);
+        for (int p = 0; p < t->n; p++)
+            out[p] = 1.0f - (1.0f - out[p]) * (1.0f - other[p]);
+    }
+    float opacity = (float)L->opacity;
+    for (int p = 0; p < t->n; p++)
+        out[p] = out[p] * opacity * inside[p];
+}
+
+/* Where the camera meets a layer `lift` mm in front of the cone: seen_x, seen_y, seen_inside, and
+ * the radii it reads there (for the layers' r_lo, r_hi). */
+static void seen_tile(tile *t, double lift, double step, int clip_to_ring, double R, double *r_min, double *r_max) {
+    float l = (float)lift;
+    *r_min = 1e300; *r_max = 0.0;
+    for (int p = 0; p < t->n; p++) {
+        t->seen_x[p] = t->x[p] + l * t->fx[p];
+        t->seen_y[p] = t->y[p] + l * t->fy[p];
+        double sr = sqrt((double)t->seen_x[p] * t->seen_x[p] + (double)t->seen_y[p] * t->seen_y[p]);
+        if (sr < *r_min) *r_min = sr;
+        if (sr > *r_max) *r_max = sr;
+        t->seen_r[p] = (float)(t->r[p] + l * t->fr[p]);
+        t->seen_inside[p] = (float)(clamp01((t->seen_r[p] - t->edge[p]) / step + 0.5)
+                                    * (clip_to_ring ? clamp01((R - t->r[p]) / step + 0.5) : 1.0));
+    }
+}
+
+/* The tile composited with the parallax (see the top of this file). */
+static void parallax_tile(tile *t, const ic_scene *s, const ic_map *maps, const ic_layer *layers, int n_layers,
+                          double step, float gain, float *restrict other) {
+    const double R = s->radius;
+    int n_all = n_layers + (s->with_base ? 1 : 0);
+    for (int i = 0; i < n_all; i++) {
+        int is_base = i == n_layers;
+        double r_min, r_max;
+        seen_tile(t, is_base ? s->base_lift : layers[i].lift, step, s->clip_to_ring, R, &r_min, &r_max);
+        for (int k = 0; k < 3; k++)
+            for (int p = 0; p < t->n; p++) t->light[k][p] = 1.0f;
+        double lift_i = is_base ? s->base_lift : layers[i].lift;
+        for (int j = 0; j < i; j++) {              /* the light's way down to this place */
+            const ic_layer *A = &layers[j];
+            const float *lx = t->seen_x, *ly = t->seen_y, *lin = t->seen_inside;
+            double lo = r_min, hi = r_max;
+            if (s->light_x) {
+                float rise = (float)(A->lift - lift_i);
+                lo = 1e300; hi = 0.0;
+                for (int p = 0; p < t->n; p++) {
+                    t->lit_x[p] = t->seen_x[p] + rise * t->gx[p];
+                    t->lit_y[p] = t->seen_y[p] + rise * t->gy[p];
+                    double lr = sqrt((double)t->lit_x[p] * t->lit_x[p] + (double)t->lit_y[p] * t->lit_y[p]);
+                    if (lr < lo) lo = lr;
+                    if (lr > hi) hi = lr;
+                    t->lit_inside[p] = (float)(clamp01((t->seen_r[p] + rise * t->gr[p] - t->edge[p]) / step + 0.5)
+                                               * (s->clip_to_ring ? clamp01((R - t->r[p]) / step + 0.5) : 1.0));
+                }
+                lx = t->lit_x; ly = t->lit_y; lin = t->lit_inside;
+            }
+            if (hi < A->r_lo || lo > A->r_hi)
+                continue;
+            layer_alpha_at(t, A, maps, R, lx, ly, lin, t->alpha, other);
+            float c0 = (float)A->colour[0], c1 = (float)A->colour[1], c2 = (float)A->colour[2];
+            for (int p = 0; p < t->n; p++) {
+                float a = t->alpha[p], one_minus = 1.0f - a, ramp = a * gain;
+                if (ramp > 1.0f) ramp = 1.0f;
+                ramp *= one_minus;
+                t->light[0][p] *= one_minus - ramp * (1.0f - c0);
+                t->light[1][p] *= one_minus - ramp * (1.0f - c1);
+                t->light[2][p] *= one_minus - ramp * (1.0f - c2);
+            }
+        }
+        if (!is_base) {
+            const ic_layer *L = &layers[i];
+            if (r_max < L->r_lo || r_min > L->r_hi)
+                continue;
+            layer_alpha_at(t, L, maps, R, t->seen_x, t->seen_y, t->seen_inside, t->alpha, other);
+            float c0 = (float)L->colour[0], c1 = (float)L->colour[1], c2 = (float)L->colour[2];
+            for (int p = 0; p < t->n; p++) {
+                float ta = t->transmit[p] * t->alpha[p];
+                t->colour[0][p] += ta * c0 * t->light[0][p];
+                t->colour[1][p] += ta * c1 * t->light[1][p];
+                t->colour[2][p] += ta * c2 * t->light[2][p];
+                t->transmit[p] *= 1.0f - t->alpha[p];
+            }
+        } else {
+            sample_at(t->n, t->seen_x, t->seen_y, &maps[s->base_map], R, other);
+            for (int p = 0; p < t->n; p++) {
+                float ti = t->transmit[p] * t->seen_inside[p];
+                for (int k = 0; k < 3; k++) {
+                    float under = (float)s->base_under[k];
+                    float base = under + other[p] * ((float)s->base_colour[k] - under);
+                    t->colour[k][p] += ti * base * t->light[k][p];
+                }
+                t->transmit[p] *= 1.0f - t->seen_inside[p];
+            }
+        }
+    }
+    for (int k = 0; k < 3; k++)
+        for (int p = 0; p < t->n; p++) t->light[k][p] = 1.0f;
 }
 
 static void ramp_tile(tile *t, double r0, double r1) {
@@ -140,6 +269,11 @@ int ic_composite_rows(const ic_scene *s, const ic_map *maps, int n_maps, const i
                       int n_layers, int row0, int row1, float *colour, float *transmit, float *light) {
     if (s->size <= 0 || row0 < 0 || row1 > s->size || row0 > row1 || (s->with_base && s->base_map >= n_maps)
         || !s->sample_x || !s->sample_y || !s->edge || s->margin_width <= 0.0)
+        return -1;
+    const int parallax = s->shift_x != 0;
+    if (parallax && (!s->shift_y || !s->shift_r || s->with_top))
+        return -1;
+    if (s->light_x && (!parallax || !s->light_y || !s->light_r))
         return -1;
     for (int l = 0; l < n_layers; l++)
         if (layers[l].first_map < 0 || layers[l].n_maps < 1 || layers[l].first_map + layers[l].n_maps > n_maps)
@@ -167,6 +301,8 @@ int ic_composite_rows(const ic_scene *s, const ic_map *maps, int n_maps, const i
                     double sx = s->sample_x[o], sy = s->sample_y[o];
                     double sr = sqrt(sx * sx + sy * sy);
                     t->x[p] = (float)sx; t->y[p] = (float)sy; t->r[p] = r; t->edge[p] = s->edge[o];
+                    if (parallax) { t->fx[p] = s->shift_x[o]; t->fy[p] = s->shift_y[o]; t->fr[p] = s->shift_r[o]; }
+                    if (s->light_x) { t->gx[p] = s->light_x[o]; t->gy[p] = s->light_y[o]; t->gr[p] = s->light_r[o]; }
                     if (sr < t->r_min) t->r_min = sr;
                     if (sr > t->r_max) t->r_max = sr;
                     /* composite.ring */
@@ -176,7 +312,9 @@ int ic_composite_rows(const ic_scene *s, const ic_map *maps, int n_maps, const i
                     for (int k = 0; k < 3; k++) { t->colour[k][p] = 0.0f; t->light[k][p] = 1.0f; }
                     t->transmit[p] = 1.0f;
                 }
-            if (any_inside) {
+            if (parallax) {
+                parallax_tile(t, s, maps, layers, n_layers, step, gain, other);
+            } else if (any_inside) {
                 if (s->with_top) {
                     ramp_tile(t, s->limbus_r0, s->limbus_r1);
                     paint_tile(t, s->limbus_colour, gain);

@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Optional
 
 LIBRARY = Path(__file__).with_name("_kernel.so")
-ABI = 2                         # IC_ABI in kernel.c
+ABI = 4                         # IC_ABI in kernel.c
 ENGINES = ("kernel", "numpy")   # IRISCOMPILE_ENGINE's values; unset or empty: the kernel where it loads
 
 
@@ -28,7 +28,8 @@ class Map(ctypes.Structure):
 
 class Layer(ctypes.Structure):
     _fields_ = [("first_map", ctypes.c_int), ("n_maps", ctypes.c_int), ("opacity", ctypes.c_double),
-                ("colour", ctypes.c_double * 3), ("r_lo", ctypes.c_double), ("r_hi", ctypes.c_double)]
+                ("colour", ctypes.c_double * 3), ("r_lo", ctypes.c_double), ("r_hi", ctypes.c_double),
+                ("lift", ctypes.c_double)]
 
 
 class Scene(ctypes.Structure):
@@ -41,7 +42,11 @@ class Scene(ctypes.Structure):
                 ("base_under", ctypes.c_double * 3), ("base_colour", ctypes.c_double * 3),
                 ("paint_threshold", ctypes.c_double),
                 ("sample_x", ctypes.POINTER(ctypes.c_float)), ("sample_y", ctypes.POINTER(ctypes.c_float)),
-                ("edge", ctypes.POINTER(ctypes.c_float))]
+                ("edge", ctypes.POINTER(ctypes.c_float)),
+                ("shift_x", ctypes.POINTER(ctypes.c_float)), ("shift_y", ctypes.POINTER(ctypes.c_float)),
+                ("shift_r", ctypes.POINTER(ctypes.c_float)), ("base_lift", ctypes.c_double),
+                ("light_x", ctypes.POINTER(ctypes.c_float)), ("light_y", ctypes.POINTER(ctypes.c_float)),
+                ("light_r", ctypes.POINTER(ctypes.c_float))]
 
 
 def engine_name() -> str:
