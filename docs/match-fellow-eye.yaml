@@ -12,7 +12,7 @@
 #   dominant 4      #6d4830  14% of the iris, fine
 # Style dit-dot (texture contrast 7.6 L*), base family brown.
 # Each layer's colour was solved so that the render matches those zones, then mixed from the
-# palette; the render of this recipe differs from the photo by dE00 inner third 0.9, middle third 0.9, outer third 0.6.
+# palette; the render of this recipe differs from the photo by dE00 inner third 0.8, middle third 0.3, outer third 0.4.
 # Check it: iriscompile render THIS.yaml -o eye.png; adjust a layer's opacity or paints freely.
 #
 iriscompile: 1
@@ -23,43 +23,43 @@ style: dit-dot
 base:
   family: brown
   texture: base-brown-1
-  colour: {mix: [raw_umber, yellow_ochre], ratio: 0.77}   # 23 parts raw_umber + 77 parts yellow_ochre, #b98d3a
+  colour: {mix: [raw_umber, yellow_ochre], ratio: 0.80}   # 20 parts raw_umber + 80 parts yellow_ochre, #bc903a
 layers:
   - name: stroma
-    component: {texture: stroma-dots-dit-dot-1}
-    colour: {mix: [raw_sienna, cobalt_blue], ratio: 0.05}   # 95 parts raw_sienna + 5 parts cobalt_blue, #c67538
-    opacity: 0.09
+    component: {texture: stroma-dots-dit-dot-4}
+    colour: {mix: [titanium_white, raw_umber], ratio: 0.50}   # 50 parts titanium_white + 50 parts raw_umber, #c0a489
+    opacity: 0.96
     note: "matches the dominant colour, 49% of the iris"
   - name: accent 1
     component: {texture: stroma-dots-dit-dot-2}
-    colour: {mix: [titanium_white, yellow_ochre], ratio: 0.64}   # 36 parts titanium_white + 64 parts yellow_ochre, #d4bb81
+    colour: {mix: [raw_sienna, cobalt_blue], ratio: 0.10}   # 90 parts raw_sienna + 10 parts cobalt_blue, #c55f38
     opacity: 0.05
     note: "matches dominant colour 2: 20% of the iris, fine, mostly at the ciliary zone"
   - name: accent 2
     component: {texture: stroma-dots-dit-dot-3}
-    colour: {mix: [titanium_white, raw_umber], ratio: 0.40}   # 60 parts titanium_white + 40 parts raw_umber, #cab39c
-    opacity: 0.45
+    colour: {mix: [burnt_sienna, yellow_ochre], ratio: 0.48}   # 52 parts burnt_sienna + 48 parts yellow_ochre, #ac612d
+    opacity: 0.11
     note: "matches dominant colour 3: 17% of the iris, broad, mostly at the pupillary zone"
   - name: collarette
-    component: {texture: collarette-dots-dit-dot-1}
-    colour: {mix: [raw_umber, prussian_blue], ratio: 0.11}   # 89 parts raw_umber + 11 parts prussian_blue, #71443a
-    opacity: 1.00
+    component: {texture: collarette-spokes-dit-dot-1}
+    colour: {mix: [raw_umber, cobalt_blue], ratio: 0.08}   # 92 parts raw_umber + 8 parts cobalt_blue, #774d3e
+    opacity: 0.68
     note: "matches the collarette's colour"
   - name: sphincter
     component: {texture: sphincter-ring-dit-dot-1}
-    colour: {mix: [titanium_white, ivory_black], ratio: 0.26}   # 74 parts titanium_white + 26 parts ivory_black, #cab8a7
-    opacity: 0.97
+    colour: {mix: [titanium_white, raw_umber], ratio: 0.35}   # 65 parts titanium_white + 35 parts raw_umber, #cfbba6
+    opacity: 0.98
     note: "matches the pupillary zone's colour"
   - name: limbal shadow
     component: {texture: limbus-ring-smeared-2}
-    colour: {mix: [yellow_ochre, prussian_blue], ratio: 0.06}   # 94 parts yellow_ochre + 6 parts prussian_blue, #cab735
-    opacity: 0.10
+    colour: {mix: [titanium_white, ivory_black], ratio: 0.35}   # 65 parts titanium_white + 35 parts ivory_black, #baa591
+    opacity: 0.08
     note: "matches the darkening towards the limbus (a broad, soft ring)"
   - name: limbal ring
     component: {texture: limbus-ring-dit-dot-1}
-    colour: {mix: [titanium_white, raw_sienna], ratio: 0.57}   # 43 parts titanium_white + 57 parts raw_sienna, #d4b58c
-    opacity: 0.97
+    colour: {mix: [titanium_white, yellow_ochre], ratio: 0.77}   # 23 parts titanium_white + 77 parts yellow_ochre, #d0b168
+    opacity: 0.84
     note: "matches the limbal ring's colour"
 geometry:
-  pupil_diameter: 4.85
+  pupil_diameter: 4.86
 render: {width: 400, height: 400, quality: final}

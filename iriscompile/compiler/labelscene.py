@@ -36,7 +36,7 @@ def emit_label(scene: Scene) -> str:
     w("background { rgb 0 }\n\n")
     w(eye_arrays(scene))
     w(cone_array("IC_Base_Cones", scene.base.cones))
-    w("\nunion {\n  IC_LabelSclera(IC_Sclera_Cones)\n")
+    w("\nunion {\n  IC_LabelSclera(IC_Sclera_Surface)\n")
     w(chamber_calls(scene, cornea="IC_LabelCornea", aqueous="IC_LabelAqueous"))
     w("  IC_LabelBackstop(IC_Pupil_Backstop)\n")
     if scene.lids is not None:
@@ -60,10 +60,10 @@ def emit_highlight(scene: Scene) -> str:
     w("background { rgb 0 }\n\n")
     w(eye_arrays(scene))
     w(cone_array("IC_Base_Cones", scene.base.cones))
-    w("\nunion {\n  IC_LabelBlack(IC_Sclera_Cones)\n")
+    w("\nunion {\n  IC_LabelBlack(IC_Sclera_Surface)\n")
     w(chamber_calls(scene))           # the real IC_Cornea (and IC_Aqueous)
-    w("  IC_LabelBlack(IC_Pupil_Backstop)\n")
+    w("  IC_LabelBlack(IC_Revolution(IC_Pupil_Backstop))\n")
     if scene.lids is not None:
         w(f"  IC_LabelBlackLids({lids_args(scene)})\n")
-    w("  IC_LabelBlack(IC_Base_Cones)\n  scale IC_Unit\n}\n")
+    w("  IC_LabelBlack(IC_Revolution(IC_Base_Cones))\n  scale IC_Unit\n}\n")
     return "".join(out)
