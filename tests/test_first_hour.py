@@ -35,8 +35,8 @@ def _on_a_terminal(*args, cwd):
 
 
 def test_render_counts_the_layers_in_composites_and_ends_its_progress_line(tmp_path):
-    status, text = _on_a_terminal("render", RECIPES / "green-30.yaml", "-o", "g.png", "--width", "224",
-                                  "--height", "224", cwd=tmp_path)       # final: long enough for povray to report progress
+    status, text = _on_a_terminal("render", RECIPES / "green-30.yaml", "-o", "g.png", "--width", "512",
+                                  "--height", "512", cwd=tmp_path)       # final: long enough for povray to report progress
     assert status == 0, text
     assert "rendering g.png:" in text                               # the progress line was drawn
     wrote = [line for line in text.replace("\r\n", "\n").split("\n") if "wrote g.png" in line]

@@ -147,5 +147,5 @@ def test_the_default_sclera_and_cornea_are_drawn_as_smooth_spheres():
     scene = pipeline.resolve(custom, Options(width=64, height=64))
     assert scene.cornea_sphere is None and scene.sclera_sphere is None
     sdl = pipeline.emit(scene)
-    assert "#declare IC_Sclera_Surface = IC_Revolution(IC_Sclera_Surface_Cones);" in sdl
-    assert "#declare IC_Cornea_Surface = IC_Revolution(IC_Cornea_Surface_Cones);" in sdl
+    assert "#declare IC_Sclera_Surface = IC_Revolution(IC_Sclera_Surface_Cones)\n" in sdl
+    assert "#declare IC_Cornea_Surface = IC_Revolution(IC_Cornea_Surface_Cones)\n" in sdl

@@ -79,7 +79,8 @@ def surface(name: str, sphere: Optional[SphereZone], cones: Iterable[Cone]) -> s
     if sphere is not None:
         return (f"#declare {name} = IC_SphereZone({num(sphere.centre_z)}, {num(sphere.radius)}, "
                 f"{num(sphere.z0)}, {num(sphere.z1)});\n")
-    return cone_array(name + "_Cones", cones) + f"#declare {name} = IC_Revolution({name}_Cones);\n"
+    # no semicolon: after this macro (its body ends in #end) povray 3.7 takes one for a syntax error
+    return cone_array(name + "_Cones", cones) + f"#declare {name} = IC_Revolution({name}_Cones)\n"
 
 
 def eye_arrays(scene: Scene) -> str:
