@@ -97,11 +97,11 @@ def _limbus_ellipse_circle(iris_region, sclera_region):
     given as the circle of its centre and the same area: off-axis eyes are ellipses, and the
     lids' edges are not the limbus."""
     pts = groundtruth.boundary_points(iris_region)
-    near = sclera_region.copy()
-    for axis in (0, 1):
-        for shift in (-2, -1, 1, 2):
-            near |= np.roll(sclera_region, shift, axis=axis)
-    h, w = near.shape
+    h, w = sclera_region.shape
+    padded = np.pad(sclera_region, 2)
+    near = np.zeros_like(sclera_region)
+    for d in range(-2, 3):             # within 2 px along a row or a column, not round the frame
+        near |= padded[2 + d:2 + d + h, 2:2 + w] | padded[2:2 + h, 2 + d:2 + d + w]
     on = near[np.clip(pts[:, 1].astype(int), 0, h - 1), np.clip(pts[:, 0].astype(int), 0, w - 1)]
     conic = groundtruth.fit_conic(pts[on]) if on.sum() >= 20 else None
     e = groundtruth.conic_to_ellipse(conic) if conic is not None else None

@@ -12,7 +12,7 @@ import numpy as np
 from iriscompile.diagnostics import UserError
 from iriscompile.colour.mixing import delta_e, linear_to_lab
 from iriscompile.match.photograph import Circle, MIN_USABLE, THIRDS, WORK_SIZE, ZONES
-from iriscompile.match.detect import Detection, _block_mean, detect, detect_legacy
+from iriscompile.match.detect import Detection, _block_mean, detect, detect_legacy, sample
 from iriscompile.match.rubbersheet import Lid, MaskReport, find_lids, grow, iris_mask, kmeans, rho_centres, unwrap, unwrap_coordinates
 
 
@@ -170,8 +170,6 @@ def sclera_colour(image_linear: np.ndarray, iris: Circle) -> Optional[Tuple[floa
     """The sclera's colour beside the limbus, left and right (the lids cover it above and below):
     the median of the brighter half of the samples, so that lashes, a lid's shadow, the skin of a
     corner and the vessels' red do not pull it; None when too little of it is in the photo."""
-    from iriscompile.match.detect import sample
-
     i = iris
     a = np.radians(np.linspace(-SCLERA_SIDE_DEG, SCLERA_SIDE_DEG, 15))
     angles = np.concatenate([a, np.pi - a])

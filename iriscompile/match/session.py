@@ -138,8 +138,8 @@ def _sclera_report(photo: measure.Reading, render: measure.Reading) -> Optional[
         return None
     a, b = np.asarray(photo.sclera), np.asarray(render.sclera)
     hexes = [mixing.srgb_hex(tuple(linear_to_srgb(np.clip(v, 0, 1)))) for v in (a, b)]
-    return {"photo": hexes[0], "render": hexes[1], "delta_e": round(float(delta_e(linear_to_lab(a), linear_to_lab(b))), 2),
-            }
+    return {"photo": hexes[0], "render": hexes[1],
+            "delta_e": round(float(delta_e(linear_to_lab(a), linear_to_lab(b))), 2)}
 
 
 def _paint_table(line, m, palette, plan) -> list:
