@@ -102,14 +102,52 @@ def test_a_photo_of_several_thousand_pixels():
     assert _error(found, 1150, 830, 280, 0.3) <= 0.05, found
 
 
-@pytest.mark.xfail(strict=True, reason="known gap: the limbus's shape is fitted to the side and lower arcs "
-                   "only, so an eye turned sideways comes out as the circle of its short axis")
-def test_an_off_axis_eye_is_an_ellipse():
-    img = draw_eye(squash=0.8)
-    found = findeye.find_eye(img)
+@pytest.mark.parametrize("squash", [0.9, 0.8, 0.7])
+def test_an_off_axis_eye_is_an_ellipse(squash):
+    """An eye turned sideways: pupil and limbus foreshortened alike, the limbus an ellipse 80 px
+    tall and 80 * squash wide."""
+    found = findeye.find_eye(draw_eye(squash=squash))
     assert found.off_axis
-    assert abs(min(found.iris.a, found.iris.b) / max(found.iris.a, found.iris.b) - 0.8) <= 0.05, found.iris
-    assert math.hypot(found.iris.x - 320, found.iris.y - 215) <= 0.05 * 80, found.iris
+    e = found.iris
+    assert abs(e.ratio - squash) <= 0.05, e
+    assert abs(max(e.a, e.b) - 80) <= 0.05 * 80, e
+    assert math.hypot(e.x - 320, e.y - 215) <= 0.05 * 80, e
+    # the long axis is vertical
+    assert abs(math.cos(e.angle if e.a >= e.b else e.angle + math.pi / 2)) < 0.2, e
+
+
+def test_a_frontal_eye_is_not_called_off_axis():
+    found = findeye.find_eye(draw_eye())
+    assert not found.off_axis and found.iris.a == found.iris.b
+
+
+def test_a_pupil_bent_by_a_catch_light_does_not_make_the_eye_off_axis():
+    """A catch-light on the pupil's rim flattens its outline; the limbus is still a circle, so the
+    ellipse must sit on the limbus better than the circle before the eye is called turned."""
+    img = draw_eye()
+    yy, xx = np.mgrid[0:img.shape[0], 0:img.shape[1]] + 0.5
+    img[np.hypot(xx - 320, yy - 215 + 24) < 9] = 1.0      # on the pupil's upper rim
+    found = findeye.find_eye(img)
+    assert not found.off_axis, found
+    assert _error(found, 320, 215, 80, 0.3) <= 0.05, found
+
+
+def test_an_off_axis_eye_is_read_on_its_ellipse():
+    """match reports the ellipse and unwraps the iris between ellipses of its shape: the rubber
+    sheet's outer row lies on the limbus, not in the sclera beside it."""
+    from iriscompile.match import detect, rubbersheet
+
+    d = detect.detect(draw_eye(squash=0.8))
+    assert d.iris_axes is not None
+    a, b, angle = d.iris_axes
+    x, y = rubbersheet.unwrap_coordinates(d.pupil, d.iris, axes=d.iris_axes)
+    lo, hi = rubbersheet.RHO_RANGE
+    # the outermost sample row sits at rho hi of the way out; scaled back to the limbus, its
+    # points lie on an ellipse 64 x 80 about the centre
+    px, py = d.pupil.x, d.pupil.y
+    ox, oy = (x[-1] - (1 - hi) * px) / hi, (y[-1] - (1 - hi) * py) / hi
+    u, v = (ox - 320) / 64, (oy - 215) / 80
+    assert np.all(np.abs(np.hypot(u, v) - 1) < 0.08), np.hypot(u, v)
 
 
 @pytest.mark.parametrize("what", ["skin", "wall"])

@@ -786,7 +786,10 @@ def _fit_pupil(m: _Maps, iris: Ellipse, fine: bool, near: Optional[Ellipse] = No
     jump[:, g:-g] = sm[:, 2 * g:] - sm[:, :-2 * g]
     edge = np.maximum(jump, 0)
     cs = np.cumsum(lv, axis=1) / np.arange(1, lv.shape[1] + 1)
-    ref = float(np.median(lv[:, (rhos > 0.8 * R) & (rhos < 0.9 * R)]))
+    band = (rhos > 0.8 * R) & (rhos < 0.9 * R)
+    if not band.any():      # an iris of a few pixels: its outermost sample
+        band[-1] = True
+    ref = float(np.median(lv[:, band]))
     inner = np.clip(cs - ref, -3, 3)            # < 0 where darker than the outer iris
     w = np.ones(n_rays)
     if near is None:
@@ -1116,6 +1119,8 @@ def _try(img, grey, X, Y, R, frame_min, rlo, rhi, shift, fine: bool, near: Optio
 REFINE_UP, REFINE_DOWN = 45, 45
 REFINE_PRIOR = 2.0       # score lost per iris radius of limbus-centre offset from the pupil's
 LIMBUS_SPREAD = 0.06     # the limbus found on different side arcs agrees within this share of R
+OFF_AXIS_RATIO = 0.92    # a pupil outline narrower than this (minor / major) is an eye turned away
+OFF_AXIS_GAIN = 1.1      # ...when the limbus ellipse of its shape has this much more edge than the circle
 BOTTOM_N, BOTTOM_HALF, BOTTOM_KEEP, BOTTOM_W = 0, 35, 0.6, 0.75   # the lower arc in the refinement
 REFINE_RADIUS = 150      # the refinement works on a crop reduced so that the iris is about this
 
@@ -1337,8 +1342,117 @@ def _gate(c: _Crop, iris: Ellipse, pupil: Optional[Ellipse]) -> Dict[str, Tuple[
     return ch
 
 
+def _pupil_outline(m: _Maps, pc: Ellipse) -> Optional[Ellipse]:
+    """The pupil's outline as an ellipse (crop pixels): on 72 rays from the refined pupil circle's
+    centre, the strongest dark-to-bright step between 0.55 and 1.7 of its radius, an ellipse
+    fitted with outliers dropped. None when the steps do not go round."""
+    th = (np.arange(72) + 0.5) * 2 * math.pi / 72
+    pr = pc.radius
+    drho = max(0.3, pr / 120)
+    rhos = np.arange(0.55 * pr, 1.7 * pr, drho)
+    vals, ins = _polar(m.logv, pc.x, pc.y, th, rhos)
+    g = max(1, int(round(0.04 * pr / drho)))
+    sm = _smooth1d(vals, g, axis=1)
+    d = np.zeros_like(sm)
+    d[:, g:-g] = sm[:, 2 * g:] - sm[:, :-2 * g]
+    d = np.where(ins, d, -np.inf)
+    j = np.argmax(d, axis=1)
+    ok = np.isfinite(d[np.arange(len(th)), j]) & (d[np.arange(len(th)), j] > 0)
+    if ok.sum() < 36:
+        return None
+    rho = rhos[j[ok]]
+    x, y = pc.x + rho * np.cos(th[ok]), pc.y + rho * np.sin(th[ok])
+    e, keep = _robust_shape(x, y, np.ones_like(x), th[ok], True, 0.08)
+    return e if keep.sum() >= 36 else None
+
+
+def _unsquash(img2d: np.ndarray, shape: Ellipse) -> Tuple[np.ndarray, callable]:
+    """img2d resampled so that ellipses of `shape`'s ratio and angle about its centre become
+    circles (the minor axis stretched to the major's length), on a canvas big enough to hold the
+    stretch; and the map from canvas pixels back to img2d's."""
+    q = shape.ratio
+    ang = shape.angle if shape.a >= shape.b else shape.angle + math.pi / 2   # the major axis
+    ca, sa = math.cos(ang), math.sin(ang)
+    h, w = img2d.shape
+    side = int(math.ceil(max(h, w) / q))
+    ox = oy = side / 2.0
+
+    def back(u, v):
+        # canvas -> ellipse frame (major along u'), minor squeezed back by q -> image
+        du, dv = u - ox, v - oy
+        pu, pv = du * ca + dv * sa, (-du * sa + dv * ca) * q
+        return shape.x + pu * ca - pv * sa, shape.y + pu * sa + pv * ca
+
+    vv, uu = np.mgrid[0:side, 0:side].astype(np.float32) + 0.5
+    x, y = back(uu, vv)
+    canvas = np.where(_inside(img2d.shape, x, y), _sample(img2d, x, y), np.nan).astype(np.float32)
+    # outside the photo: the nearest value along the stretch is unknown; the median keeps the
+    # derivative there near zero
+    canvas = np.where(np.isnan(canvas), np.float32(np.nanmedian(canvas)), canvas)
+    return canvas, back
+
+
+def _off_axis_iris(c: _Crop, irc: Ellipse, pe: Ellipse) -> Tuple[Ellipse, float]:
+    """The limbus as an ellipse of pe's ratio and angle about pe's centre (an eye turned away from
+    the camera foreshortens pupil and limbus alike), by the circle search on a copy unsquashed to
+    that shape.
+    Returns the ellipse (crop pixels) and the arcs' disagreement, as _refine's."""
+    canvas, back = _unsquash(c.m.luma, pe)
+    major = pe.a if pe.a >= pe.b else pe.b
+    unit = Ellipse(0, 0, pe.a / major, pe.b / major, pe.angle)
+    # the circle search saw the limbus along the horizontal: the major axis is that over unit's
+    # radius there
+    r0 = irc.radius / float(np.mean(unit.radius_at(np.array([0.0, math.pi]))))
+    side = canvas.shape[0]
+    cx0, cy0 = side / 2.0, side / 2.0
+    # the circle's centre in canvas pixels (the inverse of `back` about the pupil's centre)
+    q = pe.ratio
+    ang = pe.angle if pe.a >= pe.b else pe.angle + math.pi / 2
+    ca, sa = math.cos(ang), math.sin(ang)
+    dx, dy = irc.x - pe.x, irc.y - pe.y
+    pu, pv = dx * ca + dy * sa, (-dx * sa + dy * ca) / q
+    ux, uy = cx0 + pu * ca - pv * sa, cy0 + pu * sa + pv * ca
+    th_l = _lateral_thetas(REFINE_DOWN, 21, REFINE_UP)
+    x, y, r, _, _, _ = _daugman(canvas, ux, uy, r0, 0.1 * r0, 0.85 * r0, 1.15 * r0, th_l, +1, 0.75,
+                                prior_xy=(cx0, cy0), prior=REFINE_PRIOR)
+    spread = 0.0
+    for up, dn in ((20, 45), (45, 20), (15, 15)):
+        ax, ay, ar, _, _, _ = _daugman(canvas, x, y, r, 0.08 * r, 0.9 * r, 1.1 * r,
+                                       _lateral_thetas(dn, 15, up), +1, 0.75, prior_xy=(cx0, cy0),
+                                       prior=REFINE_PRIOR)
+        spread = max(spread, math.hypot(ax - x, ay - y) / r, abs(ar - r) / r)
+    ex, ey = back(np.float64(x), np.float64(y))
+    return Ellipse(float(ex), float(ey), r, r * q, ang), spread
+
+
+def _edge_score(luma: np.ndarray, e: Ellipse, thetas: np.ndarray) -> float:
+    """How well an outline sits on an outward dark-to-bright step: per ray from its centre, the
+    step across it (luma 4% of its radius outside less 4% inside, each the mean of three samples),
+    the mean of the better 70% of the rays on each of its left, right and lower arcs (lids and
+    lashes spoil the rest), and the least of those three."""
+    rho = e.radius_at(thetas)
+    d = 0.04 * e.radius
+    ct, st = np.cos(thetas), np.sin(thetas)
+    step = 0.0
+    for k in (0.6, 1.0, 1.4):
+        out = _sample(luma, e.x + (rho + k * d) * ct, e.y + (rho + k * d) * st)
+        inn = _sample(luma, e.x + (rho - k * d) * ct, e.y + (rho - k * d) * st)
+        step = step + (out - inn) / 3
+    ok = _inside(luma.shape, e.x + (rho + 1.4 * d) * ct, e.y + (rho + 1.4 * d) * st)
+    arcs = [(ct < -0.5) & (st < 0.7), (ct > 0.5) & (st < 0.7), st > 0.7]
+    scores = []
+    for a in arcs:
+        v = np.sort(step[a & ok])[::-1]
+        if v.size < 4:
+            return 0.0
+        scores.append(float(v[:max(1, int(0.7 * v.size))].mean()))
+    return min(scores)
+
+
 def _final(img, grey, found: Found) -> Tuple[Optional[Found], Dict[str, Tuple[float, bool]]]:
-    """Refine a found eye at full resolution and gate it."""
+    """Refine a found eye at full resolution and gate it. When the pupil's outline is an ellipse
+    narrower than OFF_AXIS_RATIO, the eye is turned: the limbus is fitted as an ellipse of the
+    same shape and the answer says off_axis."""
     iris = found.iris
     c = _crop_maps(img, grey, iris.x, iris.y, iris.radius)
     if c is None:
@@ -1346,13 +1460,35 @@ def _final(img, grey, found: Found) -> Tuple[Optional[Found], Dict[str, Tuple[fl
     t = lambda e: e.scaled(1 / c.f, -c.x0 / c.f, -c.y0 / c.f)
     pup = found.pupil if found.pupil.a > 0 else None
     irc, pc, spread = _refine(c, t(iris), t(pup) if pup is not None else None)
-    # an ellipse from the coarse fit keeps its shape, moved and scaled to the refined circle
-    ie = t(iris)
-    k = irc.radius / ie.radius
-    ir = Ellipse(irc.x, irc.y, ie.a * k, ie.b * k, ie.angle) if ie.ratio < 0.9 else irc
+    ir, off_axis = irc, False
+    pe = _pupil_outline(c.m, pc) if pc is not None else None
+    if pe is not None and pe.ratio < OFF_AXIS_RATIO:
+        # the limbus's ratio between the pupil outline's and 1 (the cornea shows the pupil a
+        # little narrower than the limbus); the pupil's outline can also be bent by a catch-light
+        # on its rim, so the ellipse must sit on the limbus better than the circle, on the side
+        # and lower arcs
+        th = (np.arange(120) + 0.5) * 2 * math.pi / 120
+        sc = _edge_score(c.m.luma, irc, th)
+        best = None
+        for share in (1.0, 0.75, 0.5):
+            q = 1 - (1 - pe.ratio) * share
+            shape = Ellipse(pe.x, pe.y, 1.0, q, pe.angle) if pe.a >= pe.b else Ellipse(pe.x, pe.y, q, 1.0, pe.angle)
+            ie, e_spread = _off_axis_iris(c, irc, shape)
+            se = _edge_score(c.m.luma, ie, th)
+            if best is None or se > best[0]:
+                best = (se, ie, e_spread)
+        se, ie, e_spread = best
+        checks_off = (round(se / max(sc, 1e-6), 3), se > OFF_AXIS_GAIN * sc)
+        if checks_off[1]:
+            ir, spread, pc, off_axis = ie, e_spread, pe, True
     checks = _gate(c, ir, pc)
     checks["limbus agreement across arcs (share of R)"] = (round(spread, 3), spread <= LIMBUS_SPREAD)
+    if pe is not None:
+        checks["pupil outline ratio"] = (round(pe.ratio, 3), True)
+        if pe.ratio < OFF_AXIS_RATIO:
+            # a measure, not a gate: below OFF_AXIS_GAIN the circle is kept
+            checks["limbus ellipse / circle edge"] = (checks_off[0], True)
     back = lambda e: e.scaled(c.f, c.x0, c.y0)
     f2 = Found(back(pc) if pc is not None else found.pupil, back(ir), found.confidence,
-               {**found.checks, **{"final: " + k: v for k, v in checks.items()}}, found.off_axis)
+               {**found.checks, **{"final: " + k: v for k, v in checks.items()}}, off_axis)
     return f2, checks

@@ -198,10 +198,10 @@ def read_iris(image_linear: np.ndarray, pupil: Optional[Circle] = None, iris: Op
               minimum: float = MIN_USABLE, eyelids: bool = True) -> Reading:
     """Detect, unwrap, mask and measure; refuse when less than `minimum` of the iris is usable."""
     found = detect(image_linear, pupil, iris)
-    annulus, inside = unwrap(image_linear, found.pupil, found.iris)
+    annulus, inside = unwrap(image_linear, found.pupil, found.iris, axes=found.iris_axes)
     lab = linear_to_lab(annulus)
     lids = _lids_on_work_copy(image_linear, found) if eyelids else ()
-    x, y = unwrap_coordinates(found.pupil, found.iris)
+    x, y = unwrap_coordinates(found.pupil, found.iris, axes=found.iris_axes)
     lidded = np.zeros(inside.shape, bool)
     for lid in lids:
         lidded |= lid.covers(x, y, found.iris, 0.04 * found.iris.r)

@@ -3,6 +3,7 @@ eyelids and lashes masked.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Optional, Tuple
 
@@ -21,22 +22,36 @@ def rho_centres(bins: int = RHO_BINS) -> np.ndarray:
     return lo + (np.arange(bins) + 0.5) * (hi - lo) / bins
 
 
-def unwrap_coordinates(pupil: Circle, iris: Circle, bins: int = RHO_BINS,
-                       angles: int = ANGLE_BINS) -> Tuple[np.ndarray, np.ndarray]:
-    """Pixel coordinates (x, y) of the rubber sheet's samples, bins x angles."""
+def _stretch(theta: np.ndarray, axes: Optional[Tuple[float, float, float]]) -> np.ndarray:
+    """Along unwrap angles theta, the radius of an ellipse of `axes`' shape (a, b, the angle of a
+    in degrees, image axes: y down) and of radius 1 as a circle of the same area; 1 without axes."""
+    if axes is None:
+        return np.ones_like(theta)
+    a, b, angle = axes
+    q = math.sqrt(b / a)
+    t = -theta - math.radians(angle)       # unwrap angles turn up first, image angles down
+    return 1.0 / np.sqrt((q * np.cos(t)) ** 2 + (np.sin(t) / q) ** 2)
+
+
+def unwrap_coordinates(pupil: Circle, iris: Circle, bins: int = RHO_BINS, angles: int = ANGLE_BINS,
+                       axes: Optional[Tuple[float, float, float]] = None) -> Tuple[np.ndarray, np.ndarray]:
+    """Pixel coordinates (x, y) of the rubber sheet's samples, bins x angles. With `axes` (an
+    off-axis eye's limbus ellipse: a, b, angle in degrees), the pupil and the limbus are ellipses
+    of that shape with the circles' areas."""
     rho = rho_centres(bins)[:, None]
     theta = (np.arange(angles) + 0.5) * 2 * np.pi / angles
-    ct, st = np.cos(theta)[None, :], np.sin(theta)[None, :]
+    k = _stretch(theta, axes)[None, :]
+    ct, st = np.cos(theta)[None, :] * k, np.sin(theta)[None, :] * k
     x = (1 - rho) * (pupil.x + pupil.r * ct) + rho * (iris.x + iris.r * ct)
     y = (1 - rho) * (pupil.y - pupil.r * st) + rho * (iris.y - iris.r * st)
     return x, y
 
 
 def unwrap(image: np.ndarray, pupil: Circle, iris: Circle, bins: int = RHO_BINS,
-           angles: int = ANGLE_BINS) -> Tuple[np.ndarray, np.ndarray]:
+           angles: int = ANGLE_BINS, axes: Optional[Tuple[float, float, float]] = None) -> Tuple[np.ndarray, np.ndarray]:
     """Rubber sheet: (bins x angles x C) samples from the pupil's edge (row 0) to the limbus, and
     whether each lies inside the image. Angle 0 is to the right, counter-clockwise (up first)."""
-    x, y = unwrap_coordinates(pupil, iris, bins, angles)
+    x, y = unwrap_coordinates(pupil, iris, bins, angles, axes)
     return sample(image, x, y)
 
 

@@ -78,7 +78,7 @@ def match_photo(photo: str, output: str, *, sheet_path: Optional[str] = None, js
         line(f"{which}: centre {c.x:.1f},{c.y:.1f} radius {c.r:.1f} px ({how})")
     if d.confidence is not None:
         shape = (f"; off-axis: the limbus is an ellipse {d.iris_axes[0]:.1f} x {d.iris_axes[1]:.1f} px at "
-                 f"{d.iris_axes[2]:.0f} deg, fitted as the circle of its area" if d.iris_axes else "")
+                 f"{d.iris_axes[2]:.0f} deg, read on that ellipse and painted as the circle of its area" if d.iris_axes else "")
         line(f"eye: confidence {d.confidence:.2f} ({d.how}){shape}")
     line(f"usable iris: {mask.share:.0%} (eyelids {mask.eyelid:.0%}, highlights {mask.highlight:.0%}, "
          f"unlike the iris {mask.outlier:.0%}, outside the photo {mask.outside:.0%}; "
