@@ -18,7 +18,8 @@ the fitter's own report: the mean colour of the inner, middle and outer thirds o
 pupil and limbus, in the photo (through the true circles where the json has them) and in the render
 (through the circles of its own label render), the lids' sectors (45 degrees about the vertical) and
 catch-lights (L* > 90) left out, as CIEDE2000; and each one's fibre ratio (measure.py's texture
-statistic: radial against tangential detail in the unwrapped iris). --given passes the true circles
+statistic: radial against tangential detail in the unwrapped iris); and the CIEDE2000 of the sclera
+beside the limbus (measure.sclera_colour) in photo and render. --given passes the true circles
 to `match`, so the colour fit is measured apart from the detection.
 
 The photos are never copied into the project: their licences allow research use only.
@@ -226,7 +227,10 @@ def fit_case(photo, pupil, iris, args, folder):
             fibre.append(measure.read_iris(img, pc, ic, minimum=0.0).measurement.fibre_ratio)
         except UserError:
             fibre.append(float("nan"))
-    return "ok", des, fibre
+    scleras = [measure.sclera_colour(photo_img, i), measure.sclera_colour(render_img, ri)]
+    sclera_de = (float(mixing.delta_e(*(mixing.linear_to_lab(np.asarray(c)) for c in scleras)))
+                 if None not in scleras else float("nan"))
+    return "ok", des, fibre + [sclera_de]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -296,7 +300,8 @@ def main() -> int:
                     else:
                         print(f"    fit: thirds dE00 {des[0]:.1f} {des[1]:.1f} {des[2]:.1f} (within 3: "
                               f"{'yes' if max(des) <= 3 else 'no'}); fibre ratio photo {fibre[0]:.2f} "
-                              f"render {fibre[1]:.2f}; {time.monotonic() - start:.0f} s", flush=True)
+                              f"render {fibre[1]:.2f}; sclera dE00 {fibre[2]:.1f}; "
+                              f"{time.monotonic() - start:.0f} s", flush=True)
     eyes = [v for k, v in rows if k not in ("no_eye", None)]
     none = [v for k, v in rows if k == "no_eye"]
     print(f"\neyes: {eyes.count('OK')} found within {TOLERANCE:.0%} of the iris radius, {eyes.count('MISSED')} refused, "

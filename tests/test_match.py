@@ -246,15 +246,32 @@ def test_fitted_render_matches_the_clean_render_per_zone(photo_case):
     assert max(errors.values()) <= 3.0, errors
 
 
-def test_the_sclera_is_measured_in_photo_and_render(photo_case):
+def test_the_sclera_is_fitted_and_reported(photo_case):
     """The report gives the sclera's colour beside the limbus in the photo and in the kept render,
-    and the render's is what an independent reading of the fitted recipe's render finds."""
+    the render's is what an independent reading of the fitted recipe's render finds, the recipe
+    paints a sclera of its own, and its render's sclera is the photo's."""
     report = photo_case["report"]["sclera"]
     print("sclera", report)
     assert "sclera beside the limbus" in photo_case["stdout"]
-    want = measure.sclera_colour(photo_case["fitted"], photo_case["fitted_circles"][1])
+    lab = lambda rgb: mixing.linear_to_lab(np.asarray(rgb))  # noqa: E731
+    rendered = measure.sclera_colour(photo_case["fitted"], photo_case["fitted_circles"][1])
     got = paint.to_linear(paint.hex_to_srgb(report["render"]))
-    assert float(mixing.delta_e(mixing.linear_to_lab(np.asarray(want)), mixing.linear_to_lab(np.asarray(got)))) <= 1.0
+    assert float(mixing.delta_e(lab(rendered), lab(got))) <= 1.0
+    assert report["paint"] and "match_sclera" in (photo_case["folder"] / "fitted.yaml").read_text()
+    assert report["delta_e"] <= 2.0, report
+
+
+def test_the_sclera_paint_scales_the_paint_by_what_the_render_showed():
+    from iriscompile.compiler.scene import LIVING_SCLERA_SRGB
+    from iriscompile.match import fit
+
+    # a render that showed the default paint at half the photo's red: the red paint doubles
+    default = np.array(paint.to_linear(LIVING_SCLERA_SRGB))
+    new = np.array(paint.to_linear(fit.sclera_paint(None, (0.4, 0.3, 0.2), (0.2, 0.3, 0.4))))
+    assert np.allclose(new, np.clip(default * [2.0, 1.0, 0.5], *fit.SCLERA_PAINT_RANGE), atol=1e-6), new
+    # never past white, never black
+    assert max(fit.sclera_paint((0.9, 0.9, 0.9), (1, 1, 1), (0.1, 0.1, 0.1))) <= 1.0
+    assert min(paint.to_linear(fit.sclera_paint((0.9, 0.9, 0.9), (0, 0, 0), (0.5, 0.5, 0.5)))) >= fit.SCLERA_PAINT_RANGE[0] - 1e-6
 
 
 def test_fitted_render_matches_the_dominant_colours(photo_case):

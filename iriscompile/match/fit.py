@@ -48,6 +48,7 @@ from iriscompile.match import photograph
 from iriscompile.colour.mixing import Mix, delta_e, linear_to_lab
 from iriscompile.model import Paint
 from iriscompile.colour.paint import DEFAULT_PALETTE, to_linear
+from iriscompile.colour.srgb import linear_to_srgb
 from iriscompile.match.plan import renderable_pupil, BROAD_LIMBUS, LayerPlan, Plan, add_unreachable, initial_plan, palette_with, quantise, recipe_text
 
 
@@ -279,8 +280,10 @@ def render_score(errors: Dict[str, float]) -> float:
 
 
 def fit(reading: measure.Reading, palette: Sequence[Paint], name: str, seed: int,
-        rounds: int = ROUNDS, progress: Optional[Callable[[str], None]] = None) -> Tuple[Plan, List[Round]]:
-    """The plan whose render best matches the photo's reading, and every round's figures."""
+        rounds: int = ROUNDS, progress: Optional[Callable[[str], None]] = None) -> Tuple[Plan, List[Round], int]:
+    """The plan to write, every round's figures, and which round rendered that plan: the best of
+    the rounds, with the sclera's paint then fitted to the photo's (one more round) when both
+    show a sclera."""
     m = reading.measurement
     photo_ratio = reading.detection.pupil.r / reading.detection.iris.r
     plan = initial_plan(m, photo_ratio, name, seed)
@@ -364,10 +367,41 @@ def fit(reading: measure.Reading, palette: Sequence[Paint], name: str, seed: int
             r_ratio = rendered.detection.pupil.r / rendered.detection.iris.r
             plan.photo_pupil_mm = plan.pupil_diameter * photo_ratio / r_ratio
             plan.pupil_diameter = round(renderable_pupil(plan.photo_pupil_mm), 2)
-        best = min(history, key=lambda r: r.score)
-        return best.plan, history
+        kept = min(range(len(history)), key=lambda i: history[i].score)
+        best = history[kept]
+        if reading.sclera is not None and best.reading.sclera is not None:
+            # the sclera, last: its paint scaled channel by channel by what the kept render showed
+            # against the photo (a render's sclera is its paint times the light), checked by one
+            # more render, which is then the recipe written
+            plan = _copy(best.plan)
+            plan.sclera_srgb = sclera_paint(plan.sclera_srgb, reading.sclera, best.reading.sclera)
+            rendered, image, _ = render_reading(space.recipe(plan), width, space.folder, _expected(first, plan),
+                                                reflections)
+            if reflections is not None:
+                rendered = measure.without(rendered, measure.catch_lights(reflections, rendered.detection))
+            errors = zone_errors(m, rendered.measurement)
+            errors.update(dominant_errors(m, rendered.measurement, DOMINANT_LEAST))
+            history.append(Round(_copy(plan), rendered, image, errors, render_score(errors)))
+            kept = len(history) - 1
+            if progress:
+                progress(f"sclera: render vs photo, RMS dE00 of the zones and dominant colours {history[-1].score:.2f}")
+        return history[kept].plan, history, kept
     finally:
         space.close()
+
+
+SCLERA_PAINT_RANGE = (0.02, 1.0)    # linear paint channels the fitted sclera stays within
+
+
+def sclera_paint(current_srgb: Optional[Tuple[float, float, float]], photo_linear, render_linear) -> Tuple[float, float, float]:
+    """The sclera paint (sRGB) that makes the render's sclera the photo's: the paint the render used
+    (the scene's default when the recipe named none), each linear channel times photo / render."""
+    from iriscompile.compiler.scene import LIVING_SCLERA_SRGB
+
+    paint = np.array(to_linear(current_srgb if current_srgb is not None else LIVING_SCLERA_SRGB))
+    gain = np.asarray(photo_linear) / np.maximum(np.asarray(render_linear), 1e-4)
+    new = np.clip(paint * gain, *SCLERA_PAINT_RANGE)
+    return tuple(float(v) for v in linear_to_srgb(new))
 
 
 # the library component each layer role paints with

@@ -63,6 +63,7 @@ class Plan:
     extra_paints: Dict[str, Tuple[float, float, float]] = field(default_factory=dict)
     proposals: List[Tuple[str, Mix]] = field(default_factory=list)   # measured colours out of reach
     photo_pupil_mm: Optional[float] = None   # the pupil the photo shows, where the fit measured it
+    sclera_srgb: Optional[Tuple[float, float, float]] = None   # the fitted sclera paint (None: the default)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -181,16 +182,24 @@ def palette_with(palette: Sequence[Paint], extra: Dict[str, Tuple[float, float, 
 # The recipe text
 
 
+SCLERA_PAINT = "match_sclera"    # the palette entry of a fitted sclera
+
+
 def recipe_text(plan: Plan, header: Sequence[str], palette_source: Optional[str] = None) -> str:
     """A commented recipe: the header lines (what was measured), then the plan."""
     lines = [f"# {_comment_text(h)}" if h else "#" for h in header]
     lines += ["iriscompile: 1", f"name: {plan.name}",
               f"description: Matched from a photograph; {plan.family} eye, {plan.style} style.",
               f"seed: {plan.seed}", f"style: {plan.style}"]
-    if plan.extra_paints:
+    extra = dict(plan.extra_paints)
+    if plan.sclera_srgb is not None:
+        extra[SCLERA_PAINT] = plan.sclera_srgb
+    if extra:
         lines.append("palette:   # added to the default paints; match_*: a measured colour no pair reaches within dE00 5")
-        for n, c in plan.extra_paints.items():
+        for n, c in extra.items():
             lines.append(f'  {n}: "{mixing.srgb_hex(c)}"')
+    if plan.sclera_srgb is not None:
+        lines += ["sclera:", f"  colour: {SCLERA_PAINT}   # the photo's sclera beside the limbus, fitted through a render"]
     lines += ["base:", f"  family: {plan.family}", f"  texture: {plan.base_texture}",
               f"  colour: {plan.base_mix.yaml()}   # {_mix_comment(plan.base_mix)}", "layers:"]
     for layer in plan.layers:

@@ -89,8 +89,7 @@ def match_photo(photo: str, output: str, *, sheet_path: Optional[str] = None, js
              "NIR photo?): the recipe matches its greys, not the eye's colours")
     name = recipe_name(output)
     seed = sum((i + 1) * ord(ch) for i, ch in enumerate(name)) % 100000
-    plan, fitted = fit.fit(reading, palette, name, seed, rounds=rounds or fit.ROUNDS, progress=progress)
-    kept = min(range(len(fitted)), key=lambda i: fitted[i].score)
+    plan, fitted, kept = fit.fit(reading, palette, name, seed, rounds=rounds or fit.ROUNDS, progress=progress)
     best = fitted[kept]
     line(f"texture: contrast {m.contrast:.1f} L*, fibre ratio {m.fibre_ratio:.2f}, grain {m.grain_deg:.1f} deg "
          f"-> {plan.style} style, {plan.family} base")
@@ -101,10 +100,12 @@ def match_photo(photo: str, output: str, *, sheet_path: Optional[str] = None, js
     line(f"refinement: {len(fitted)} renders, RMS dE00 over the zones and dominant colours {scores}; kept render "
          f"{kept + 1}")
     line("render of the recipe vs photo, dE00: " + ", ".join(f"{z} {e:.1f}" for z, e in best.zone_de.items()))
-    sclera = _sclera_report(reading, best.reading)
+    sclera = _sclera_report(reading, best.reading, plan)
     if sclera:
+        how = (f"fitted: the recipe paints it {plan_sclera}" if (plan_sclera := sclera.get("paint"))
+               else "measured; the recipe keeps the default sclera")
         line(f"sclera beside the limbus: photo {sclera['photo']}, render {sclera['render']}, dE00 "
-             f"{sclera['delta_e']:.1f} (measured; the recipe keeps the default sclera)")
+             f"{sclera['delta_e']:.1f} ({how})")
     write_text(output, recipe_text(plan, _header(photo, reading, plan, best, gains)))
     line(f"wrote {output} ({len(plan.layers)} layers over the base)")
     if sheet_path:
@@ -131,15 +132,16 @@ def match_photo(photo: str, output: str, *, sheet_path: Optional[str] = None, js
 GREY_CHROMA = 3.0     # CIELAB C*: below it in most of the iris, the photo has no colour to match
 
 
-def _sclera_report(photo: measure.Reading, render: measure.Reading) -> Optional[dict]:
-    """The sclera's colour beside the limbus in the photo and in the kept render (sRGB hex) and their
-    CIEDE2000: measured, not yet fitted (the recipe's sclera paint is the default)."""
+def _sclera_report(photo: measure.Reading, render: measure.Reading, plan) -> Optional[dict]:
+    """The sclera's colour beside the limbus in the photo and in the kept render (sRGB hex), their
+    CIEDE2000, and the sclera paint the recipe was given (None: the default)."""
     if photo.sclera is None or render.sclera is None:
         return None
     a, b = np.asarray(photo.sclera), np.asarray(render.sclera)
     hexes = [mixing.srgb_hex(tuple(linear_to_srgb(np.clip(v, 0, 1)))) for v in (a, b)]
     return {"photo": hexes[0], "render": hexes[1],
-            "delta_e": round(float(delta_e(linear_to_lab(a), linear_to_lab(b))), 2)}
+            "delta_e": round(float(delta_e(linear_to_lab(a), linear_to_lab(b))), 2),
+            "paint": mixing.srgb_hex(plan.sclera_srgb) if plan.sclera_srgb is not None else None}
 
 
 def _paint_table(line, m, palette, plan) -> list:
