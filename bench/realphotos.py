@@ -13,12 +13,14 @@ Per photo it prints: the detection's error in % of the true iris radius (centre 
 pupil and the iris), `match`'s confidence and how it decided, the verdict (OK within 5%, MISSED =
 refused an eye, WRONG = a wrong answer or a no-eye photo not refused) and the seconds.
 
-With --fit it also runs the whole `match` and renders the recipe it wrote, and measures, apart from
-the fitter's own report: the mean colour of the inner, middle and outer thirds of the iris between
-pupil and limbus, in the photo (through the true circles where the json has them) and in the render
-(through the circles of its own label render), the lids' sectors (45 degrees about the vertical) and
-catch-lights (L* > 90) left out, as CIEDE2000; and each one's fibre ratio (measure.py's texture
-statistic: radial against tangential detail in the unwrapped iris); and the CIEDE2000 of the sclera
+With --fit it also runs the whole `match` and renders the recipe it wrote (256 px), and measures,
+apart from the fitter's own report, as tests/test_match.py measures its cases: the mean colour of
+the inner, middle and outer thirds of the iris between pupil and limbus (measure.read_iris: eyelids,
+lashes and catch-lights masked), in the photo through the true circles where the json has them
+(with the ellipse's shape match found for an off-axis eye) and in the render through the circles of
+its own label render, its catch-lights taken from the same render with every paint black, as
+CIEDE2000; each one's fibre ratio (measure.py's texture statistic: radial against tangential
+detail in the unwrapped iris); and the CIEDE2000 of the sclera
 beside the limbus (measure.sclera_colour) in photo and render. --given passes the true circles
 to `match`, so the colour fit is measured apart from the detection.
 
@@ -162,24 +164,9 @@ def errors(found, true_pupil, true_iris):
 # Colours, measured apart from the fitter
 
 
-def thirds(image_linear, pupil, iris):
-    """CIELAB of the three radial thirds, lids' sectors and catch-lights left out."""
-    rho = np.linspace(0.05, 0.95, 18)
-    theta = np.radians(np.concatenate([np.arange(-45, 45, 3), np.arange(135, 225, 3)]))
-    r = pupil.r + rho[:, None] * (iris.r - pupil.r)
-    x = pupil.x + (iris.x - pupil.x) * rho[:, None] + r * np.cos(theta)[None, :]
-    y = pupil.y + (iris.y - pupil.y) * rho[:, None] - r * np.sin(theta)[None, :]
-    h, w = image_linear.shape[:2]
-    inside = (x >= 0) & (x < w - 1) & (y >= 0) & (y < h - 1)
-    px = image_linear[np.clip(y, 0, h - 1).astype(int), np.clip(x, 0, w - 1).astype(int)]
-    lab = mixing.linear_to_lab(px)
-    keep = inside & (lab[..., 0] < 90)
-    out = []
-    for k in range(3):
-        rows = slice(6 * k, 6 * k + 6)
-        sel = keep[rows]
-        out.append(mixing.linear_to_lab(px[rows][sel].mean(axis=0)) if sel.any() else np.full(3, np.nan))
-    return out
+def thirds(reading):
+    """CIELAB of the three radial thirds of a reading (measure.py's, as tests/test_match.py reads them)."""
+    return [mixing.linear_to_lab(reading.measurement.thirds[z]) for z in ("inner third", "middle third", "outer third")]
 
 
 def label_circles(recipe_path, width, folder):
@@ -193,6 +180,25 @@ def label_circles(recipe_path, width, folder):
     t = groundtruth.truth_from_label(groundtruth.classify(groundtruth.read_rgb(png)))
     c = lambda d: photograph.Circle(d["center"][0], d["center"][1], d["radius"])  # noqa: E731
     return c(t["pupil"]), c(t["iris"])
+
+
+def black_render(recipe_path, size, folder):
+    """The render of the recipe with every paint black: the cornea's reflections alone, which a
+    render's reading leaves out (measure.read_render)."""
+    import yaml
+
+    data = yaml.safe_load(open(recipe_path))
+    data.setdefault("palette", {})["bench_black"] = "#000000"
+    data["base"]["colour"] = "bench_black"
+    for layer in data.get("layers") or []:
+        layer["colour"] = "bench_black"
+    black = os.path.join(folder, "black.yaml")
+    with open(black, "w") as f:
+        yaml.safe_dump(data, f)
+    png = os.path.join(folder, "black.png")
+    subprocess.run([sys.executable, "-m", "iriscompile", "render", black, "-o", png, "--width", str(size),
+                    "--height", str(size), "--quality", "preview"], capture_output=True, text=True, check=True)
+    return photograph.read_photo(png)
 
 
 def fit_case(photo, pupil, iris, args, folder):
@@ -220,13 +226,14 @@ def fit_case(photo, pupil, iris, args, folder):
         return r.stderr.strip()[-200:], None, None
     rp, ri = label_circles(recipe, size, folder)
     render_img = photograph.read_photo(render)
-    des = [float(mixing.delta_e(a, b)) for a, b in zip(thirds(photo_img, p, i), thirds(render_img, rp, ri))]
-    fibre = []
-    for img, pc, ic in ((photo_img, p, i), (render_img, rp, ri)):
-        try:
-            fibre.append(measure.read_iris(img, pc, ic, minimum=0.0).measurement.fibre_ratio)
-        except UserError:
-            fibre.append(float("nan"))
+    # read as the tests read photo and render: the photo through its (true) circles, with the
+    # off-axis shape match found; the render through its label render's circles, its
+    # catch-lights (from the black render) left out
+    photo_reading = measure.read_iris(photo_img, p, i, minimum=0.0, axes=data["detection"].get("iris_ellipse"))
+    render_reading = measure.read_render(render_img, detect.Detection(rp, ri, float("nan"), float("nan"), ("pupil", "iris")),
+                                         black_render(recipe, size, folder))
+    des = [float(mixing.delta_e(a, b)) for a, b in zip(thirds(photo_reading), thirds(render_reading))]
+    fibre = [photo_reading.measurement.fibre_ratio, render_reading.measurement.fibre_ratio]
     scleras = [measure.sclera_colour(photo_img, i), measure.sclera_colour(render_img, ri)]
     sclera_de = (float(mixing.delta_e(*(mixing.linear_to_lab(np.asarray(c)) for c in scleras)))
                  if None not in scleras else float("nan"))

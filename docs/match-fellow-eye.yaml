@@ -20,6 +20,10 @@ name: match-fellow-eye
 description: Matched from a photograph; brown eye, dit-dot style.
 seed: 13490
 style: dit-dot
+palette:   # added to the default paints; match_*: a measured colour no pair reaches within dE00 5
+  match_sclera: "#dfe2dd"
+sclera:
+  colour: match_sclera   # the photo's sclera beside the limbus, fitted through a render
 base:
   family: brown
   texture: base-brown-1

@@ -195,9 +195,13 @@ def _lids_on_work_copy(image_linear: np.ndarray, found: Detection) -> Tuple[Lid,
 
 
 def read_iris(image_linear: np.ndarray, pupil: Optional[Circle] = None, iris: Optional[Circle] = None,
-              minimum: float = MIN_USABLE, eyelids: bool = True) -> Reading:
-    """Detect, unwrap, mask and measure; refuse when less than `minimum` of the iris is usable."""
+              minimum: float = MIN_USABLE, eyelids: bool = True,
+              axes: Optional[Tuple[float, float, float]] = None) -> Reading:
+    """Detect, unwrap, mask and measure; refuse when less than `minimum` of the iris is usable.
+    `axes`: given circles' off-axis limbus shape (a, b, angle in degrees), as a detection reports it."""
     found = detect(image_linear, pupil, iris)
+    if axes is not None:
+        found = replace(found, iris_axes=tuple(float(v) for v in axes))
     annulus, inside = unwrap(image_linear, found.pupil, found.iris, axes=found.iris_axes)
     lab = linear_to_lab(annulus)
     lids = _lids_on_work_copy(image_linear, found) if eyelids else ()

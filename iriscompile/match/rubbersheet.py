@@ -22,7 +22,7 @@ def rho_centres(bins: int = RHO_BINS) -> np.ndarray:
     return lo + (np.arange(bins) + 0.5) * (hi - lo) / bins
 
 
-def _stretch(theta: np.ndarray, axes: Optional[Tuple[float, float, float]]) -> np.ndarray:
+def stretch(theta: np.ndarray, axes: Optional[Tuple[float, float, float]]) -> np.ndarray:
     """Along unwrap angles theta, the radius of an ellipse of `axes`' shape (a, b, the angle of a
     in degrees, image axes: y down) and of radius 1 as a circle of the same area; 1 without axes."""
     if axes is None:
@@ -40,7 +40,7 @@ def unwrap_coordinates(pupil: Circle, iris: Circle, bins: int = RHO_BINS, angles
     of that shape with the circles' areas."""
     rho = rho_centres(bins)[:, None]
     theta = (np.arange(angles) + 0.5) * 2 * np.pi / angles
-    k = _stretch(theta, axes)[None, :]
+    k = stretch(theta, axes)[None, :]
     ct, st = np.cos(theta)[None, :] * k, np.sin(theta)[None, :] * k
     x = (1 - rho) * (pupil.x + pupil.r * ct) + rho * (iris.x + iris.r * ct)
     y = (1 - rho) * (pupil.y - pupil.r * st) + rho * (iris.y - iris.r * st)
