@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-import warnings
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Optional, Tuple
 
@@ -111,10 +111,11 @@ def _profiles(grey, cx, cy, radii, angles, robust=False):
         ordered = np.sort(np.where(inside, v, np.nan), axis=2)   # NaN (outside) sorts last
         dark, bright = robust if isinstance(robust, tuple) else (0.10, 0.35)
         lo = int(n * dark)
-        with warnings.catch_warnings():      # a circle wholly outside the image is NaN, then 0
-            warnings.simplefilter("ignore", RuntimeWarning)
-            mean = np.nanmean(ordered[..., lo:max(lo + 1, int(n * (1 - bright)))], axis=2)
-        mean = np.nan_to_num(mean, nan=0.0)
+        kept = ordered[..., lo:max(lo + 1, int(n * (1 - bright)))]
+        # np.nanmean's sum and count, without its warning (catch_warnings is not thread-safe, and
+        # detect runs this in a thread): a circle wholly outside the image is 0
+        count = np.isfinite(kept).sum(axis=2)
+        mean = np.where(count > 0, np.nansum(kept, axis=2) / np.maximum(count, 1), 0.0)
     else:
         mean = np.where(inside, v, 0).sum(axis=2) / np.maximum(inside_n, 1)
     return mean, inside_n / len(angles)
@@ -313,6 +314,13 @@ def _agree(a: Circle, b: Circle, iris_r: float, share: float = AGREE) -> bool:
     return math.hypot(a.x - b.x, a.y - b.y) <= share * iris_r and abs(a.r - b.r) <= share * iris_r
 
 
+def _legacy_or_none(image_linear: np.ndarray, pupil: Optional[Circle], iris: Optional[Circle]) -> Optional[Detection]:
+    try:
+        return detect_legacy(image_linear, pupil, iris)
+    except UserError:
+        return None
+
+
 def detect(image_linear: np.ndarray, pupil: Optional[Circle] = None, iris: Optional[Circle] = None) -> Detection:
     """The pupil and the limbus, found or honestly refused.
 
@@ -329,17 +337,18 @@ def detect(image_linear: np.ndarray, pupil: Optional[Circle] = None, iris: Optio
     if pupil is not None and iris is not None:
         check_circles(pupil, iris, w, h)
         return Detection(pupil, iris, float("nan"), float("nan"), ("pupil", "iris"))
-    try:
-        found = findeye.find_eye(image_linear)
-        guess, reason, how = found, "", "found"
-    except findeye.NoEye as e:
-        guess, reason, how = e.found, e.reason, ""
+    # the two finders are independent and spend their time in numpy, which lets go of the GIL:
+    # the search runs in a thread beside the real-photo finder
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        searched = pool.submit(_legacy_or_none, image_linear, pupil, iris)
+        try:
+            found = findeye.find_eye(image_linear)
+            guess, reason, how = found, "", "found"
+        except findeye.NoEye as e:
+            guess, reason, how = e.found, e.reason, ""
+        legacy = searched.result()
     checks = tuple((k, float(v[0]) if isinstance(v[0], (int, float)) else float("nan"), bool(v[1]))
                    for k, v in (guess.checks.items() if guess is not None else ()))
-    try:
-        legacy = detect_legacy(image_linear, pupil, iris)
-    except UserError:
-        legacy = None
     def agrees(f) -> bool:
         return (f is not None and legacy is not None and f.confidence >= AGREE_CONFIDENCE
                 and _agree(_circle_of(f.iris), legacy.iris, legacy.iris.r)

@@ -1003,6 +1003,7 @@ def find_eye(image_linear: np.ndarray, hints: Tuple[Tuple[float, float, float], 
     # 3. the best few refined at (nearly) full size
     fines: List[Tuple[float, Found]] = []
     seen: List[Ellipse] = []
+    maps: dict = {}
     for conf0, f0 in rough:
         e = f0.iris
         if any(math.hypot(e.x - s.x, e.y - s.y) < 0.25 * s.radius and abs(e.radius / s.radius - 1) < 0.2 for s in seen):
@@ -1012,14 +1013,14 @@ def find_eye(image_linear: np.ndarray, hints: Tuple[Tuple[float, float, float], 
             break
         near = f0.pupil.scaled(fc) if f0.pupil.a > 0 else None
         res = _try(img, grey, e.x * fc, e.y * fc, e.radius * fc, frame_min, 0.88, 1.12, 0.08, fine=True,
-                   near=near)
+                   near=near, maps=maps)
         if res is not None:
             fines.append(res)
             if "outer ring took over" in res[1].checks:
                 # in NIR the skin can be brighter than the sclera: the ring it took over from is
                 # held to the same checks
                 inner = _try(img, grey, e.x * fc, e.y * fc, e.radius * fc, frame_min, 0.88, 1.12, 0.08,
-                             fine=True, near=near, allow_outer=False)
+                             fine=True, near=near, allow_outer=False, maps=maps)
                 if inner is not None:
                     fines.append(inner)
     if not fines:
@@ -1054,11 +1055,11 @@ def _reason(f: Found, conf: float, failed: List[str]) -> str:
 
 
 def _try(img, grey, X, Y, R, frame_min, rlo, rhi, shift, fine: bool, near: Optional[Ellipse] = None,
-         allow_outer: bool = True) -> Optional[Tuple[float, Found]]:
+         allow_outer: bool = True, maps: Optional[dict] = None) -> Optional[Tuple[float, Found]]:
     """Fit limbus and pupil about (X, Y) with a radius about R (pixels of img) on a crop of img
     reduced so that the iris is about FINE_RADIUS px (fine) or as it is (coarse). With
     allow_outer, a larger concentric ring may take over from the limbus found (its checks then
-    say "outer ring took over")."""
+    say "outer ring took over"). `maps`: the crops' maps already made from this img, by crop."""
     h, w = img.shape[:2]
     f = max(1, int(R / FINE_RADIUS)) if fine else 1
     half = 2.1 * R * max(1.0, rhi)
@@ -1068,10 +1069,15 @@ def _try(img, grey, X, Y, R, frame_min, rlo, rhi, shift, fine: bool, near: Optio
     y1 = int(min(h, math.ceil((Y + half) / f) * f))
     if x1 - x0 < 4 * f or y1 - y0 < 4 * f:
         return None
-    crop = _reduce(img[y0:y1, x0:x1], f)
     rf = R / f
     r_iris = rf * (rlo + rhi) / 2
-    mp = _maps(crop, grey, max(2, int(round(0.02 * r_iris))), max(2, int(round(0.08 * r_iris))))
+    clean, glint = max(2, int(round(0.02 * r_iris))), max(2, int(round(0.08 * r_iris)))
+    key = (x0, y0, x1, y1, f, clean, glint)
+    mp = maps.get(key) if maps is not None else None
+    if mp is None:
+        mp = _maps(_reduce(img[y0:y1, x0:x1], f), grey, clean, glint)
+        if maps is not None:
+            maps[key] = mp
     cx, cy = (X - x0) / f, (Y - y0) / f
     lim = _fit_limbus(mp, cx, cy, rf, rlo, rhi, shift, fine)
     if lim is None:
@@ -1366,15 +1372,14 @@ def _pupil_outline(m: _Maps, pc: Ellipse) -> Optional[Ellipse]:
     return e if keep.sum() >= 36 else None
 
 
-def _unsquash(img2d: np.ndarray, shape: Ellipse) -> Tuple[np.ndarray, callable]:
+def _unsquash(img2d: np.ndarray, shape: Ellipse, half: float) -> Tuple[np.ndarray, callable]:
     """img2d resampled so that ellipses of `shape`'s ratio and angle about its centre become
-    circles (the minor axis stretched to the major's length), on a canvas big enough to hold the
-    stretch; and the map from canvas pixels back to img2d's."""
+    circles (the minor axis stretched to the major's length), on a canvas `half` px each side of
+    the centre; and the map from canvas pixels back to img2d's."""
     q = shape.ratio
     ang = shape.angle if shape.a >= shape.b else shape.angle + math.pi / 2   # the major axis
     ca, sa = math.cos(ang), math.sin(ang)
-    h, w = img2d.shape
-    side = int(math.ceil(max(h, w) / q))
+    side = int(math.ceil(2 * half))
     ox = oy = side / 2.0
 
     def back(u, v):
@@ -1397,12 +1402,13 @@ def _off_axis_iris(c: _Crop, irc: Ellipse, pe: Ellipse) -> Tuple[Ellipse, float]
     the camera foreshortens pupil and limbus alike), by the circle search on a copy unsquashed to
     that shape.
     Returns the ellipse (crop pixels) and the arcs' disagreement, as _refine's."""
-    canvas, back = _unsquash(c.m.luma, pe)
     major = pe.a if pe.a >= pe.b else pe.b
     unit = Ellipse(0, 0, pe.a / major, pe.b / major, pe.angle)
     # the circle search saw the limbus along the horizontal: the major axis is that over unit's
     # radius there
     r0 = irc.radius / float(np.mean(unit.radius_at(np.array([0.0, math.pi]))))
+    # the searches below reach 1.15 + 0.1 radii out, and their blur and derivative a little more
+    canvas, back = _unsquash(c.m.luma, pe, 1.5 * r0)
     side = canvas.shape[0]
     cx0, cy0 = side / 2.0, side / 2.0
     # the circle's centre in canvas pixels (the inverse of `back` about the pupil's centre)
