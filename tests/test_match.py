@@ -550,3 +550,21 @@ def test_match_claims_its_outputs_before_it_fits(tmp_path):
     done = run_cli("match", photo_file, "--palette", palette, "-o", palette, "--force", timeout=60)
     assert done.returncode == 1 and "is an input" in done.stderr, done.stderr
     assert (photo_file.read_bytes(), palette.read_text()) == before
+
+
+def test_a_render_s_circles_are_checked_against_where_a_front_render_puts_the_eye():
+    """The search once took a dark iris's pupil for the limbus in the fit's own render (p3-006, a
+    real portrait crop): circles a front render cannot have send the fit to the real-photo finder."""
+    from iriscompile.match import detect, fit
+    from iriscompile.match.photograph import Circle
+
+    w = 216
+    r = fit.RENDER_IRIS_SHARE * w
+    good = detect.Detection(Circle(108.5, 107.6, 13.4), Circle(108.2, 108.1, r), float("nan"), float("nan"))
+    assert fit._plausible_render_circles(good, w)
+    pupil_as_iris = detect.Detection(Circle(108.2, 107.9, 13.3), Circle(104.1, 107.9, 28.8), float("nan"), float("nan"))
+    assert not fit._plausible_render_circles(pupil_as_iris, w)
+    off_centre = detect.Detection(Circle(96.0, 108.0, 13.0), Circle(96.0, 108.0, r), float("nan"), float("nan"))
+    assert not fit._plausible_render_circles(off_centre, w)
+    pupil_aside = detect.Detection(Circle(118.0, 108.0, 13.0), Circle(108.0, 108.0, r), float("nan"), float("nan"))
+    assert not fit._plausible_render_circles(pupil_aside, w)

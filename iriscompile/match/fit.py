@@ -216,7 +216,24 @@ def render_reading(recipe, width: int, folder: str, circles: Optional[detect.Det
     image = photograph.read_photo(out)
     # a render has no eyelids, and once the first render's circles are known, the others' follow
     # (see _expected): a dark sphincter in a later render cannot be taken for the pupil's edge
-    return measure.read_render(image, circles, reflections), image, scene.camera
+    reading = measure.read_render(image, circles, reflections)
+    if circles is None and not _plausible_render_circles(reading.detection, width):
+        # the search took a dark iris's pupil for the limbus (a dark portrait crop's fit): the
+        # real-photo finder, in log light, is asked instead
+        reading = measure.read_render(image, measure.render_circles_by_finder(
+            image, "the search's circles are not where a front render puts the eye"), reflections)
+    return reading, image, scene.camera
+
+
+RENDER_IRIS_SHARE = 0.356    # a front render's iris radius, as a share of its width (the default geometry)
+
+
+def _plausible_render_circles(d: detect.Detection, width: int) -> bool:
+    """A front render's eye: centred in the frame, its iris radius RENDER_IRIS_SHARE of the width,
+    the pupil concentric (within 10%, 8% and 5% of that radius)."""
+    r = RENDER_IRIS_SHARE * width
+    return (abs(d.iris.r - r) <= 0.1 * r and math.hypot(d.iris.x - width / 2, d.iris.y - width / 2) <= 0.08 * r
+            and math.hypot(d.pupil.x - d.iris.x, d.pupil.y - d.iris.y) <= 0.05 * r)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -294,7 +311,7 @@ def fit(reading: measure.Reading, palette: Sequence[Paint], name: str, seed: int
     quantise(plan, palette)
     photo_split = (np.array([d.lab for d in m.dominant]), range(len(m.dominant)))
     photo_target, _ = features(reading.annulus, reading.mask.usable, [photo_split])
-    width = int(np.clip(round(reading.detection.iris.r / 0.356), 120, 256))
+    width = int(np.clip(round(reading.detection.iris.r / RENDER_IRIS_SHARE), 120, 256))
     space = Workspace()
     history: List[Round] = []
     try:

@@ -218,7 +218,7 @@ def read_iris(image_linear: np.ndarray, pupil: Optional[Circle] = None, iris: Op
     return Reading(found, mask, measure(annulus, lab, mask.usable), annulus, sclera_colour(image_linear, found.iris))
 
 
-def _render_circles_by_finder(image_linear: np.ndarray, why: str) -> Detection:
+def render_circles_by_finder(image_linear: np.ndarray, why: str) -> Detection:
     """A very dark recipe's render, where the integro-differential search finds no pupil edge: the
     real-photo finder looks for it in log light. A render holds one eye, so the finder's best
     circles are taken when they are confident, even if a check meant for photographs (a sclera of
@@ -273,7 +273,7 @@ def read_render(image_linear: np.ndarray, circles: Optional[Detection] = None,
         try:
             circles = detect_legacy(image_linear)
         except UserError as e:
-            circles = _render_circles_by_finder(image_linear, e.message)
+            circles = render_circles_by_finder(image_linear, e.message)
     reading = read_iris(image_linear, circles.pupil, circles.iris, minimum=0.0, eyelids=False)
     if reflections is not None:
         reading = without(reading, catch_lights(reflections, reading.detection))
