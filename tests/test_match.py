@@ -9,6 +9,7 @@ circles come from the label render (groundtruth.py), through the same cornea.
 from __future__ import annotations
 
 import json
+import math
 import random
 from itertools import combinations
 
@@ -568,3 +569,45 @@ def test_a_render_s_circles_are_checked_against_where_a_front_render_puts_the_ey
     assert not fit._plausible_render_circles(off_centre, w)
     pupil_aside = detect.Detection(Circle(118.0, 108.0, 13.0), Circle(108.0, 108.0, r), float("nan"), float("nan"))
     assert not fit._plausible_render_circles(pupil_aside, w)
+
+
+def test_central_heterochromia_is_fitted_as_a_pupillary_zone_of_its_own_colour(tmp_path):
+    """A blue iris with an amber pupillary zone (central heterochromia), drawn with numpy as the
+    finder's tests draw their eyes: the recipe paints the zone amber over a blue base, and its
+    render's inner third is amber and its outer third blue, each within dE00 3 of the photo's.
+    (The other cases read photo and render through label circles; a drawing has no painted
+    pupillary margin, so its render is read as the fit reads one.)"""
+    from test_findeye import draw_eye
+
+    photo = tmp_path / "heterochromia.png"
+    store.write_png(str(photo), draw_eye(w=640, h=420, r=110, iris=(0.10, 0.16, 0.26),
+                                         collarette=(0.5, (0.40, 0.20, 0.05)), opening=(2.2, 1.2)))
+    fitted = tmp_path / "fitted.yaml"
+    done = run_cli("match", photo, "-o", fitted, "--rounds", "3", timeout=300)
+    assert done.returncode == 0, done.stderr
+    text = fitted.read_text()
+    assert "family: blue" in text and "pupillary zone" in text, text
+    photo_thirds, _ = zone_lab(photograph.read_photo(str(photo)), photograph.Circle(320, 215, 33),
+                               photograph.Circle(320, 215, 110))          # as drawn
+    rendered = render(fitted, tmp_path / "fitted.png", size=256)
+    # the render read as the fit reads its renders (the pupil's edge where it shows, with the
+    # painted pupillary margin inside it, as in the photo, not through the label's hole; its
+    # catch-lights from the same recipe painted black)
+    import yaml
+
+    black = yaml.safe_load(text)
+    black["palette"]["test_black"] = "#000000"
+    black["base"]["colour"] = "test_black"
+    for layer in black["layers"]:
+        layer["colour"] = "test_black"
+    (tmp_path / "black.yaml").write_text(yaml.safe_dump(black))
+    lights = photograph.read_photo(str(render(tmp_path / "black.yaml", tmp_path / "black.png", size=256)))
+    reading = measure.read_render(photograph.read_photo(str(rendered)), reflections=lights)
+    render_thirds = {z: mixing.linear_to_lab(c) for z, c in reading.measurement.thirds.items()}
+    hue = lambda lab: math.degrees(math.atan2(lab[2], lab[1])) % 360  # noqa: E731
+    for thirds in (photo_thirds, render_thirds):
+        assert 30 <= hue(thirds["inner third"]) <= 80 and thirds["inner third"][2] > 15, thirds   # amber
+        assert thirds["outer third"][2] < -10, thirds                                             # blue
+    errors = {z: float(mixing.delta_e(photo_thirds[z], render_thirds[z])) for z in photo_thirds}
+    print("heterochromia thirds dE00", errors)
+    assert max(errors.values()) <= 3.0, errors
