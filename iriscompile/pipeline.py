@@ -472,9 +472,16 @@ def load_palette(recipe_path: Optional[str] = None):
     return DEFAULT_PALETTE if recipe_path is None else load(recipe_path).palette
 
 
+# zlib level 0 (stored blocks, no compression) for flatten's 16-bit disc: at 1024 px the file is
+# 8.4 MB against 5.0 MB at level 1, and writing it costs ~0.01 CPU-s against ~0.15 (libpng's
+# deflate of 8 MB of 16-bit samples, a sixth of the whole command). The pixels are the same; no
+# test or reader depends on the compressed bytes. Every other PNG keeps PngWriter's level 1.
+FLATTEN_COMPRESSION = 0
+
+
 def flatten_to_png(scene, output: str, size: int, dpi: float) -> None:
-    """Composite the disc and write it, a band of rows at a time as the bands come (the PNG's
-    compression runs while the other cores composite the rows below), atomically."""
+    """Composite the disc and write it, a band of rows at a time as the bands come (each band is
+    written while the other cores composite the rows below), atomically."""
     from iriscompile.eye import composite, kernel
     from iriscompile.colour import srgb
     from iriscompile.files import store
@@ -491,7 +498,8 @@ def flatten_to_png(scene, output: str, size: int, dpi: float) -> None:
                             f"{scene.painted_layers} layers over the base, straight alpha, sRGB",
         "Software": "iriscompile flatten",
     }
-    with store.PngWriter(output, size, size, 4, bits=16, dpi=dpi, metadata=metadata) as png:
+    with store.PngWriter(output, size, size, 4, bits=16, dpi=dpi, metadata=metadata,
+                         compression=FLATTEN_COMPRESSION) as png:
         for rows, rgba in composite.flatten_in_bands(scene, size):
             rgba[..., :3] = srgb.linear_to_srgb(rgba[..., :3])
             png.write_rows(rows.start, rgba)

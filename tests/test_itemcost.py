@@ -109,3 +109,78 @@ def test_a_local_build_makes_the_shared_maps_before_its_items(tmp_path, monkeypa
     (made,) = (cache / "masks").glob("sclera-vessels-*px-*.png")
     assert store.cached(made)
     buildinputs._import_graph.cache_clear()
+
+
+def _support_by_definition(m):
+    """_MaskData's r_min, r_max straight from their definition: every painted texel's radius."""
+    import math
+
+    painted = m != 0
+    if not painted.any():
+        return 1.0, 0.0
+    h, w = m.shape
+    u = ((np.arange(w, dtype=np.float32) + 0.5) * (2.0 / w) - 1.0) ** 2
+    v = ((np.arange(h, dtype=np.float32) + 0.5) * (2.0 / h) - 1.0) ** 2
+    r2 = (v[:, None] + u[None, :])[painted]
+    footprint = 1.5 * 2.0 / min(w, h)
+    return max(0.0, math.sqrt(float(r2.min())) - footprint), math.sqrt(float(r2.max())) + footprint
+
+
+def test_a_maps_support_is_its_definition_exactly():
+    from iriscompile.eye import composite
+
+    rng = np.random.default_rng(26)
+    maps = [np.zeros((9, 12), np.float32), np.pad(np.ones((1, 1), np.float32), (3, 4)),
+            np.pad(np.ones((2, 3), np.float32), ((0, 5), (7, 0))), np.ones((7, 7), np.float32)]
+    for shape in [(64, 64), (65, 63), (288, 288), (1, 5)]:
+        for density in (0.001, 0.05, 0.6):
+            maps.append((rng.random(shape) < density).astype(np.float32) * rng.random(shape, np.float32))
+    for m in maps:
+        assert composite._support(m) == _support_by_definition(m), m.shape
+
+
+def _decoded_cache(tmp_path, monkeypatch):
+    from iriscompile.eye import composite
+
+    monkeypatch.setenv("IRISCOMPILE_CACHE", str(tmp_path / "cache"))
+    composite._mask_data.cache_clear()
+    return composite
+
+
+def test_a_decoded_map_is_kept_once_and_read_back_as_decoded(tmp_path, monkeypatch):
+    composite = _decoded_cache(tmp_path, monkeypatch)
+    image = np.linspace(0, 1, 200 * 180, dtype=np.float32).reshape(180, 200) ** 3
+    image[:40] = 0
+    png = tmp_path / "m.png"
+    write_opacity_png(png, image)
+    decoded = np.pad(composite._decode_mask(str(png)), 2)
+    made = composite._mask_data(str(png), png.stat().st_mtime)
+    (kept,) = (tmp_path / "cache" / "decoded").glob("m-*.npy")
+    assert store.cached(kept)
+    assert np.array_equal(made.framed, decoded) and made.shape == (180, 200)
+    assert (made.r_min, made.r_max) == composite._support(decoded[2:-2, 2:-2])
+    composite._mask_data.cache_clear()                 # as in a new process: read back, mapped
+    again = composite._mask_data(str(png), png.stat().st_mtime)
+    assert isinstance(again.framed, np.memmap) and np.array_equal(again.framed, decoded)
+    assert (again.shape, again.r_min, again.r_max) == (made.shape, made.r_min, made.r_max)
+    # a kept array replaced by another (a valid .npy of other values) is not used: decoded again
+    np.save(kept, np.zeros_like(decoded))
+    composite._mask_data.cache_clear()
+    assert np.array_equal(composite._mask_data(str(png), png.stat().st_mtime).framed, decoded)
+    assert store.cached(kept) and np.array_equal(np.load(kept), decoded)      # and written whole again
+    # another map under the old name is another digest, so another entry
+    write_opacity_png(png, image[::-1].copy())
+    composite._mask_data.cache_clear()
+    assert not np.array_equal(composite._mask_data(str(png), png.stat().st_mtime + 1).framed, decoded)
+    assert len(list((tmp_path / "cache" / "decoded").glob("m-*.npy"))) == 2
+
+
+def test_a_seeded_map_is_not_kept(tmp_path, monkeypatch):
+    composite = _decoded_cache(tmp_path, monkeypatch)
+    seeded = tmp_path / "cache" / "seeded"
+    seeded.mkdir(parents=True)
+    png = seeded / "stroma-seed7-96px.png"
+    write_opacity_png(png, np.full((96, 96), 0.25, np.float32), seal=True)
+    made = composite._mask_data(str(png), png.stat().st_mtime)
+    assert np.array_equal(made.framed, np.pad(composite._decode_mask(str(png)), 2))
+    assert not (tmp_path / "cache" / "decoded").exists() or not any((tmp_path / "cache" / "decoded").iterdir())

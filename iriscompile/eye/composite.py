@@ -372,14 +372,27 @@ class _MaskData:
 
 
 def _support(m: np.ndarray) -> Tuple[float, float]:
+    """(r_min, r_max) of `_MaskData`: the nearest and farthest painted texel centre from the disc's
+    centre, widened by the bilinear footprint. Only each row's candidates are looked at, not every
+    texel: the painted texels nearest the middle column from either side (the nearest), and the
+    row's first and last (the farthest). u^2 grows with the distance from the middle on either
+    side (float32 rounding keeps the order), so these give exactly the min and max over all texels,
+    at a third of the cost."""
     painted = m != 0
-    if not painted.any():
-        return 1.0, 0.0
     h, w = m.shape
     # texel centres in units of the disc radius: u = (x + 0.5) / w * 2 - 1
     u = ((np.arange(w, dtype=np.float32) + 0.5) * (2.0 / w) - 1.0) ** 2
     v = ((np.arange(h, dtype=np.float32) + 0.5) * (2.0 / h) - 1.0) ** 2
-    r2 = (v[:, None] + u[None, :])[painted]
+    half = w // 2
+    left, right = painted[:, :half], painted[:, half:]
+    rows_l, rows_r = np.flatnonzero(left.any(axis=1)), np.flatnonzero(right.any(axis=1))
+    if not len(rows_l) and not len(rows_r):
+        return 1.0, 0.0
+    left, right = left[rows_l], right[rows_r]
+    rows = np.concatenate([rows_l, rows_l, rows_r, rows_r])
+    cols = np.concatenate([np.argmax(left, axis=1), half - 1 - np.argmax(left[:, ::-1], axis=1),
+                           half + np.argmax(right, axis=1), w - 1 - np.argmax(right[:, ::-1], axis=1)])
+    r2 = v[rows] + u[cols]
     footprint = 1.5 * 2.0 / min(w, h)          # a bilinear lookup reaches ~sqrt(2) texels
     return max(0.0, math.sqrt(float(r2.min())) - footprint), math.sqrt(float(r2.max())) + footprint
 
@@ -388,9 +401,61 @@ def _support(m: np.ndarray) -> Tuple[float, float]:
 # same maps again, and with 32 kept each of its 52 was decoded a second time.
 @lru_cache(maxsize=128)
 def _mask_data(path: str, mtime: float) -> _MaskData:
-    m = _decode_mask(path)
-    r_min, r_max = _support(m)
-    return _MaskData(m.shape, r_min, r_max, framed=np.pad(m, 2))
+    framed = _framed_map(path)
+    r_min, r_max = _support(framed[2:-2, 2:-2])
+    return _MaskData((framed.shape[0] - 4, framed.shape[1] - 4), r_min, r_max, framed=framed)
+
+
+# Decoded maps are kept in the cache (`decoded/`), framed, as the kernel reads them: inflating and
+# converting a 1024 px map costs ~14 ms, and its kept copy ~4 ms (the digest checked, then mapped,
+# not read), and flatten of blue-50 reads 18 of them. The name is the PNG's content digest with
+# DECODER, what the array is (a change to _decode_mask or the framing must change it). Seeded maps
+# (the cache's seeded/) are not kept: each is made for one catalog item and read by that item's
+# process alone, and would add ~17 MB of arrays per item for no second reader.
+DECODER = "oiio-float32-luminance709-framed2-v1"
+
+
+def _framed_map(path: str) -> np.ndarray:
+    """The map as float32, framed by 2 texels of 0 (`_MaskData.framed`), read-only."""
+    from iriscompile.files import places, store
+
+    seeded = places.cache_root() / "seeded"
+    if Path(path).resolve().is_relative_to(seeded.resolve()):
+        framed = np.pad(_decode_mask(path), 2)
+        framed.flags.writeable = False
+        return framed
+    import hashlib
+
+    try:
+        digest = store.content_digest(path)
+    except OSError:         # unreadable: _decode_mask says so, naming the texture
+        return np.pad(_decode_mask(path), 2)
+    key = hashlib.sha256(f"{DECODER}\n{digest}".encode()).hexdigest()[:32]
+    kept = places.cache_dir("decoded") / f"{Path(path).stem[:60]}-{key}.npy"
+    if store.cached(kept):
+        try:
+            framed = np.load(kept, mmap_mode="r", allow_pickle=False)
+            if framed.dtype == np.float32 and framed.ndim == 2 and min(framed.shape) > 4:
+                return framed
+        except (OSError, ValueError):
+            pass            # not an array after all: decoded again, and written over
+    framed = np.pad(_decode_mask(path), 2)
+    framed.flags.writeable = False
+
+    def write(tmp: str) -> None:
+        with open(tmp, "wb") as f:
+            np.save(f, framed, allow_pickle=False)
+
+    def whole(tmp: str) -> None:
+        try:        # a short file does not map: ValueError
+            back = np.load(tmp, mmap_mode="r", allow_pickle=False)
+        except (OSError, ValueError) as e:
+            raise store.Incomplete(f"not a whole array ({e})") from None
+        if back.shape != framed.shape or back.dtype != framed.dtype:
+            raise store.Incomplete(f"an array of {back.shape} {back.dtype}, not {framed.shape} {framed.dtype}")
+
+    store.write_via(kept, write, verify=whole, seal=True)
+    return framed
 
 
 def _mask_path(scene, mask) -> Tuple[str, float]:

@@ -8,8 +8,9 @@
   (where `make` puts it too, so `make` and a command typed by hand share one cache); else
   `$XDG_CACHE_HOME/iriscompile`, else `~/.cache/iriscompile`. Its folders: `textures/`
   (the generated library, each PNG with a stamp of what made it; `IRISCOMPILE_TEXTURES` overrides
-  this one folder), `seeded/`, `masks/` and `composites/` (named by a hash of what went into them,
-  so a name never changes meaning). Several processes may fill it at once: every file appears by
+  this one folder), `seeded/`, `masks/`, `composites/` and `decoded/` (maps as the 2D compositor
+  reads them, float32 arrays; all named by a hash of what went into them, so a name never changes
+  meaning). Several processes may fill it at once: every file appears by
   rename, whole and verified, and two writers of one name write the same bytes.
 """
 from __future__ import annotations
@@ -23,7 +24,7 @@ from iriscompile.diagnostics import UserError
 PathLike = Union[str, os.PathLike]
 
 
-CACHE_FOLDERS = ("textures", "seeded", "masks", "composites")
+CACHE_FOLDERS = ("textures", "seeded", "masks", "composites", "decoded")
 
 
 # ---------------------------------------------------------------------------------------------

@@ -483,12 +483,12 @@ class PngWriter:
     straight alpha, as PNG defines it (OIIO is told so and writes the colours as given).
     colourspace "sRGB", "linear" (gAMA 1.0: opacity maps) or None (no colour chunk). dpi: PNG's pHYs.
     metadata: extra attributes as PNG text chunks (OIIO drops numeric ones, so numbers as text).
-    seal: a cache entry (publish)."""
+    seal: a cache entry (publish). compression: the zlib level (flatten's disc uses 0)."""
 
     def __init__(self, path: PathLike, width: int, height: int, channels: int, *, bits: int = 8,
                  metadata: Optional[Dict[str, object]] = None, dpi: Optional[float] = None,
                  straight_alpha: bool = True, colourspace: Optional[str] = "sRGB",
-                 channel_names: Optional[Sequence[str]] = None, seal: bool = False):
+                 channel_names: Optional[Sequence[str]] = None, seal: bool = False, compression: int = 1):
         import OpenImageIO as oiio
 
         if bits not in (8, 16):
@@ -498,7 +498,7 @@ class PngWriter:
         self.bits, self.rows_written, self.seal = bits, 0, seal
         spec = oiio.ImageSpec(width, height, channels, oiio.UINT16 if bits == 16 else oiio.UINT8)
         # Fast zlib, no row filters: 4x faster to write a 16-bit RGBA disc, and hardly larger.
-        spec.attribute("png:compressionLevel", 1)
+        spec.attribute("png:compressionLevel", compression)
         spec.attribute("png:filter", 8)  # PNG_FILTER_NONE
         if channel_names:
             spec.channelnames = tuple(channel_names)
