@@ -500,6 +500,5 @@ def flatten_to_png(scene, output: str, size: int, dpi: float) -> None:
     }
     with store.PngWriter(output, size, size, 4, bits=16, dpi=dpi, metadata=metadata,
                          compression=FLATTEN_COMPRESSION) as png:
-        for rows, rgba in composite.flatten_in_bands(scene, size):
-            rgba[..., :3] = srgb.linear_to_srgb(rgba[..., :3])
+        for rows, rgba in composite.flatten_in_bands(scene, size, encode=srgb.linear_to_srgb):
             png.write_rows(rows.start, rgba)

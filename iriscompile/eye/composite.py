@@ -18,7 +18,7 @@ import math
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
-from typing import Iterator, Optional, Sequence, Tuple
+from typing import Callable, Iterator, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -302,12 +302,21 @@ def flatten(scene, size: int) -> np.ndarray:
     return _straight(composite_fast(scene, list(reversed(scene.layers)), size, with_base=True, with_top=True))
 
 
-def flatten_in_bands(scene, size: int) -> Iterator[Tuple[slice, np.ndarray]]:
+def flatten_in_bands(scene, size: int, encode: Optional[Callable[[np.ndarray], np.ndarray]] = None
+                     ) -> Iterator[Tuple[slice, np.ndarray]]:
     """flatten() a band of rows at a time, top to bottom: (rows, that band of the disc), each as
-    soon as it is composited, so that the caller can write it while the rest is computed."""
-    for stack, rows in composite_in_bands(scene, list(reversed(scene.layers)), size, with_base=True,
-                                          with_top=True):
-        yield rows, _straight(Stack(stack.colour[rows], stack.transmit[rows], stack.light[rows]))
+    soon as it is composited, so that the caller can write it while the rest is computed.
+    encode(rgb): applied to each band's colours on the compositing thread (flatten's sRGB), so
+    that it runs on the cores too."""
+    def finish(stack: Stack, rows: slice) -> np.ndarray:
+        band = _straight(Stack(stack.colour[rows], stack.transmit[rows], stack.light[rows]))
+        if encode is not None:
+            band[..., :3] = encode(band[..., :3])
+        return band
+
+    for _, rows, band in composite_in_bands(scene, list(reversed(scene.layers)), size, with_base=True,
+                                            with_top=True, finish=finish):
+        yield rows, band
 
 
 # --------------------------------------------------------------------------------------------
@@ -470,20 +479,23 @@ def composite_fast(scene, layers_top_down, size: int, *, with_base: bool, with_t
     kernel (kernel.c) when it is built, else band by band through `composite`. engine: "kernel" or
     "numpy" to choose (tests compare both with `composite`); by default whichever is there."""
     stack = None
-    for stack, _ in composite_in_bands(scene, layers_top_down, size, with_base=with_base, with_top=with_top,
-                                       clip_to_ring=clip_to_ring, workers=workers, engine=engine,
-                                       parallax=parallax):
+    for stack, _, _ in composite_in_bands(scene, layers_top_down, size, with_base=with_base, with_top=with_top,
+                                          clip_to_ring=clip_to_ring, workers=workers, engine=engine,
+                                          parallax=parallax):
         pass
     return stack
 
 
 def composite_in_bands(scene, layers_top_down, size: int, *, with_base: bool, with_top: bool = False,
                        clip_to_ring: bool = True, workers: Optional[int] = None,
-                       engine: Optional[str] = None, parallax: Optional[Parallax] = None
-                       ) -> Iterator[Tuple[Stack, slice]]:
-    """composite_fast as it goes: yields (stack, rows) for each band of rows, top to bottom, as soon
-    as that band is done, while the other cores go on with the bands below; `stack` is the whole
-    result, complete in the rows yielded so far. flatten writes a band's PNG rows meanwhile."""
+                       engine: Optional[str] = None, parallax: Optional[Parallax] = None,
+                       finish: Optional[Callable[[Stack, slice], object]] = None
+                       ) -> Iterator[Tuple[Stack, slice, object]]:
+    """composite_fast as it goes: yields (stack, rows, finished) for each band of rows, top to
+    bottom, as soon as that band is done, while the other cores go on with the bands below; `stack`
+    is the whole result, complete in the rows yielded so far, and `finished` what finish(stack,
+    rows) returned on the band's own thread (None without it). flatten writes a band's PNG rows
+    meanwhile."""
     import os
     from concurrent.futures import ThreadPoolExecutor
 
@@ -516,11 +528,14 @@ def composite_in_bands(scene, layers_top_down, size: int, *, with_base: bool, wi
                 band = composite(scene, layers_top_down, size, with_base=with_base, with_top=with_top,
                                  clip_to_ring=clip_to_ring, rows=rows, parallax=parallax)
                 out.colour[rows], out.transmit[rows], out.light[rows] = band.colour, band.transmit, band.light
-        futures = [(rows, pool.submit(work, rows)) for rows in bands]
+        def band(rows: slice) -> object:
+            work(rows)
+            return finish(out, rows) if finish is not None else None
+
+        futures = [(rows, pool.submit(band, rows)) for rows in bands]
         try:
             for rows, future in futures:
-                future.result()
-                yield out, rows
+                yield out, rows, future.result()
         finally:
             for _, future in futures:
                 future.cancel()
