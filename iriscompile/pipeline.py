@@ -458,10 +458,13 @@ def _refuse_foreign_files(folder: str, names: Sequence[str]) -> None:
 
 
 def label_scene(recipe: Recipe, options: Options = Options()) -> Scene:
-    """Resolve a recipe for its label render (antialiasing off: a pixel is one class)."""
+    """Resolve a recipe for its label render (antialiasing off: a pixel is one class). Its maps
+    are not warped through the pupil's deformation: the label and highlight scenes draw the base's
+    cones, the pupil's hole and the eye around them, never a layer's map (warping them was ~0.2
+    CPU-s of a catalog item, a dozen PNGs no scene read)."""
     from dataclasses import replace
 
-    scene = resolve(recipe, replace(options, label=True, exact=True, nir=False))
+    scene = resolve(recipe, replace(options, label=True, exact=True, nir=False, warp_maps=False))
     return replace(scene, antialias=0.0)
 
 

@@ -59,6 +59,7 @@ def warp_maps(scene: Scene) -> Scene:
     folder = _folder()
     search = tuple(scene.search_path) + (str(folder),)
     done = {}
+    grids = {}          # by map size: the maps of a scene share a few sizes (a grid is ~2 ms at 288 px)
 
     def warped(mask: Mask) -> Mask:
         src = composite.find_file(mask.file, scene.search_path)
@@ -68,7 +69,7 @@ def warp_maps(scene: Scene) -> Scene:
             size = data.shape[0]
             name = f"warp-{_key('warp-v2', content_digest(src), mask.rotate, asdict(scene.pupil))}.png"
             if not cached(folder / name):
-                g = composite.grid(scene, size)
+                g = grids.get(size) or grids.setdefault(size, composite.grid(scene, size))
                 out = composite.sample_mask(data, g.sx, g.sy, scene.iris_radius, mask.rotate)
                 write_png(folder / name, np.clip(out, 0.0, 1.0)[..., None].astype(np.float32), bits=16,
                           colourspace="linear", seal=True)

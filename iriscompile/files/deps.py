@@ -11,6 +11,7 @@ from typing import List
 
 _MAKE_SPECIAL = {" ": "\\ ", ":": "\\:", "#": "\\#", "$": "$$", "*": "\\*", "?": "\\?", "[": "\\["}
 _MAKE_CANNOT = ("\n", "\t", "\r", ";", "=", "\\")
+_MAKE_TABLE = str.maketrans(_MAKE_SPECIAL)     # one C pass per name: a deps file names ~100 files
 
 
 def make_escape(path: str) -> str:
@@ -23,7 +24,7 @@ def make_escape(path: str) -> str:
     if bad:
         raise UserError(f"make cannot name {path!r} in a dependency file (it has {bad[0]!r})",
                         "rename the file or its folder")
-    return "".join(_MAKE_SPECIAL.get(ch, ch) for ch in path)
+    return path.translate(_MAKE_TABLE)
 
 
 def make_unescape(word: str) -> str:
