@@ -260,29 +260,42 @@ def command_time(args, runs=5, **env) -> float:
     """Median wall seconds of `iriscompile ARGS` as a user's shell runs it: Python's start and
     imports included, bytecode cached (PYTHONDONTWRITEBYTECODE, set in some sandboxes, would make
     every run recompile the package: ~0.05 s that no user pays). One untimed run first."""
+    return command_times(args, runs, **env)[0]
+
+
+def command_times(args, runs=5, **env):
+    """(median wall seconds, median CPU seconds) of `iriscompile ARGS`, as command_time runs it.
+    The CPU-seconds (user + system, the process and its threads) hardly depend on how many other
+    processes share the cores, as the wall time does."""
+    import resource
+
     environ = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
     environ.update(env)
-    times = []
+    times, cpus = [], []
     for i in range(runs + 1):
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         r = subprocess.run([sys.executable, "-m", "iriscompile", *args], cwd=ROOT, capture_output=True, text=True,
                            env=environ)
+        wall = time.perf_counter() - t0
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
         if i == 0:
             continue
-        times.append(time.perf_counter() - t0)
+        times.append(wall)
+        cpus.append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
         if r.returncode != 0:
             raise SystemExit(f"iriscompile {' '.join(args)} failed:\n{r.stderr}")
-    return statistics.median(times)
+    return statistics.median(times), statistics.median(cpus)
 
 
 def other_section(tmp: str, preview_50: Optional[float]) -> List[str]:
     check_t = command_time(["check", str(LAYERS_RECIPE)])
-    compile_t = command_time(["compile", str(LAYERS_RECIPE), "-o", f"{tmp}/c.pov"])
+    compile_t, compile_cpu = command_times(["compile", str(LAYERS_RECIPE), "-o", f"{tmp}/c.pov"])
     from iriscompile.eye import composite, kernel
 
     engine = "compiled kernel" if kernel.why_not() is None else f"numpy ({kernel.why_not()})"
     flatten_args = ["flatten", str(ROOT / "recipes" / "blue-50.yaml"), "-o", f"{tmp}/flat.png", "--size", "1024"]
-    flatten_t = command_time(flatten_args)
+    flatten_t, flatten_cpu = command_times(flatten_args)
     flatten_numpy_t = command_time(flatten_args, runs=3, IRISCOMPILE_ENGINE="numpy")
     recipe50 = pipeline.load(str(ROOT / "recipes" / "blue-50.yaml"))
     scene50 = pipeline.resolve(recipe50, Options(exact=True, cornea=False, lighting="flat", match_textures=False))
@@ -314,7 +327,9 @@ def other_section(tmp: str, preview_50: Optional[float]) -> List[str]:
              "| what | seconds | target |", "|---|---|---|",
              f"| `check` of a 70-layer recipe | {check_t:.3f} | < 0.3 |",
              f"| `compile` of a 70-layer recipe (textures exist) | {compile_t:.3f} | < 0.5 |",
+             f"| the same, CPU-seconds (user + system, median of 5) | {compile_cpu:.3f} | |",
              f"| `flatten` of 50 layers at 1024 px, whole command (16-bit PNG written) | {flatten_t:.2f} | < 1 |",
+             f"| the same, CPU-seconds (user + system, median of 5) | {flatten_cpu:.2f} | |",
              f"| the same with IRISCOMPILE_ENGINE=numpy, the fallback (median of 3) | {flatten_numpy_t:.2f} | |"]
     for name, t in core.items():
         lines.append(f"| `flatten` of 50 layers at 1024 px, compositing alone, {name} (median of 3) | {t:.3f} | |")
