@@ -333,19 +333,27 @@ def flatten_in_bands(scene, size: int, encode: Optional[Callable[[np.ndarray], n
 BAND_ROWS = 64
 
 
+def _probe_mask(path: str) -> None:
+    """A map is a regular PNG file of bounded size, before anything reads or decodes it (a FIFO or
+    a huge file named as a texture is refused, not read): else a UserError naming it."""
+    from iriscompile.diagnostics import UserError
+    from iriscompile.files.imagefiles import MAX_TEXTURE_SAMPLES, MAX_TEXTURE_SIDE, ImageProblem, probe_png
+
+    try:
+        probe_png(path, max_side=MAX_TEXTURE_SIDE, max_pixels=MAX_TEXTURE_SIDE ** 2,
+                  max_samples=MAX_TEXTURE_SAMPLES)
+    except ImageProblem as e:
+        raise UserError(f"the texture {path} {e}") from None
+
+
 def _decode_mask(path: str) -> np.ndarray:
     """A map's values as float32 HxW (the luminance of an RGB map), through ImageInput, which
     releases the GIL while it decodes (so the fast path decodes maps in parallel)."""
     import OpenImageIO as oiio
 
     from iriscompile.diagnostics import UserError
-    from iriscompile.files.imagefiles import MAX_TEXTURE_SAMPLES, MAX_TEXTURE_SIDE, ImageProblem, probe_png
 
-    try:       # the declared size is bounded before anything is decoded
-        probe_png(path, max_side=MAX_TEXTURE_SIDE, max_pixels=MAX_TEXTURE_SIDE ** 2,
-                  max_samples=MAX_TEXTURE_SAMPLES)
-    except ImageProblem as e:
-        raise UserError(f"the texture {path} {e}") from None
+    _probe_mask(path)          # the declared size is bounded before anything is decoded
     inp = oiio.ImageInput.open(path)
     if inp is None:
         raise UserError(f"cannot read the texture {path}: {oiio.geterror().strip() or 'unknown format'}")
@@ -435,6 +443,7 @@ def _framed_map(path: str) -> np.ndarray:
         return framed
     import hashlib
 
+    _probe_mask(path)          # before its bytes are hashed
     try:
         digest = store.content_digest(path)
     except OSError:         # unreadable: _decode_mask says so, naming the texture
