@@ -426,9 +426,10 @@ def _mask_data(path: str, mtime: float) -> _MaskData:
 # Decoded maps are kept in the cache (`decoded/`), framed, as the kernel reads them: inflating and
 # converting a 1024 px map costs ~14 ms, and its kept copy ~4 ms (the digest checked, then mapped,
 # not read), and flatten of blue-50 reads 18 of them. The name is the PNG's content digest with
-# DECODER, what the array is (a change to _decode_mask or the framing must change it). Seeded maps
-# (the cache's seeded/) are not kept: each is made for one catalog item and read by that item's
-# process alone, and would add ~17 MB of arrays per item for no second reader.
+# DECODER and OpenImageIO's version, what the array is (a change to _decode_mask or the framing
+# must change DECODER). Seeded maps (the cache's seeded/) are not kept: each is made for one
+# catalog item and read by that item's process alone, and would add ~17 MB of arrays per item for
+# no second reader.
 DECODER = "oiio-float32-luminance709-framed2-v1"
 
 
@@ -448,7 +449,9 @@ def _framed_map(path: str) -> np.ndarray:
         digest = store.content_digest(path)
     except OSError:         # unreadable: _decode_mask says so, naming the texture
         return np.pad(_decode_mask(path), 2)
-    key = hashlib.sha256(f"{DECODER}\n{digest}".encode()).hexdigest()[:32]
+    import OpenImageIO as oiio     # its conversion of the samples to float is part of what the array is
+
+    key = hashlib.sha256(f"{DECODER}\n{oiio.__version__}\n{digest}".encode()).hexdigest()[:32]
     kept = places.cache_dir("decoded") / f"{Path(path).stem[:60]}-{key}.npy"
     if store.cached(kept):
         try:
