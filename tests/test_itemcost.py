@@ -184,3 +184,19 @@ def test_a_seeded_map_is_not_kept(tmp_path, monkeypatch):
     made = composite._mask_data(str(png), png.stat().st_mtime)
     assert np.array_equal(made.framed, np.pad(composite._decode_mask(str(png)), 2))
     assert not (tmp_path / "cache" / "decoded").exists() or not any((tmp_path / "cache" / "decoded").iterdir())
+
+
+def test_the_quality_median_is_numpys():
+    """catalog.quality's median (without np.median's NaN check, which imports numpy.ma) gives
+    np.median's value exactly, odd and even counts, the dtypes the sidecar's measures see."""
+    from iriscompile.catalog import quality
+
+    rng = np.random.default_rng(26)
+    for i in range(600):
+        n = int(rng.integers(1, 400))
+        grey = (rng.random((n, 2)) * 255).astype((np.float32, np.float64)[i % 2])
+        if i % 5 == 0:
+            grey = np.round(grey)                  # ties, as 8-bit pixels have
+        where = rng.random((n, 2)) < 0.5
+        expected = float(np.median(grey[where])) if where.any() else None
+        assert quality._median(grey, where) == expected

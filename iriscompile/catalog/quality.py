@@ -91,7 +91,17 @@ def specular(grey: np.ndarray) -> np.ndarray:
 
 
 def _median(grey: np.ndarray, where: np.ndarray) -> Optional[float]:
-    return float(np.median(grey[where])) if where.any() else None
+    """np.median of the pixels `where` says, computed as np.median computes it (a partition, then
+    the middle value or the mean of the middle two), without its check for NaN (a grey image has
+    none), which imports numpy.ma: 10 ms of every catalog item."""
+    values = grey[where]
+    n = values.size
+    if not n:
+        return None
+    k = n // 2
+    if n % 2:
+        return float(np.partition(values, k)[k])
+    return float(np.mean(np.partition(values, [k - 1, k])[k - 1:k + 1]))
 
 
 def _ring(shape, circle: Dict, lo: float, hi: float) -> np.ndarray:
