@@ -518,7 +518,7 @@ def finish_truth(recipe: Recipe, planned: TruthPasses, sidecar: str, mask: str, 
     if lit is not None and fit["pupil"] and fit["iris"]:
         seen = read_render(measured, (h, w)) if measured else render
         data["quality"] = quality_truth(seen, classes, lit, fit, rel(measured or image))
-    write_text(sidecar, json.dumps(data, indent=1, sort_keys=True) + "\n")
-    if deps:
+    if deps:     # before the sidecar, which is written last: an item with its sidecar is whole
         write_deps(deps, sidecar, recipe, scene)
+    write_text(sidecar, json.dumps(data, indent=1, sort_keys=True) + "\n")
     return data
