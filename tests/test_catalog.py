@@ -347,6 +347,12 @@ def test_make_is_up_to_date_then_touching_a_texture_rebuilds_only_its_users(buil
 # catalog build: resume after interruption
 
 
+def _sidecars(out: Path) -> list:
+    """The finished sidecars: not a writer's hidden temporary (.NAME.XXXX.tmp.json), which
+    pathlib's glob matches too (a kill then seemed to leave a whole item that was not)."""
+    return sorted(p.name for p in (out / "truth").glob("*.json") if not p.name.startswith("."))
+
+
 def test_build_resumes_after_being_killed_and_leaves_no_partial_files(tmp_path, textures):
     c = _tiny_catalog(tmp_path, width=64)
     out = tmp_path / "out"
@@ -354,12 +360,12 @@ def test_build_resumes_after_being_killed_and_leaves_no_partial_files(tmp_path, 
                              "--no-index"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and proc.poll() is None:
-        if (out / "truth").is_dir() and list((out / "truth").glob("*.json")):
+        if (out / "truth").is_dir() and _sidecars(out):
             break
         time.sleep(0.05)
     os.killpg(proc.pid, signal.SIGKILL)       # the worst case: no chance to clean up
     proc.wait()
-    done = sorted(p.name for p in (out / "truth").glob("*.json"))
+    done = _sidecars(out)
     assert 1 <= len(done) < 3, done
     # killed mid-render: temporary files may remain (hidden), but no output is ever half written
     for sub in ("images", "truth", "items"):
