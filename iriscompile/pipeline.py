@@ -458,10 +458,13 @@ def _refuse_foreign_files(folder: str, names: Sequence[str]) -> None:
 
 
 def label_scene(recipe: Recipe, options: Options = Options()) -> Scene:
-    """Resolve a recipe for its label render (antialiasing off: a pixel is one class)."""
+    """Resolve a recipe for its label render (antialiasing off: a pixel is one class). Its maps
+    are not warped through the pupil's deformation: the label and highlight scenes draw the base's
+    cones, the pupil's hole and the eye around them, never a layer's map (warping them was ~0.2
+    CPU-s of a catalog item, a dozen PNGs no scene read)."""
     from dataclasses import replace
 
-    scene = resolve(recipe, replace(options, label=True, exact=True, nir=False))
+    scene = resolve(recipe, replace(options, label=True, exact=True, nir=False, warp_maps=False))
     return replace(scene, antialias=0.0)
 
 
@@ -472,9 +475,16 @@ def load_palette(recipe_path: Optional[str] = None):
     return DEFAULT_PALETTE if recipe_path is None else load(recipe_path).palette
 
 
+# zlib level 0 (stored blocks, no compression) for flatten's 16-bit disc: at 1024 px the file is
+# 8.4 MB against 5.0 MB at level 1, and writing it costs ~0.01 CPU-s against ~0.15 (libpng's
+# deflate of 8 MB of 16-bit samples, a sixth of the whole command). The pixels are the same; no
+# test or reader depends on the compressed bytes. Every other PNG keeps PngWriter's level 1.
+FLATTEN_COMPRESSION = 0
+
+
 def flatten_to_png(scene, output: str, size: int, dpi: float) -> None:
-    """Composite the disc and write it, a band of rows at a time as the bands come (the PNG's
-    compression runs while the other cores composite the rows below), atomically."""
+    """Composite the disc and write it, a band of rows at a time as the bands come (each band is
+    written while the other cores composite the rows below), atomically."""
     from iriscompile.eye import composite, kernel
     from iriscompile.colour import srgb
     from iriscompile.files import store
@@ -491,7 +501,7 @@ def flatten_to_png(scene, output: str, size: int, dpi: float) -> None:
                             f"{scene.painted_layers} layers over the base, straight alpha, sRGB",
         "Software": "iriscompile flatten",
     }
-    with store.PngWriter(output, size, size, 4, bits=16, dpi=dpi, metadata=metadata) as png:
-        for rows, rgba in composite.flatten_in_bands(scene, size):
-            rgba[..., :3] = srgb.linear_to_srgb(rgba[..., :3])
+    with store.PngWriter(output, size, size, 4, bits=16, dpi=dpi, metadata=metadata,
+                         compression=FLATTEN_COMPRESSION) as png:
+        for rows, rgba in composite.flatten_in_bands(scene, size, encode=srgb.linear_to_srgb):
             png.write_rows(rows.start, rgba)

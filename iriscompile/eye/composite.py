@@ -18,7 +18,7 @@ import math
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
-from typing import Iterator, Optional, Sequence, Tuple
+from typing import Callable, Iterator, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -302,12 +302,21 @@ def flatten(scene, size: int) -> np.ndarray:
     return _straight(composite_fast(scene, list(reversed(scene.layers)), size, with_base=True, with_top=True))
 
 
-def flatten_in_bands(scene, size: int) -> Iterator[Tuple[slice, np.ndarray]]:
+def flatten_in_bands(scene, size: int, encode: Optional[Callable[[np.ndarray], np.ndarray]] = None
+                     ) -> Iterator[Tuple[slice, np.ndarray]]:
     """flatten() a band of rows at a time, top to bottom: (rows, that band of the disc), each as
-    soon as it is composited, so that the caller can write it while the rest is computed."""
-    for stack, rows in composite_in_bands(scene, list(reversed(scene.layers)), size, with_base=True,
-                                          with_top=True):
-        yield rows, _straight(Stack(stack.colour[rows], stack.transmit[rows], stack.light[rows]))
+    soon as it is composited, so that the caller can write it while the rest is computed.
+    encode(rgb): applied to each band's colours on the compositing thread (flatten's sRGB), so
+    that it runs on the cores too."""
+    def finish(stack: Stack, rows: slice) -> np.ndarray:
+        band = _straight(Stack(stack.colour[rows], stack.transmit[rows], stack.light[rows]))
+        if encode is not None:
+            band[..., :3] = encode(band[..., :3])
+        return band
+
+    for _, rows, band in composite_in_bands(scene, list(reversed(scene.layers)), size, with_base=True,
+                                            with_top=True, finish=finish):
+        yield rows, band
 
 
 # --------------------------------------------------------------------------------------------
@@ -324,19 +333,27 @@ def flatten_in_bands(scene, size: int) -> Iterator[Tuple[slice, np.ndarray]]:
 BAND_ROWS = 64
 
 
+def _probe_mask(path: str) -> None:
+    """A map is a regular PNG file of bounded size, before anything reads or decodes it (a FIFO or
+    a huge file named as a texture is refused, not read): else a UserError naming it."""
+    from iriscompile.diagnostics import UserError
+    from iriscompile.files.imagefiles import MAX_TEXTURE_SAMPLES, MAX_TEXTURE_SIDE, ImageProblem, probe_png
+
+    try:
+        probe_png(path, max_side=MAX_TEXTURE_SIDE, max_pixels=MAX_TEXTURE_SIDE ** 2,
+                  max_samples=MAX_TEXTURE_SAMPLES)
+    except ImageProblem as e:
+        raise UserError(f"the texture {path} {e}") from None
+
+
 def _decode_mask(path: str) -> np.ndarray:
     """A map's values as float32 HxW (the luminance of an RGB map), through ImageInput, which
     releases the GIL while it decodes (so the fast path decodes maps in parallel)."""
     import OpenImageIO as oiio
 
     from iriscompile.diagnostics import UserError
-    from iriscompile.files.imagefiles import MAX_TEXTURE_SAMPLES, MAX_TEXTURE_SIDE, ImageProblem, probe_png
 
-    try:       # the declared size is bounded before anything is decoded
-        probe_png(path, max_side=MAX_TEXTURE_SIDE, max_pixels=MAX_TEXTURE_SIDE ** 2,
-                  max_samples=MAX_TEXTURE_SAMPLES)
-    except ImageProblem as e:
-        raise UserError(f"the texture {path} {e}") from None
+    _probe_mask(path)          # the declared size is bounded before anything is decoded
     inp = oiio.ImageInput.open(path)
     if inp is None:
         raise UserError(f"cannot read the texture {path}: {oiio.geterror().strip() or 'unknown format'}")
@@ -372,14 +389,27 @@ class _MaskData:
 
 
 def _support(m: np.ndarray) -> Tuple[float, float]:
+    """(r_min, r_max) of `_MaskData`: the nearest and farthest painted texel centre from the disc's
+    centre, widened by the bilinear footprint. Only each row's candidates are looked at, not every
+    texel: the painted texels nearest the middle column from either side (the nearest), and the
+    row's first and last (the farthest). u^2 grows with the distance from the middle on either
+    side (float32 rounding keeps the order), so these give exactly the min and max over all texels,
+    at a third of the cost."""
     painted = m != 0
-    if not painted.any():
-        return 1.0, 0.0
     h, w = m.shape
     # texel centres in units of the disc radius: u = (x + 0.5) / w * 2 - 1
     u = ((np.arange(w, dtype=np.float32) + 0.5) * (2.0 / w) - 1.0) ** 2
     v = ((np.arange(h, dtype=np.float32) + 0.5) * (2.0 / h) - 1.0) ** 2
-    r2 = (v[:, None] + u[None, :])[painted]
+    half = w // 2
+    left, right = painted[:, :half], painted[:, half:]
+    rows_l, rows_r = np.flatnonzero(left.any(axis=1)), np.flatnonzero(right.any(axis=1))
+    if not len(rows_l) and not len(rows_r):
+        return 1.0, 0.0
+    left, right = left[rows_l], right[rows_r]
+    rows = np.concatenate([rows_l, rows_l, rows_r, rows_r])
+    cols = np.concatenate([np.argmax(left, axis=1), half - 1 - np.argmax(left[:, ::-1], axis=1),
+                           half + np.argmax(right, axis=1), w - 1 - np.argmax(right[:, ::-1], axis=1)])
+    r2 = v[rows] + u[cols]
     footprint = 1.5 * 2.0 / min(w, h)          # a bilinear lookup reaches ~sqrt(2) texels
     return max(0.0, math.sqrt(float(r2.min())) - footprint), math.sqrt(float(r2.max())) + footprint
 
@@ -388,9 +418,65 @@ def _support(m: np.ndarray) -> Tuple[float, float]:
 # same maps again, and with 32 kept each of its 52 was decoded a second time.
 @lru_cache(maxsize=128)
 def _mask_data(path: str, mtime: float) -> _MaskData:
-    m = _decode_mask(path)
-    r_min, r_max = _support(m)
-    return _MaskData(m.shape, r_min, r_max, framed=np.pad(m, 2))
+    framed = _framed_map(path)
+    r_min, r_max = _support(framed[2:-2, 2:-2])
+    return _MaskData((framed.shape[0] - 4, framed.shape[1] - 4), r_min, r_max, framed=framed)
+
+
+# Decoded maps are kept in the cache (`decoded/`), framed, as the kernel reads them: inflating and
+# converting a 1024 px map costs ~14 ms, and its kept copy ~4 ms (the digest checked, then mapped,
+# not read), and flatten of blue-50 reads 18 of them. The name is the PNG's content digest with
+# DECODER and OpenImageIO's version, what the array is (a change to _decode_mask or the framing
+# must change DECODER). Seeded maps (the cache's seeded/) are not kept: each is made for one
+# catalog item and read by that item's process alone, and would add ~17 MB of arrays per item for
+# no second reader.
+DECODER = "oiio-float32-luminance709-framed2-v1"
+
+
+def _framed_map(path: str) -> np.ndarray:
+    """The map as float32, framed by 2 texels of 0 (`_MaskData.framed`), read-only."""
+    from iriscompile.files import places, store
+
+    seeded = places.cache_root() / "seeded"
+    if Path(path).resolve().is_relative_to(seeded.resolve()):
+        framed = np.pad(_decode_mask(path), 2)
+        framed.flags.writeable = False
+        return framed
+    import hashlib
+
+    _probe_mask(path)          # before its bytes are hashed
+    try:
+        digest = store.content_digest(path)
+    except OSError:         # unreadable: _decode_mask says so, naming the texture
+        return np.pad(_decode_mask(path), 2)
+    import OpenImageIO as oiio     # its conversion of the samples to float is part of what the array is
+
+    key = hashlib.sha256(f"{DECODER}\n{oiio.__version__}\n{digest}".encode()).hexdigest()[:32]
+    kept = places.cache_dir("decoded") / f"{Path(path).stem[:60]}-{key}.npy"
+    if store.cached(kept):
+        try:
+            framed = np.load(kept, mmap_mode="r", allow_pickle=False)
+            if framed.dtype == np.float32 and framed.ndim == 2 and min(framed.shape) > 4:
+                return framed
+        except (OSError, ValueError):
+            pass            # not an array after all: decoded again, and written over
+    framed = np.pad(_decode_mask(path), 2)
+    framed.flags.writeable = False
+
+    def write(tmp: str) -> None:
+        with open(tmp, "wb") as f:
+            np.save(f, framed, allow_pickle=False)
+
+    def whole(tmp: str) -> None:
+        try:        # a short file does not map: ValueError
+            back = np.load(tmp, mmap_mode="r", allow_pickle=False)
+        except (OSError, ValueError) as e:
+            raise store.Incomplete(f"not a whole array ({e})") from None
+        if back.shape != framed.shape or back.dtype != framed.dtype:
+            raise store.Incomplete(f"an array of {back.shape} {back.dtype}, not {framed.shape} {framed.dtype}")
+
+    store.write_via(kept, write, verify=whole, seal=True)
+    return framed
 
 
 def _mask_path(scene, mask) -> Tuple[str, float]:
@@ -405,20 +491,23 @@ def composite_fast(scene, layers_top_down, size: int, *, with_base: bool, with_t
     kernel (kernel.c) when it is built, else band by band through `composite`. engine: "kernel" or
     "numpy" to choose (tests compare both with `composite`); by default whichever is there."""
     stack = None
-    for stack, _ in composite_in_bands(scene, layers_top_down, size, with_base=with_base, with_top=with_top,
-                                       clip_to_ring=clip_to_ring, workers=workers, engine=engine,
-                                       parallax=parallax):
+    for stack, _, _ in composite_in_bands(scene, layers_top_down, size, with_base=with_base, with_top=with_top,
+                                          clip_to_ring=clip_to_ring, workers=workers, engine=engine,
+                                          parallax=parallax):
         pass
     return stack
 
 
 def composite_in_bands(scene, layers_top_down, size: int, *, with_base: bool, with_top: bool = False,
                        clip_to_ring: bool = True, workers: Optional[int] = None,
-                       engine: Optional[str] = None, parallax: Optional[Parallax] = None
-                       ) -> Iterator[Tuple[Stack, slice]]:
-    """composite_fast as it goes: yields (stack, rows) for each band of rows, top to bottom, as soon
-    as that band is done, while the other cores go on with the bands below; `stack` is the whole
-    result, complete in the rows yielded so far. flatten writes a band's PNG rows meanwhile."""
+                       engine: Optional[str] = None, parallax: Optional[Parallax] = None,
+                       finish: Optional[Callable[[Stack, slice], object]] = None
+                       ) -> Iterator[Tuple[Stack, slice, object]]:
+    """composite_fast as it goes: yields (stack, rows, finished) for each band of rows, top to
+    bottom, as soon as that band is done, while the other cores go on with the bands below; `stack`
+    is the whole result, complete in the rows yielded so far, and `finished` what finish(stack,
+    rows) returned on the band's own thread (None without it). flatten writes a band's PNG rows
+    meanwhile."""
     import os
     from concurrent.futures import ThreadPoolExecutor
 
@@ -451,11 +540,14 @@ def composite_in_bands(scene, layers_top_down, size: int, *, with_base: bool, wi
                 band = composite(scene, layers_top_down, size, with_base=with_base, with_top=with_top,
                                  clip_to_ring=clip_to_ring, rows=rows, parallax=parallax)
                 out.colour[rows], out.transmit[rows], out.light[rows] = band.colour, band.transmit, band.light
-        futures = [(rows, pool.submit(work, rows)) for rows in bands]
+        def band(rows: slice) -> object:
+            work(rows)
+            return finish(out, rows) if finish is not None else None
+
+        futures = [(rows, pool.submit(band, rows)) for rows in bands]
         try:
             for rows, future in futures:
-                future.result()
-                yield out, rows
+                yield out, rows, future.result()
         finally:
             for _, future in futures:
                 future.cancel()
