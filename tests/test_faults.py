@@ -498,3 +498,13 @@ def test_povray_gets_quoted_paths():
     args = povray.povray_args(job)
     assert '+I"/a b/s.pov"' in args and '+O"/a b/o.png"' in args
     assert '+L"/x y:z"' in args and "+L/plain" in args
+
+
+def test_a_povray_message_names_no_temporary_folder():
+    """povray names the scene by the path it was given, a private temporary folder: the message
+    keeps the file's name and line, not the folder the user never saw."""
+    from iriscompile.compiler.povray import summarise_error
+
+    text = summarise_error("File '/tmp/iriscompile-render-k2j4/scene.pov' line 3: Parse Error: Expected 'object'\n"
+                           "Render failed\n")
+    assert text == "File 'scene.pov' line 3: Parse Error: Expected 'object'", text

@@ -96,9 +96,15 @@ def _path(path: str) -> str:
 _ERROR_LINE = re.compile(r"^File '([^']*)' line (\d+): (.*)$")
 
 
+# povray names a file by the path it was given: the generated scene's is a private temporary
+# folder, which a message must not name (the user gave no such file)
+_FILE_PATH = re.compile(r"File '(?:[^'\n]*/)?([^'/\n]+)'")
+
+
 def summarise_error(stderr: str) -> str:
-    """povray's message without its banner: the 'File ... line N: Parse Error: ...' part, unwrapped."""
-    lines = [ln.rstrip() for ln in stderr.splitlines()]
+    """povray's message without its banner: the 'File ... line N: Parse Error: ...' part, unwrapped,
+    each file by its name alone (scene.pov: the generated scene; iriscompile.inc: the templates)."""
+    lines = [_FILE_PATH.sub(r"File '\1'", ln.rstrip()) for ln in stderr.splitlines()]
     keep: List[str] = []
     for i, ln in enumerate(lines):
         if "Parse Error" in ln or "Fatal" in ln or ln.startswith("File '") or "Possible Parse Error" in ln \
