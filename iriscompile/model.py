@@ -31,6 +31,14 @@ UPPER_LID_RANGE_MM = (0.3, 8.0)  # `render: lids:` margin heights from the eye's
 LOWER_LID_RANGE_MM = (-8.0, -0.3)  # above and below the fissure's corners (at the centre's height)
 LID_WIDTH_MM = 22.0              # the palpebral fissure, corner to corner: an adult's is 27-30 mm, but
                                  # there is no caruncle or canthus yet, so it ends on the eyeball (23 mm)
+# `render: lids:` lashes: (lowest, highest, default) of each key, read by the recipe and catalog checkers.
+# Upper lids carry 90-160 lashes over a 25-30 mm margin in 2-3 rows (about 4-5 per mm), 8-12 mm
+# long; the lower lid about half as many, about 0.6 as long (LOWER_LASHES in compiler/scene.py).
+LASH_RANGES = {
+    "lashes": (0.0, 10.0, 4.0),          # lashes per mm of the upper margin; 0: none
+    "lash_length": (1.0, 14.0, 8.0),     # mm, the upper lid's longest (the middle's)
+    "lash_curl": (0.0, 120.0, 45.0),     # degrees each lash turns away from the eye, root to tip
+}
 # `sensor:` values: (lowest, highest, whole number, unit), read by the recipe and the catalog checkers
 SENSOR_RANGES = {
     "defocus": (0.0, 64.0, False, "px"), "motion_length": (0.0, 64.0, False, "px"),
@@ -151,7 +159,18 @@ class RenderSpec:
     as_: str = "eye"                  # `as:` eye | prosthesis (SUBJECTS); --as overrides
     gaze: Tuple[float, float] = (0.0, 0.0)   # `gaze: [yaw, pitch]` degrees, as --gaze (which overrides it)
     frame: Optional[float] = None     # `frame:` mm the image shows across its shorter side (FRAME_MM)
-    lids: Optional[Tuple[float, float]] = None   # `lids: {upper, lower}`: the lid margins' heights (mm)
+    lids: Optional["LidsSpec"] = None   # `lids: {upper, lower, ...}`: the lid margins' heights (mm), lashes
+
+
+@dataclass(frozen=True)
+class LidsSpec:
+    """`render: lids:` the margins' heights at the middle (mm from the eye's centre as seen, + up)
+    and the lashes on them (LASH_RANGES)."""
+    upper: float
+    lower: float
+    lashes: float = LASH_RANGES["lashes"][2]
+    lash_length: float = LASH_RANGES["lash_length"][2]
+    lash_curl: float = LASH_RANGES["lash_curl"][2]
 
 
 @dataclass(frozen=True)
@@ -322,6 +341,11 @@ class Lids:
     seed: int
     upper: float                  # the margins' heights at the middle, as rendered (mm, + up)
     lower: float
+    # the lashes (IC_Lashes): each a polyline of points in the same frame as the lids, root first,
+    # drawn as cones tapering from lash_radii[0] at the root to lash_radii[1] at the tip
+    lashes: Tuple[Tuple[Tuple[float, float, float], ...], ...] = ()
+    lash_radii: Tuple[float, float] = (0.0, 0.0)
+    lash_colour: RGB = (0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)

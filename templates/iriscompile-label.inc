@@ -5,6 +5,8 @@
 // (the same surfaces as the normal scene), so the boundaries land where the camera sees them.
 //   iris (the base layer, the painted layers left out)  IC_LabelIrisColour   (green)
 //   sclera                                               IC_LabelScleraColour (blue)
+//   eyelids and the skin round them                      IC_LabelLidColour    (red)
+//   eyelashes                                            IC_LabelLashColour   (magenta)
 //   pupil (the eye's black interior seen through the hole in the iris), anything else: black
 // Needs iriscompile.inc (IC_Unit, IC_Revolution).
 // The same file has the highlight pass's black eye (IC_LabelBlack), under the real IC_Cornea.
@@ -102,6 +104,25 @@
 #macro IC_LabelBlackLids(C, Inner, Outer, FaceZ, UpY, UpR, LoY, LoR, Yaw, Pitch)
   object {
     IC_LidsShape(C, Inner, Outer, FaceZ, UpY, UpR, LoY, LoR, Yaw, Pitch)
+    texture { pigment { rgb 0 } finish { ambient 0 diffuse 0 specular 0 phong 0 reflection 0 emission 0 } }
+    no_shadow
+  }
+#end
+
+// The lashes (IC_LashesShape): the eyelash class, magenta.
+#declare IC_LabelLashColour = rgb <1, 0, 1>;
+#macro IC_LabelLashes(Points, R0, R1, C, Yaw, Pitch)
+  object {
+    IC_LashesShape(Points, R0, R1, C, Yaw, Pitch)
+    texture { pigment { color IC_LabelLashColour } finish { IC_LabelFinish } }
+    no_shadow
+  }
+#end
+
+// The same, black and matte, for the highlight pass.
+#macro IC_LabelBlackLashes(Points, R0, R1, C, Yaw, Pitch)
+  object {
+    IC_LashesShape(Points, R0, R1, C, Yaw, Pitch)
     texture { pigment { rgb 0 } finish { ambient 0 diffuse 0 specular 0 phong 0 reflection 0 emission 0 } }
     no_shadow
   }

@@ -378,6 +378,44 @@
   }
 #end
 
+// The lashes (compiler/scene.py _lashes computes them): Points[lash][k] the polyline of each, root
+// first, in the lids' frame, turned with the lids (IC_LidsShape's last four lines). Each segment a
+// cone, its radius tapering from R0 at the root to R1 at the tip; no spheres at the joints (the
+// bends are a few degrees: the gaps are far below a pixel).
+#macro IC_LashesShape(Points, R0, R1, C, Yaw, Pitch)
+  #local N = dimension_size(Points, 1);
+  #local K = dimension_size(Points, 2) - 1;
+  union {
+    #local I = 0;
+    #while (I < N)
+      #local J = 0;
+      #while (J < K)
+        cone { Points[I][J], R0 + (R1 - R0) * J / K, Points[I][J + 1], R0 + (R1 - R0) * (J + 1) / K }
+        #local J = J + 1;
+      #end
+      #local I = I + 1;
+    #end
+    translate -C * z
+    rotate y * Yaw
+    rotate -x * Pitch
+    translate C * z
+  }
+#end
+
+// Hair: dark, with a narrow sheen. No shadows: a point light's hard shadow of every lash drew a
+// second, paler lash on the lid beside each one (the NIR illuminators sit beside the lens, where the
+// shadows fall behind the lashes).
+#macro IC_Lashes(Points, R0, R1, C, Yaw, Pitch, Colour)
+  object {
+    IC_LashesShape(Points, R0, R1, C, Yaw, Pitch)
+    texture {
+      pigment { color Colour }
+      finish { ambient IC_Ambient diffuse 0.8 specular 0.25 roughness 0.02 }
+    }
+    no_shadow
+  }
+#end
+
 // Skin: matte, its colour mottled by a seeded pattern (pores and creases at a fraction of a mm).
 #macro IC_Lids(C, Inner, Outer, FaceZ, UpY, UpR, LoY, LoR, Yaw, Pitch, Colour, Seed)
   object {

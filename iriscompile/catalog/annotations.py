@@ -4,8 +4,8 @@
     write_annotations(folder)           # DIR/annotations.json (`catalog build` and `catalog index`)
 
 One COCO image per item (its RGB render; the NIR render, sidecar and masks are named in its
-`attributes`, with the identity: base recipe and seed). Four categories: pupil, iris, sclera (the
-values 0, 128 and 255 of the class mask) and highlight (the highlight mask). One instance per
+`attributes`, with the identity: base recipe and seed). Six categories: pupil, iris, sclera, eyelid
+and eyelash (the values 0, 128, 255, 192 and 96 of the class mask) and highlight (the highlight mask). One instance per
 category present in an image, its segmentation the region's exact outline as polygons: corners of
 pixels, pixel (i, j) covering [i, i+1] x [j, j+1], so the sidecar's coordinates (pixel centres at
 +0.5) and pycocotools' rasteriser both give back the mask pixel for pixel. A region with holes (the
@@ -22,7 +22,7 @@ from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
-CATEGORIES = (("pupil", 1), ("iris", 2), ("sclera", 3), ("highlight", 4), ("eyelid", 5))
+CATEGORIES = (("pupil", 1), ("iris", 2), ("sclera", 3), ("highlight", 4), ("eyelid", 5), ("eyelash", 6))
 MAX_SIDECAR_BYTES = 1024 * 1024
 _PLAIN_NAME = re.compile(r"^[a-z0-9][a-z0-9._-]{0,79}\.png$")
 
@@ -206,7 +206,7 @@ def coco(folder: str) -> Dict:
         images.append({"id": image_id, "file_name": it["image"], "width": shape[1], "height": shape[0],
                        "attributes": attributes})
         classes = _read_mask(os.path.join(folder, it["mask"]), shape)
-        regions = [(name, classes == MASK_VALUES[name]) for name in ("pupil", "iris", "sclera", "eyelid")]
+        regions = [(name, classes == MASK_VALUES[name]) for name in ("pupil", "iris", "sclera", "eyelid", "eyelash")]
         if attributes["highlight_mask"]:
             regions.append(("highlight", _read_mask(os.path.join(folder, highlight), shape) >= 128))
         for name, region in regions:

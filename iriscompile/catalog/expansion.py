@@ -13,6 +13,7 @@ from typing import Dict, List, Sequence, Tuple
 import yaml
 
 from iriscompile.lang.yamlnodes import load_file, plain
+from iriscompile.model import LASH_RANGES
 from iriscompile.lang.catalogspec import HEX, SENSOR_AXES, Catalog, Item
 
 
@@ -163,9 +164,15 @@ def item_recipe(cat: Catalog, item: Item, bases: BaseRecipes) -> dict:
             render[key] = axes[key]
     if "gaze_yaw" in axes or "gaze_pitch" in axes:
         render["gaze"] = [float(axes.get("gaze_yaw", 0.0)), float(axes.get("gaze_pitch", 0.0))]
-    if "lid_upper" in axes or "lid_lower" in axes:       # lids: both margins, the other at a usual height
-        render["lids"] = {"upper": float(axes.get("lid_upper", LIDS_USUAL[0])),
-                          "lower": float(axes.get("lid_lower", LIDS_USUAL[1]))}
+    if any(k in axes for k in LID_AXES):
+        # lids: both margins, from the axes, else the recipe's own, else at a usual height
+        lids = dict(render.get("lids") or {})
+        for key, axis, usual in (("upper", "lid_upper", LIDS_USUAL[0]), ("lower", "lid_lower", LIDS_USUAL[1])):
+            lids[key] = float(axes.get(axis, lids.get(key, usual)))
+        for key in LASH_RANGES:                  # the lashes' axes are the recipe's own keys
+            if key in axes:
+                lids[key] = float(axes[key])
+        render["lids"] = lids
     if cat.camera:
         camera = dict(cat.camera)
         render["width"], render["height"] = camera["width"], camera["height"]
@@ -189,6 +196,7 @@ def item_recipe(cat: Catalog, item: Item, bases: BaseRecipes) -> dict:
 IRIS_SEEN_SHARE = 0.935
 
 
+LID_AXES = ("lid_upper", "lid_lower") + tuple(LASH_RANGES)   # any of them gives the item lids
 LIDS_USUAL = (4.5, -5.0)    # mm: an open eye's upper lid covers the iris's top, the lower sits at its rim
 
 

@@ -147,7 +147,7 @@ def _thumb(path: str, size: int) -> np.ndarray:
 # The mask thumbnail: each class of the sidecar's mask tinted over the item's picture (its NIR render
 # when it has one: what an iris camera records), and the highlight mask over that.
 MASK_TINTS = {"pupil": (0.95, 0.2, 0.2), "iris": (0.2, 0.9, 0.3), "sclera": (0.25, 0.45, 1.0),
-              "eyelid": (0.8, 0.35, 0.95), "highlight": (1.0, 0.9, 0.1)}
+              "eyelid": (0.8, 0.35, 0.95), "eyelash": (0.1, 0.95, 0.95), "highlight": (1.0, 0.9, 0.1)}
 MASK_TINT_SHARE = 0.45
 
 

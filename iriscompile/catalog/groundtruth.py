@@ -6,8 +6,9 @@ A label render (`Options(label=True)`) draws the same eye with flat emissive col
 the pupil is the black region at the centre. The cornea keeps its geometry and index of refraction,
 so boundaries are where the camera sees them. From the label image:
 
-    mask:     8-bit grey PNG, pupil 0, iris 128, eyelid 192 (the lids and the skin round them, red in
-              the label render), sclera 255 (anything else, e.g. a gap, 64)
+    mask:     8-bit grey PNG, pupil 0, eyelash 96 (magenta in the label render), iris 128, eyelid 192
+              (the lids and the skin round them, red in the label render), sclera 255 (anything
+              else, e.g. a gap, 64)
     circles:  centre = centroid, radius = sqrt(area / pi) of the filled pupil disc and the filled
               iris disc (iris + pupil); `boundary_rms` is the RMS distance of the region's boundary
               pixels from that circle (about 0.3 px for a round boundary; larger in an oblique view,
@@ -67,11 +68,13 @@ def classify(label: np.ndarray) -> np.ndarray:
     iris = (g > 127) & (g > b) & (g > r)
     sclera = (b > 127) & (b > g) & (b > r)
     lid = (r > 127) & (r > g) & (r > b)              # the eyelids and the skin round them
-    dark = ~iris & ~sclera & ~lid
+    lash = (r > 127) & (b > 127) & (g < 128)         # magenta: r and b equal, so neither of the above
+    dark = ~iris & ~sclera & ~lid & ~lash
     out = np.full(label.shape[:2], MASK_VALUES["other"], np.uint8)
     out[iris] = MASK_VALUES["iris"]
     out[sclera] = MASK_VALUES["sclera"]
     out[lid] = MASK_VALUES["eyelid"]
+    out[lash] = MASK_VALUES["eyelash"]
     if iris.any():
         ys, xs = np.nonzero(iris)
         seed = (int(round(ys.mean())), int(round(xs.mean())))
@@ -318,11 +321,11 @@ def read_render(path: str, shape) -> np.ndarray:
 
 
 def write_mask(path: str, classes: np.ndarray) -> None:
-    """The class mask as an 8-bit grey PNG (pupil 0, other 64, iris 128, sclera 255), atomically."""
+    """The class mask as an 8-bit grey PNG (MASK_VALUES), atomically."""
     from iriscompile.files.store import write_png
 
     write_png(path, (classes.astype(np.float32) / 255.0)[..., None], bits=8,
-              metadata={"ImageDescription": "iriscompile ground-truth mask: pupil 0, other 64, iris 128, eyelid 192, sclera 255"})
+              metadata={"ImageDescription": "iriscompile ground-truth mask: pupil 0, other 64, eyelash 96, iris 128, eyelid 192, sclera 255"})
 
 
 def write_highlight(path: str, highlight: np.ndarray) -> None:

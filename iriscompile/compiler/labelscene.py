@@ -9,7 +9,7 @@ from iriscompile.model import Scene
 
 
 
-MASK_VALUES = {"pupil": 0, "other": 64, "iris": 128, "eyelid": 192, "sclera": 255}
+MASK_VALUES = {"pupil": 0, "other": 64, "eyelash": 96, "iris": 128, "eyelid": 192, "sclera": 255}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -29,18 +29,21 @@ def _label_head(scene: Scene, what: str, purpose: str) -> str:
 
 def emit_label(scene: Scene) -> str:
     """The label scene's SDL: same camera, same cornea, flat classes (see the module docstring)."""
-    from iriscompile.compiler.sdl import chamber_calls, cone_array, eye_arrays, lids_args, string
+    from iriscompile.compiler.sdl import chamber_calls, cone_array, eye_arrays, lash_array, lashes_args, lids_args, string
 
     out = [_label_head(scene, "Label render", "flat classes for ground truth")]
     w = out.append
     w("background { rgb 0 }\n\n")
     w(eye_arrays(scene))
+    w(lash_array(scene))
     w(cone_array("IC_Base_Cones", scene.base.cones))
     w("\nunion {\n  IC_LabelSclera(IC_Sclera_Surface)\n")
     w(chamber_calls(scene, cornea="IC_LabelCornea", aqueous="IC_LabelAqueous"))
     w("  IC_LabelBackstop(IC_Pupil_Backstop)\n")
     if scene.lids is not None:
         w(f"  IC_LabelLids({lids_args(scene)})\n")
+        if scene.lids.lashes:
+            w(f"  IC_LabelLashes(IC_Lash_Points, {lashes_args(scene)})\n")
     if scene.pupil_hole_mask:   # a pupil that is not round and centred: the base is cut to its shape
         w(f"  IC_LabelBaseCut(IC_Base_Cones, {string(scene.pupil_hole_mask)})\n  scale IC_Unit\n}}\n")
     else:
@@ -52,18 +55,21 @@ def emit_highlight(scene: Scene) -> str:
     """The highlight pass's SDL: the label scene's camera and eye, every surface black, under the
     real cornea (IC_Cornea: the tear film's specular and Fresnel reflection) and the scene's lights
     with their panels; no studio sky. What is not black is the cornea's reflection of the lights."""
-    from iriscompile.compiler.sdl import chamber_calls, cone_array, eye_arrays, lids_args, light_calls
+    from iriscompile.compiler.sdl import chamber_calls, cone_array, eye_arrays, lash_array, lashes_args, lids_args, light_calls
 
     out = [_label_head(scene, "Highlight pass", "the cornea's reflection of the lights alone")]
     w = out.append
     w(light_calls(scene))
     w("background { rgb 0 }\n\n")
     w(eye_arrays(scene))
+    w(lash_array(scene))
     w(cone_array("IC_Base_Cones", scene.base.cones))
     w("\nunion {\n  IC_LabelBlack(IC_Sclera_Surface)\n")
     w(chamber_calls(scene))           # the real IC_Cornea (and IC_Aqueous)
     w("  IC_LabelBlack(IC_Revolution(IC_Pupil_Backstop))\n")
     if scene.lids is not None:
         w(f"  IC_LabelBlackLids({lids_args(scene)})\n")
+        if scene.lids.lashes:
+            w(f"  IC_LabelBlackLashes(IC_Lash_Points, {lashes_args(scene)})\n")
     w("  IC_LabelBlack(IC_Revolution(IC_Base_Cones))\n  scale IC_Unit\n}\n")
     return "".join(out)

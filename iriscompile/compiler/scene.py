@@ -16,7 +16,7 @@ from iriscompile.eye import dilation, geometry
 from iriscompile.colour import kubelka_munk, paint
 from iriscompile.files import places
 from iriscompile.diagnostics import Diagnostic, RecipeError, UserError
-from iriscompile.model import FRAME_MM, LID_WIDTH_MM, LOWER_LID_RANGE_MM, MAX_GAZE_DEG, UPPER_LID_RANGE_MM, Lids, PMMA_IOR, RGB, SUBJECTS, BaseLayer, Camera, ColourSpec, GeometrySpec, Light, Mask, Options, PaintedLayer, PupilShape, Recipe, Scene
+from iriscompile.model import FRAME_MM, LID_WIDTH_MM, LOWER_LID_RANGE_MM, MAX_GAZE_DEG, UPPER_LID_RANGE_MM, Lids, LidsSpec, PMMA_IOR, RGB, SUBJECTS, BaseLayer, Camera, ColourSpec, GeometrySpec, Light, Mask, Options, PaintedLayer, PupilShape, Recipe, Scene
 
 CAMERA_DISTANCE_MM = 70.0
 OBLIQUE_DEGREES = 40.0
@@ -316,14 +316,14 @@ FACE_CAP = 0.55                    # the lids' shell reaches back to (centre - 0
 LID_FOLLOW = (0.9, 0.3)
 
 
-def _lids(recipe: Recipe, lids: Tuple[float, float], gaze: Tuple[float, float], centre_z: float,
+def _lids(recipe: Recipe, lids: LidsSpec, gaze: Tuple[float, float], centre_z: float,
           iris_z: float, nir: bool) -> Lids:
     """The eyelids of `render: lids: {upper, lower}` (model.Lids): each margin a circular arc through
     the fissure's corners (+-LID_WIDTH_MM / 2 at the centre's height) and its height at the middle,
-    which follows the gaze's pitch (LID_FOLLOW) as lids do."""
+    which follows the gaze's pitch (LID_FOLLOW) as lids do; the lashes on both margins (_lashes)."""
     rise = (centre_z - iris_z) * math.sin(math.radians(gaze[1]))
-    upper = min(UPPER_LID_RANGE_MM[1], max(UPPER_LID_RANGE_MM[0], lids[0] + LID_FOLLOW[0] * rise))
-    lower = min(LOWER_LID_RANGE_MM[1], max(LOWER_LID_RANGE_MM[0], lids[1] + LID_FOLLOW[1] * rise))
+    upper = min(UPPER_LID_RANGE_MM[1], max(UPPER_LID_RANGE_MM[0], lids.upper + LID_FOLLOW[0] * rise))
+    lower = min(LOWER_LID_RANGE_MM[1], max(LOWER_LID_RANGE_MM[0], lids.lower + LID_FOLLOW[1] * rise))
     half = LID_WIDTH_MM / 2
 
     def arc(h: float) -> Tuple[float, float]:          # (centre y, radius) of the circle through the corners
@@ -332,11 +332,84 @@ def _lids(recipe: Recipe, lids: Tuple[float, float], gaze: Tuple[float, float], 
 
     (uc, ur), (lc, lr) = arc(upper), arc(lower)
     inner = centre_z + LID_CLEARANCE_MM        # the corneal apex is at z = 0, centre_z from the centre
+    outer = inner + LID_THICKNESS_MM
     colour = (SKIN_NIR,) * 3 if nir else paint.to_linear(SKIN_SRGB)
-    return Lids(round(centre_z, 6), round(inner, 6), round(inner + LID_THICKNESS_MM, 6),
-                round(centre_z - FACE_CAP * (inner + LID_THICKNESS_MM), 6), uc, ur, lc, lr,
-                (gaze[0], gaze[1]), tuple(round(c, 6) for c in colour), recipe.seed % 100_000,
-                round(upper, 6), round(lower, 6))
+    lash_colour = (LASH_NIR,) * 3 if nir else paint.to_linear(LASH_SRGB)
+    seed = recipe.seed % 100_000
+    lashes = (_lashes(lids, seed, centre_z, outer, (uc, ur), +1)
+              + _lashes(lids, seed, centre_z, outer, (lc, lr), -1))
+    return Lids(round(centre_z, 6), round(inner, 6), round(outer, 6),
+                round(centre_z - FACE_CAP * outer, 6), uc, ur, lc, lr,
+                (gaze[0], gaze[1]), tuple(round(c, 6) for c in colour), seed,
+                round(upper, 6), round(lower, 6), lashes, LASH_RADII_MM, tuple(round(c, 6) for c in lash_colour))
+
+
+# Lashes (IC_Lashes): seeded strands on both margins. Each grows from the lid's front edge (within
+# LASH_ROOT_DEPTH_MM of the outer surface: the 2-3 rows of the anterior lamella), first LASH_TILT
+# degrees from the lid's outward normal towards "away from the fissure" (up for the upper lid),
+# then turning further that way by its curl, root to tip, and leaning out towards the nearer corner
+# (LASH_FAN at the tip of a corner's lash), more towards the tip.
+LASH_SRGB = (0.09, 0.07, 0.06)     # dark brown hair
+LASH_NIR = 0.1                     # lashes stay dark at 850 nm (real NIR iris images: near black)
+LASH_RADII_MM = (0.05, 0.015)      # root and tip (a lash is 0.06-0.12 mm thick)
+LASH_SEGMENTS = 4                  # cones per lash
+LASH_SPAN = 0.9                    # lashes along the middle 0.9 of the margin (none in the corners)
+LASH_ROOT_DEPTH_MM = (0.1, 0.45)
+# upper, lower lid: degrees from the outward normal at the root (each lash +-LASH_TILT_SPREAD): an
+# upper lash near 0 points at the camera and some droop over the iris's top before they curl up
+LASH_TILT = {+1: 5.0, -1: 55.0}
+LASH_TILT_SPREAD = 15.0
+LASH_FAN = 0.35                    # the sideways lean towards the corner, at the corner (a share)
+LASH_MAX_TURN = 100.0              # degrees from the normal: a lash never curls back into the lid
+# the lower lid against the upper: lashes per mm, length and curl as shares of the upper lid's
+LOWER_LASHES = (0.4, 0.45, 0.4)
+
+
+def _lashes(lids: LidsSpec, seed: int, centre_z: float, outer: float, circle: Tuple[float, float],
+            side: int) -> Tuple[Tuple[Tuple[float, float, float], ...], ...]:
+    """The lashes of one margin (side +1 the upper, -1 the lower): polylines of LASH_SEGMENTS + 1
+    points (mm, the lids' frame), from a stream seeded by the recipe's seed and the side, so a
+    recipe always gets the same lashes and the two lids different ones."""
+    import numpy as np
+
+    share = (1.0, 1.0, 1.0) if side > 0 else LOWER_LASHES
+    half = LID_WIDTH_MM / 2
+    span = LASH_SPAN * half
+    count = int(round(lids.lashes * share[0] * 2 * span))
+    if count == 0:
+        return ()
+    rng = random.Random(f"iriscompile lashes {seed} {side}")
+    yc, radius = circle
+
+    def on_lid(x: float, lift: float, r: float) -> np.ndarray:      # a point on the sphere of radius r
+        y = yc + side * math.sqrt(radius * radius - x * x) + side * lift
+        return np.array([x, y, centre_z - math.sqrt(r * r - x * x - y * y)])
+
+    out = []
+    for _ in range(count):
+        x = rng.uniform(-span, span)
+        lift = rng.uniform(0.05, 0.3)                      # the root just inside the lid, off the cut
+        r = outer - rng.uniform(*LASH_ROOT_DEPTH_MM)
+        root = on_lid(x, lift, r)
+        tangent = on_lid(x + 0.01, lift, r) - on_lid(x - 0.01, lift, r)
+        tangent /= np.linalg.norm(tangent)
+        normal = (root - (0.0, 0.0, centre_z)) / r
+        away = np.cross(normal, tangent)
+        away *= side * math.copysign(1.0, away[1])          # up the upper lid, down the lower
+        # longest in the middle, shorter towards the corners; each a little different
+        length = lids.lash_length * share[1] * (0.55 + 0.45 * (1 - (x / half) ** 2)) * rng.uniform(0.8, 1.1)
+        curl = lids.lash_curl * share[2] * rng.uniform(0.7, 1.2)
+        tilt = LASH_TILT[side] + rng.uniform(-LASH_TILT_SPREAD, LASH_TILT_SPREAD)
+        fan = LASH_FAN * x / half + rng.gauss(0.0, 0.05)
+        points, p = [root], root
+        for k in range(LASH_SEGMENTS):
+            s = (k + 0.5) / LASH_SEGMENTS
+            a = math.radians(min(LASH_MAX_TURN, tilt + curl * s))
+            d = normal * math.cos(a) + away * math.sin(a) + tangent * fan * 2 * s   # leaning more towards the tip
+            p = p + d / np.linalg.norm(d) * length / LASH_SEGMENTS
+            points.append(p)
+        out.append(tuple(tuple(round(float(v), 4) + 0.0 for v in q) for q in points))
+    return tuple(out)
 
 
 def _gaze(gaze) -> Tuple[float, float]:

@@ -122,6 +122,23 @@ def lids_args(scene: Scene) -> str:
                                      d.lower_centre, d.lower_radius, d.turn[0], d.turn[1]))
 
 
+def lash_array(scene: Scene) -> str:
+    """`#declare IC_Lash_Points`, the lashes' polylines (model.Lids.lashes) as a two-dimensional
+    array, lash by point; empty without lashes (IC_LashesShape cannot be an empty union)."""
+    lashes = scene.lids.lashes if scene.lids is not None else ()
+    if not lashes:
+        return ""
+    rows = ",\n  ".join("{" + ", ".join("<" + ", ".join(f"{v:.4f}" for v in p) + ">" for p in lash) + "}"
+                        for lash in lashes)
+    return f"#declare IC_Lash_Points = array[{len(lashes)}][{len(lashes[0])}] {{\n  {rows}\n}};\n"
+
+
+def lashes_args(scene: Scene) -> str:
+    """The numbers of IC_LashesShape after its points: radii, and the lids' turn (as lids_args)."""
+    d = scene.lids
+    return ", ".join(num(v) for v in (d.lash_radii[0], d.lash_radii[1], d.centre_z, d.turn[0], d.turn[1]))
+
+
 def emit(scene: Scene) -> str:
     out: List[str] = []
     w = out.append
@@ -135,6 +152,7 @@ def emit(scene: Scene) -> str:
     w("IC_Environment()\n\n")
 
     w(eye_arrays(scene))
+    w(lash_array(scene))
     w("\n")
     w("union {\n")
     vessels = string(scene.sclera_vessels) if scene.sclera_vessels else '""'
@@ -179,6 +197,8 @@ def emit(scene: Scene) -> str:
     if scene.lids is not None:
         w("\n  // The eyelids and the skin round the eye\n")
         w(f"  IC_Lids({lids_args(scene)}, {rgb(scene.lids.colour)}, {scene.lids.seed})\n")
+        if scene.lids.lashes:
+            w(f"  IC_Lashes(IC_Lash_Points, {lashes_args(scene)}, {rgb(scene.lids.lash_colour)})\n")
     w("  scale IC_Unit\n}\n")
     return "".join(out)
 

@@ -12,7 +12,7 @@ from typing import Any, List, Optional, Tuple
 
 
 from iriscompile.diagnostics import RecipeError
-from iriscompile.model import LIGHTINGS, LOWER_LID_RANGE_MM, MAX_GAZE_DEG, UPPER_LID_RANGE_MM, QUALITIES, SENSOR_RANGES, STYLES, SUBJECTS, VIEWS, Pos
+from iriscompile.model import LASH_RANGES, LIGHTINGS, LOWER_LID_RANGE_MM, MAX_GAZE_DEG, UPPER_LID_RANGE_MM, QUALITIES, SENSOR_RANGES, STYLES, SUBJECTS, VIEWS, Pos
 from iriscompile.lang.yamlnodes import Node, load_file
 
 CATALOG_VERSION = 1
@@ -32,12 +32,15 @@ NUMERIC_AXES = {
     "gaze_pitch": (-MAX_GAZE_DEG, MAX_GAZE_DEG, False, 1.0, "degrees"),
     "lid_upper": (*UPPER_LID_RANGE_MM, False, 0.5, "mm"),
     "lid_lower": (*LOWER_LID_RANGE_MM, False, 0.5, "mm"),
+    "lashes": (*LASH_RANGES["lashes"][:2], False, 0.5, "per mm"),
+    "lash_length": (*LASH_RANGES["lash_length"][:2], False, 0.5, "mm"),
+    "lash_curl": (*LASH_RANGES["lash_curl"][:2], False, 5.0, "degrees"),
     **{k: (lo, hi, integer, 1 if integer else 0.5, unit)
        for k, (lo, hi, integer, unit) in SENSOR_RANGES.items() if k != "seed"},
 }
 SENSOR_AXES = tuple(k for k in SENSOR_RANGES if k != "seed")
 AXIS_KEYS = ("seed", "paints", "style", "pupil_diameter", "layers", "view", "lighting", "as",
-             "gaze_yaw", "gaze_pitch", "lid_upper", "lid_lower") + SENSOR_AXES
+             "gaze_yaw", "gaze_pitch", "lid_upper", "lid_lower", "lashes", "lash_length", "lash_curl") + SENSOR_AXES
 CAMERA_KEYS = ("width", "height", "iris_px")
 # An iris camera: 640 x 480 (VGA, what ISO/IEC 19794-6 and most iris cameras record) with the iris at
 # least 200 px across (19794-6's "good" quality; 150 px is its floor).

@@ -15,8 +15,8 @@ from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 from iriscompile.colour import paint as paintlib
 from iriscompile.diagnostics import Diagnostic, RecipeError, did_you_mean
-from iriscompile.model import BASE_FAMILIES, COMPONENT_KINDS, LIGHTINGS, QUALITIES, STYLES, SUBJECTS, VIEWS, BaseSpec, ColourSpec, ComponentSpec, GeometrySpec, LayerSpec, Paint, Pos, Profile, Recipe, RenderSpec, SensorSpec
-from iriscompile.model import FRAME_RANGE_MM, LOWER_LID_RANGE_MM, MAX_GAZE_DEG, UPPER_LID_RANGE_MM, SENSOR_RANGES
+from iriscompile.model import BASE_FAMILIES, COMPONENT_KINDS, LIGHTINGS, QUALITIES, STYLES, SUBJECTS, VIEWS, BaseSpec, ColourSpec, ComponentSpec, GeometrySpec, LayerSpec, LidsSpec, Paint, Pos, Profile, Recipe, RenderSpec, SensorSpec
+from iriscompile.model import FRAME_RANGE_MM, LASH_RANGES, LOWER_LID_RANGE_MM, MAX_GAZE_DEG, UPPER_LID_RANGE_MM, SENSOR_RANGES
 from iriscompile.lang.yamlnodes import BigInt, Node, load_file, load_text
 
 LANGUAGE_VERSION = 1
@@ -45,7 +45,7 @@ EYES = ("right", "left")
 PUPIL_RANGE_MM = (1.5, 8.0)      # a living pupil, from bright light to the dark (dilation.py)
 PROFILE_KEYS = ("sclera", "cornea_front", "cornea_back", "iris")
 RENDER_KEYS = ("width", "height", "quality", "view", "lighting", "cornea", "as", "gaze", "frame", "lids")
-LIDS_KEYS = ("upper", "lower")
+LIDS_KEYS = ("upper", "lower")     # required; the lashes (LASH_RANGES) are optional
 
 
 class Checker:
@@ -583,14 +583,18 @@ def _render(c: Checker, node: Optional[Node]) -> RenderSpec:
     )
 
 
-def _lids(c: Checker, node: Optional[Node]) -> Optional[Tuple[float, float]]:
-    """{upper, lower}: the lid margins' heights at the middle, mm from the eye's centre as seen."""
+def _lids(c: Checker, node: Optional[Node]) -> Optional[LidsSpec]:
+    """{upper, lower}: the lid margins' heights at the middle, mm from the eye's centre as seen; and
+    optionally the lashes: lashes (per mm of the upper margin), lash_length (mm), lash_curl (degrees)."""
     if node is None:
         return None
-    m = c.mapping(node, "render lids", LIDS_KEYS, required=LIDS_KEYS)
+    m = c.mapping(node, "render lids", LIDS_KEYS + tuple(LASH_RANGES), required=LIDS_KEYS)
     upper = float(c.number(m.get("upper"), "render lids upper (mm)", 4.5, *UPPER_LID_RANGE_MM))
     lower = float(c.number(m.get("lower"), "render lids lower (mm)", -5.0, *LOWER_LID_RANGE_MM))
-    return (upper + 0.0, lower + 0.0)
+    units = {"lashes": "per mm of the upper margin", "lash_length": "mm", "lash_curl": "degrees"}
+    lashes = {k: float(c.number(m.get(k), f"render lids {k} ({units[k]})", default, lo, hi)) + 0.0
+              for k, (lo, hi, default) in LASH_RANGES.items()}
+    return LidsSpec(upper + 0.0, lower + 0.0, **lashes)
 
 
 def _gaze(c: Checker, node: Optional[Node]) -> Tuple[float, float]:
