@@ -277,6 +277,31 @@ def truth_from_label(classes: np.ndarray) -> Dict:
 
 
 # ---------------------------------------------------------------------------------------------
+# The lid margins as curves
+
+MARGIN_STEP = 4      # px between the margins' polyline points (and each end's last column)
+
+
+def lid_margins(classes: np.ndarray) -> Optional[Dict]:
+    """The upper and lower lid margins as polylines in image pixels, from a label image with lids
+    and no lashes: in every column that shows the fissure (anything not eyelid), the upper margin
+    is the top edge of its topmost fissure pixel and the lower the bottom edge of its lowest, at
+    the column's centre (x = i + 0.5); every MARGIN_STEP-th column, left to right, and the last.
+    None when no fissure shows (a closed eye)."""
+    fissure = classes != MASK_VALUES["eyelid"]
+    columns = np.nonzero(fissure.any(axis=0))[0]
+    if columns.size == 0:
+        return None
+    keep = np.unique(np.concatenate([columns[::MARGIN_STEP], columns[-1:]]))
+    rows = fissure[:, keep]
+    top = rows.argmax(axis=0)                                    # first fissure row from the top
+    bottom = rows.shape[0] - rows[::-1].argmax(axis=0)           # one past the last
+    xs = keep + 0.5
+    return {"upper": [[float(x), float(y)] for x, y in zip(xs, top)],
+            "lower": [[float(x), float(y)] for x, y in zip(xs, bottom)]}
+
+
+# ---------------------------------------------------------------------------------------------
 # Highlights: the highlight pass against the item's render
 
 HIGHLIGHT_SHARE = 0.5     # the reflection is at least this share of the render's pixel: it dominates
@@ -374,10 +399,13 @@ class TruthPasses:
     # with lids: the label pass without them, whose iris and pupil the circles and ellipses are fitted
     # to (the boundaries as a segmenter wants them: whole, the lids an occlusion over them)
     open_label: Optional[pipeline.Pass] = None
+    # with lashes: the label pass with the lids and without their lashes, whose eyelid class gives
+    # the margins (lid_margins): the lashes hang over the fissure and would hide them
+    margin_label: Optional[pipeline.Pass] = None
 
     @property
     def passes(self) -> list:
-        return [self.label] + ([self.highlight] if self.highlight else []) + ([self.open_label] if self.open_label else [])
+        return [self.label] + [p for p in (self.highlight, self.open_label, self.margin_label) if p]
 
 
 def truth_passes(recipe: Recipe, sidecar: str, label: Optional[str] = None, highlight: bool = False,
@@ -392,13 +420,16 @@ def truth_passes(recipe: Recipe, sidecar: str, label: Optional[str] = None, high
     hi = None
     if highlight and scene.show_cornea and scene.lights:
         hi = pipeline.Pass("highlight", scene, emit_highlight(scene), hidden + ".highlight.png")
-    opened = None
+    opened = bare = None
     if scene.lids is not None:
         from dataclasses import replace as _replace
 
         open_scene = _replace(scene, lids=None)
         opened = pipeline.Pass("label", open_scene, emit(open_scene), hidden + ".open.png")
-    return TruthPasses(scene, lab, hi, bool(label), opened)
+        if scene.lids.lashes:
+            bare_scene = _replace(scene, lids=_replace(scene.lids, lashes=()))
+            bare = pipeline.Pass("label", bare_scene, emit(bare_scene), hidden + ".margins.png")
+    return TruthPasses(scene, lab, hi, bool(label), opened, bare)
 
 
 def presentation(scene: Scene) -> Dict:
@@ -466,6 +497,7 @@ def finish_truth(recipe: Recipe, planned: TruthPasses, sidecar: str, mask: str, 
     reflection = _read_pass(planned.highlight.output, False) / 255.0 if planned.highlight else None
     classes = classify(_read_pass(planned.label.output, planned.keep_label))
     opened = classify(_read_pass(planned.open_label.output, False)) if planned.open_label else classes
+    bare = classify(_read_pass(planned.margin_label.output, False)) if planned.margin_label else classes
     h, w = classes.shape
     lit = None
     if highlight:
@@ -515,7 +547,13 @@ def finish_truth(recipe: Recipe, planned: TruthPasses, sidecar: str, mask: str, 
         data["lids"] = {"upper": scene.lids.upper, "lower": scene.lids.lower,
                         "as": "the margins' heights at the middle, mm from the eye's centre as the head sees it "
                               "(+ up), after following the gaze; the mask's eyelid class is the lids and the skin "
-                              "round them; pupil and iris circles are fitted without the lids"}
+                              "round them; pupil and iris circles are fitted without the lids",
+                        "lashes": len(scene.lids.lashes),
+                        "margins": lid_margins(bare),
+                        "margins_as": "polylines [x, y] in image pixels (the coordinates above), left to right: "
+                                      "where the eyelid class meets the fissure, measured on a label pass with "
+                                      f"the lids and without their lashes, every {MARGIN_STEP} px; the upper "
+                                      "margin at the top edge of the fissure's pixels, the lower at their bottom edge"}
     if sensor is not None:
         data["sensor"] = sensor
     if lit is not None and fit["pupil"] and fit["iris"]:
