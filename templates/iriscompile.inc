@@ -410,7 +410,7 @@
     IC_LashesShape(Points, R0, R1, C, Yaw, Pitch)
     texture {
       pigment { color Colour }
-      finish { ambient IC_Ambient diffuse 0.8 specular 0.25 roughness 0.02 }
+      finish { ambient IC_Ambient diffuse 0.8 specular 0.1 roughness 0.02 }
     }
     no_shadow
   }

@@ -86,7 +86,7 @@ def add_recipe_options(p: argparse.ArgumentParser, *, size: bool = True, layers:
         p.add_argument("--height", type=positive_int, help="image height in pixels (default: the recipe's)")
         p.add_argument("--quality", choices=QUALITIES, help="draft/preview: point light, no antialiasing")
         p.add_argument("--view", choices=VIEWS, help="front, or oblique to show the cornea's depth")
-        p.add_argument("--lighting", choices=LIGHTINGS, help="studio lights, or flat light from the camera")
+        p.add_argument("--lighting", choices=LIGHTINGS, help="studio lights, flat light from the camera, or camera: an iris camera's two LEDs beside the lens")
         p.add_argument("--no-cornea", action="store_true", help="leave the cornea out")
         p.add_argument("--exact", action="store_true",
                        help="every layer its own cone (the reference scene), no 2D pre-compositing")

@@ -441,11 +441,25 @@ def _gazed(camera: Camera, lights: Tuple[Light, ...], gaze: Tuple[float, float],
     return camera, tuple(replace(light, location=turn(light.location)) for light in lights)
 
 
+IRIS_LED_DEGREES = 12.0            # an iris camera's LEDs: 5-10 cm beside a lens 25-35 cm from the eye
+IRIS_LED_COLOUR = (0.8, 0.8, 0.8)   # each; the two together about as bright as the studio's key light
+IRIS_LED_MM = 5.0                   # the LED's size at final quality (an area light)
+
+
 def _lights(quality: str, lighting: str, camera: Camera) -> Tuple[Light, ...]:
     area = quality == "final"
     if lighting == "flat":
         # Light from the camera: what flatten's "lit flat" means in the ray tracer.
         return (Light(camera.location, (1.0, 1.0, 1.0), 0.0, 1, panel=False),)
+    if lighting == "camera":
+        # An iris camera's illuminators: two LEDs level with the lens on either side, IRIS_LED_DEGREES
+        # off its axis as the eye sees them, so their corneal reflections sit either side of the
+        # pupil's centre and the lids' shadows fall behind the lids, not across the iris (the studio
+        # key light, 39 degrees up and to the left, laid a band of shadow under the upper lid).
+        x, y, z = camera.location
+        off = (z - camera.look_at[2]) * math.tan(math.radians(IRIS_LED_DEGREES))
+        return tuple(Light((round(x + side * abs(off), 6), y, z), IRIS_LED_COLOUR, IRIS_LED_MM if area else 0.0,
+                           2, panel=True) for side in (-1, 1))
     # Final: the key light is a 2 x 2 area light (its four corners, IC_Light), the dim fill a point
     # light behind its 30 mm panel. Shadow rays are most of a final render's cost, and through the
     # paint of an upper depth group every sample differs, so an adaptive light subdivides all the

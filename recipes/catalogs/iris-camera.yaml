@@ -1,5 +1,5 @@
 # An iris camera's data set: NIR pictures at 640 x 480 with the iris 200 px across (ISO/IEC 19794-6),
-# eyelids, the eye looking a little off the camera, and a sensor's faults drawn per picture: defocus,
+# eyelids with lashes, the eye looking a little off the camera, lit by the camera's two NIR LEDs, and a sensor's faults drawn per picture: defocus,
 # motion blur, exposure, shot and read noise, JPEG. Thirty eyes (three painted recipes, ten seeds each), each
 # seen about three times, so a recogniser has genuine pairs across gaze, pupil and faults.
 # `make iris-camera` builds the 100 items into build/iris-camera and prints bench/realism.py's table;
@@ -23,6 +23,12 @@ axes:
   # pupil's top) to wide open; the margins then follow the gaze's pitch
   lid_upper: {from: 1.5, to: 6.5, step: 0.5}
   lid_lower: {from: -6.5, to: -3.5, step: 0.5}
+  # lashes on both lids: how many per mm of the upper margin, the upper lid's longest (mm), the curl
+  lashes: {from: 2, to: 6, step: 0.5}
+  lash_length: {from: 6, to: 10, step: 0.5}
+  lash_curl: {from: 20, to: 70, step: 5}
+  # the camera's two NIR LEDs beside the lens (their reflections either side of the pupil's centre)
+  lighting: [camera]
   # a sharp focus to a few px of defocus (a 640 x 480 iris camera's depth of field is a few cm)
   defocus: {from: 0, to: 4, step: 0.5}
   motion_length: [0, 0.5, 1, 2, 3]
