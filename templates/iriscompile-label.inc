@@ -127,3 +127,22 @@
     no_shadow
   }
 #end
+
+// The caruncle is periocular tissue: the eyelid class. The tear meniscus is left out of the label
+// render (it is clear: a pixel shows what lies behind it) and drawn in the highlight pass, where
+// its reflections of the lights are highlights.
+#macro IC_LabelCaruncle(Centre, Radii, C, Yaw, Pitch)
+  object {
+    IC_CaruncleShape(Centre, Radii, C, Yaw, Pitch)
+    texture { pigment { color IC_LabelLidColour } finish { IC_LabelFinish } }
+    no_shadow
+  }
+#end
+
+#macro IC_LabelBlackCaruncle(Centre, Radii, C, Yaw, Pitch)
+  object {
+    IC_CaruncleShape(Centre, Radii, C, Yaw, Pitch)
+    texture { pigment { rgb 0 } finish { ambient 0 diffuse 0 specular 0 phong 0 reflection 0 emission 0 } }
+    no_shadow
+  }
+#end

@@ -416,6 +416,76 @@
   }
 #end
 
+// The caruncle (compiler/scene.py _caruncle): an ellipsoid in the fissure's inner corner, turned
+// with the lids.
+#macro IC_CaruncleShape(Centre, Radii, C, Yaw, Pitch)
+  sphere {
+    0, 1
+    scale Radii
+    translate Centre
+    translate -C * z
+    rotate y * Yaw
+    rotate -x * Pitch
+    translate C * z
+  }
+#end
+
+// Moist pink tissue: mottled, with a wet sheen.
+#macro IC_Caruncle(Centre, Radii, C, Yaw, Pitch, Colour, Seed)
+  object {
+    IC_CaruncleShape(Centre, Radii, C, Yaw, Pitch)
+    texture {
+      pigment {
+        bozo
+        color_map { [0 color Colour * 0.8] [1 color Colour * 1.1] }
+        scale 0.25
+        translate <Seed * 0.113, Seed * 0.057, Seed * 0.031>
+      }
+      normal { bumps 0.3 scale 0.12 }
+      finish { ambient IC_Ambient diffuse 0.8 specular 0.4 roughness 0.01 }
+    }
+  }
+#end
+
+// The tear meniscus (compiler/scene.py _meniscus): Points[margin][k] along where each lid meets
+// the eye, a tube of radius R through them, turned with the lids.
+#macro IC_MeniscusShape(Points, R, C, Yaw, Pitch)
+  #local M = dimension_size(Points, 1);
+  #local N = dimension_size(Points, 2);
+  union {
+    #local I = 0;
+    #while (I < M)
+      sphere_sweep {
+        linear_spline N,
+        #local K = 0;
+        #while (K < N)
+          Points[I][K], R
+          #local K = K + 1;
+        #end
+      }
+      #local I = I + 1;
+    #end
+    translate -C * z
+    rotate y * Yaw
+    rotate -x * Pitch
+    translate C * z
+  }
+#end
+
+// Tear film: clear water with the cornea's wet reflection. No shadows: a thin lens of tears throws
+// none worth tracing.
+#macro IC_TearMeniscus(Points, R, C, Yaw, Pitch, Ior)
+  object {
+    IC_MeniscusShape(Points, R, C, Yaw, Pitch)
+    texture {
+      pigment { rgbf <1, 1, 1, 1> }
+      finish { ambient 0 diffuse 0 specular 0.8 roughness 0.0015 reflection { 0, 1 fresnel on } conserve_energy }
+    }
+    interior { ior Ior }
+    no_shadow
+  }
+#end
+
 // Skin: matte, its colour mottled by a seeded pattern (pores and creases at a fraction of a mm).
 #macro IC_Lids(C, Inner, Outer, FaceZ, UpY, UpR, LoY, LoR, Yaw, Pitch, Colour, Seed)
   object {

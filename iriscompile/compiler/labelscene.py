@@ -29,7 +29,7 @@ def _label_head(scene: Scene, what: str, purpose: str) -> str:
 
 def emit_label(scene: Scene) -> str:
     """The label scene's SDL: same camera, same cornea, flat classes (see the module docstring)."""
-    from iriscompile.compiler.sdl import chamber_calls, cone_array, eye_arrays, lash_array, lashes_args, lids_args, string
+    from iriscompile.compiler.sdl import caruncle_args, chamber_calls, cone_array, eye_arrays, lash_array, lashes_args, lids_args, string
 
     out = [_label_head(scene, "Label render", "flat classes for ground truth")]
     w = out.append
@@ -44,6 +44,7 @@ def emit_label(scene: Scene) -> str:
         w(f"  IC_LabelLids({lids_args(scene)})\n")
         if scene.lids.lashes:
             w(f"  IC_LabelLashes(IC_Lash_Points, {lashes_args(scene)})\n")
+        w(f"  IC_LabelCaruncle({caruncle_args(scene)})\n")
     if scene.pupil_hole_mask:   # a pupil that is not round and centred: the base is cut to its shape
         w(f"  IC_LabelBaseCut(IC_Base_Cones, {string(scene.pupil_hole_mask)})\n  scale IC_Unit\n}}\n")
     else:
@@ -55,7 +56,8 @@ def emit_highlight(scene: Scene) -> str:
     """The highlight pass's SDL: the label scene's camera and eye, every surface black, under the
     real cornea (IC_Cornea: the tear film's specular and Fresnel reflection) and the scene's lights
     with their panels; no studio sky. What is not black is the cornea's reflection of the lights."""
-    from iriscompile.compiler.sdl import chamber_calls, cone_array, eye_arrays, lash_array, lashes_args, lids_args, light_calls
+    from iriscompile.compiler.sdl import caruncle_args, chamber_calls, cone_array, eye_arrays, lash_array, lashes_args, lids_args, light_calls, meniscus_array, num, turn_args
+    from iriscompile.model import TEAR_IOR
 
     out = [_label_head(scene, "Highlight pass", "the cornea's reflection of the lights alone")]
     w = out.append
@@ -63,6 +65,8 @@ def emit_highlight(scene: Scene) -> str:
     w("background { rgb 0 }\n\n")
     w(eye_arrays(scene))
     w(lash_array(scene))
+    if scene.lids is not None:
+        w(meniscus_array(scene))
     w(cone_array("IC_Base_Cones", scene.base.cones))
     w("\nunion {\n  IC_LabelBlack(IC_Sclera_Surface)\n")
     w(chamber_calls(scene))           # the real IC_Cornea (and IC_Aqueous)
@@ -71,5 +75,7 @@ def emit_highlight(scene: Scene) -> str:
         w(f"  IC_LabelBlackLids({lids_args(scene)})\n")
         if scene.lids.lashes:
             w(f"  IC_LabelBlackLashes(IC_Lash_Points, {lashes_args(scene)})\n")
+        w(f"  IC_LabelBlackCaruncle({caruncle_args(scene)})\n")
+        w(f"  IC_TearMeniscus(IC_Meniscus_Points, {num(scene.lids.meniscus_radius)}, {turn_args(scene)}, {num(TEAR_IOR)})\n")
     w("  IC_LabelBlack(IC_Revolution(IC_Base_Cones))\n  scale IC_Unit\n}\n")
     return "".join(out)

@@ -338,10 +338,53 @@ def _lids(recipe: Recipe, lids: LidsSpec, gaze: Tuple[float, float], centre_z: f
     seed = recipe.seed % 100_000
     lashes = (_lashes(lids, seed, centre_z, outer, (uc, ur), +1)
               + _lashes(lids, seed, centre_z, outer, (lc, lr), -1))
+    nasal = 1.0 if recipe.geometry.eye == "right" else -1.0      # seen from the front (as pupil_offset)
+    caruncle = _caruncle(nasal, centre_z, inner, recipe.geometry.sclera_radius)
+    caruncle_colour = (CARUNCLE_NIR,) * 3 if nir else paint.to_linear(CARUNCLE_SRGB)
+    meniscus = tuple(_meniscus(centre_z, inner, circle, side) for circle, side in (((uc, ur), +1), ((lc, lr), -1)))
+    lin = lambda c: tuple(round(v, 6) for v in c)  # noqa: E731
     return Lids(round(centre_z, 6), round(inner, 6), round(outer, 6),
                 round(centre_z - FACE_CAP * outer, 6), uc, ur, lc, lr,
-                (gaze[0], gaze[1]), tuple(round(c, 6) for c in colour), seed,
-                round(upper, 6), round(lower, 6), lashes, LASH_RADII_MM, tuple(round(c, 6) for c in lash_colour))
+                (gaze[0], gaze[1]), lin(colour), seed,
+                round(upper, 6), round(lower, 6), lashes, LASH_RADII_MM, lin(lash_colour),
+                caruncle, lin(caruncle_colour), meniscus, MENISCUS_RADIUS_MM)
+
+
+# The caruncle: the pink mound of tissue in the fissure's inner (nasal) corner, an ellipsoid in the
+# gap between the eyeball and the lids' shell, CARUNCLE_INSET_MM in from the corner at its height.
+CARUNCLE_SRGB = (0.80, 0.46, 0.45)
+CARUNCLE_NIR = 0.5                  # moist pink tissue: a little darker than skin at 850 nm
+CARUNCLE_RADII_MM = (1.8, 1.5, 1.2)
+CARUNCLE_INSET_MM = 1.4
+CARUNCLE_DROP_MM = 0.2              # it sits a little below the corner
+# The tear meniscus: a thin wet strip of tear film where each margin meets the eye, a tube of this
+# radius along the lid's inner edge (half of it inside the lid), from corner to corner.
+MENISCUS_RADIUS_MM = 0.2
+MENISCUS_POINTS = 17
+MENISCUS_SPAN = 0.96                # of the half width: the corners themselves are a point
+
+
+def _caruncle(nasal: float, centre_z: float, inner: float, sclera_radius: float):
+    """(centre, semi-axes) of the caruncle: in the corner, halfway between the lids' inner sphere and
+    the sclera's (about the same centre, the eye's)."""
+    x = nasal * (LID_WIDTH_MM / 2 - CARUNCLE_INSET_MM)
+    y = -CARUNCLE_DROP_MM
+    lid = math.sqrt(inner * inner - x * x - y * y)
+    ball = math.sqrt(max(0.0, sclera_radius ** 2 - x * x - y * y))
+    centre = (round(x, 6), round(y, 6), round(centre_z - (lid + ball) / 2, 6))
+    return centre, CARUNCLE_RADII_MM
+
+
+def _meniscus(centre_z: float, inner: float, circle: Tuple[float, float], side: int):
+    """The points of one margin's meniscus: on the lids' inner sphere, along the margin's arc."""
+    yc, radius = circle
+    half = MENISCUS_SPAN * LID_WIDTH_MM / 2
+    out = []
+    for k in range(MENISCUS_POINTS):
+        x = -half + 2 * half * k / (MENISCUS_POINTS - 1)
+        y = yc + side * math.sqrt(radius * radius - x * x)
+        out.append((round(x, 4) + 0.0, round(y, 4) + 0.0, round(centre_z - math.sqrt(inner * inner - x * x - y * y), 4)))
+    return tuple(out)
 
 
 # Lashes (IC_Lashes): seeded strands on both margins. Each grows from the lid's front edge (within

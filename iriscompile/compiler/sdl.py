@@ -17,7 +17,7 @@ from typing import Iterable, List, Optional, Sequence
 from iriscompile import __version__
 from iriscompile.eye.composite import PAINT_THRESHOLD, limbus_ramp_start
 from iriscompile.eye.geometry import PUPIL_MARGIN_MM
-from iriscompile.model import RGB, SCLERA_SPAN_MM, Cone, Scene, SphereZone
+from iriscompile.model import RGB, SCLERA_SPAN_MM, TEAR_IOR, Cone, Scene, SphereZone
 
 VESSEL_COLOUR = (0.35, 0.03, 0.025)    # linear rgb of the sclera's blood vessels
 
@@ -133,6 +133,26 @@ def lash_array(scene: Scene) -> str:
     return f"#declare IC_Lash_Points = array[{len(lashes)}][{len(lashes[0])}] {{\n  {rows}\n}};\n"
 
 
+def meniscus_array(scene: Scene) -> str:
+    """`#declare IC_Meniscus_Points`, the tear meniscus's two polylines (model.Lids.meniscus)."""
+    rows = ",\n  ".join("{" + ", ".join("<" + ", ".join(f"{v:.4f}" for v in p) + ">" for p in line) + "}"
+                        for line in scene.lids.meniscus)
+    return (f"#declare IC_Meniscus_Points = array[{len(scene.lids.meniscus)}][{len(scene.lids.meniscus[0])}] "
+            f"{{\n  {rows}\n}};\n")
+
+
+def turn_args(scene: Scene) -> str:
+    """The lids' frame, as every macro that draws a part of them takes it: C, Yaw, Pitch."""
+    d = scene.lids
+    return ", ".join(num(v) for v in (d.centre_z, d.turn[0], d.turn[1]))
+
+
+def caruncle_args(scene: Scene) -> str:
+    """The numbers of IC_CaruncleShape: centre, semi-axes, the lids' frame."""
+    centre, radii = scene.lids.caruncle
+    return f"{vec(centre)}, {vec(radii)}, {turn_args(scene)}"
+
+
 def lashes_args(scene: Scene) -> str:
     """The numbers of IC_LashesShape after its points: radii, and the lids' turn (as lids_args)."""
     d = scene.lids
@@ -153,6 +173,8 @@ def emit(scene: Scene) -> str:
 
     w(eye_arrays(scene))
     w(lash_array(scene))
+    if scene.lids is not None:
+        w(meniscus_array(scene))
     w("\n")
     w("union {\n")
     vessels = string(scene.sclera_vessels) if scene.sclera_vessels else '""'
@@ -199,6 +221,8 @@ def emit(scene: Scene) -> str:
         w(f"  IC_Lids({lids_args(scene)}, {rgb(scene.lids.colour)}, {scene.lids.seed})\n")
         if scene.lids.lashes:
             w(f"  IC_Lashes(IC_Lash_Points, {lashes_args(scene)}, {rgb(scene.lids.lash_colour)})\n")
+        w(f"  IC_Caruncle({caruncle_args(scene)}, {rgb(scene.lids.caruncle_colour)}, {scene.lids.seed})\n")
+        w(f"  IC_TearMeniscus(IC_Meniscus_Points, {num(scene.lids.meniscus_radius)}, {turn_args(scene)}, {num(TEAR_IOR)})\n")
     w("  scale IC_Unit\n}\n")
     return "".join(out)
 
