@@ -24,7 +24,7 @@ from iriscompile.diagnostics import RecipeError
 from iriscompile.files.images import read_image
 from iriscompile.lang import catalogspec
 from iriscompile.lang.recipe import load_recipe_text
-from iriscompile.model import SensorSpec
+from iriscompile.model import Options, SensorSpec
 
 ROOT = Path(__file__).resolve().parent.parent
 PY = sys.executable
@@ -384,3 +384,130 @@ def test_lids_stay_with_the_head_when_the_eye_turns_and_the_upper_lid_follows_it
     up = next(sc for sc in sides.values() if sc["gaze"]["pitch"] == 8)
     assert up["lids"]["upper"] - sa["lids"]["upper"] > 0.8                   # the upper lid rose with the gaze
     assert 0 < up["lids"]["lower"] - sa["lids"]["lower"] < up["lids"]["upper"] - sa["lids"]["upper"]
+
+
+# ---------------------------------------------------------------------------------------------
+# Lashes, the caruncle, the tear meniscus, the margins as curves, the iris camera's LEDs
+
+
+def _scene(extra_render: str = "", eye: str = "", seed: str = ""):
+    """The pure lowering of brown-12 with more render keys (and another eye or seed): no files made."""
+    from iriscompile.compiler import scene as scenelib
+    from iriscompile.textures import load_manifest
+
+    text = BROWN.replace("render: {", "render: {" + extra_render) if extra_render else BROWN
+    if eye:
+        text = text.replace("geometry:\n", f"geometry:\n  eye: {eye}\n") if "geometry:\n" in text else text + f"geometry: {{eye: {eye}}}\n"
+    if seed:
+        text = text.replace("\nseed: ", f"\nseed: {seed}\n#was: ", 1)
+    recipe = load_recipe_text(text, str(ROOT / "recipes" / "x.yaml"))
+    return scenelib.resolve(recipe, Options(), load_manifest())
+
+
+def test_lashes_are_seeded_strands_on_both_lids_and_off_without_lids():
+    from iriscompile.compiler.sdl import emit
+    from iriscompile.model import LASH_RANGES
+
+    bare = _scene()
+    assert bare.lids is None and "IC_Lash" not in emit(bare) and "IC_Caruncle" not in emit(bare)
+    lids = _scene("lids: {upper: 3, lower: -4.5}, ")
+    lashes = lids.lids.lashes
+    up = [l for l in lashes if l[-1][1] > l[0][1]]            # tips above the roots: the upper lid's
+    assert len(up) < len(lashes) and len(up) > 1.5 * (len(lashes) - len(up))        # fewer below
+    # the default density over the lashed 0.9 of the 22 mm margin
+    assert abs(len(up) - LASH_RANGES["lashes"][2] * 0.9 * 22) <= 1
+    centre = np.array([0.0, 0.0, lids.lids.centre_z])
+    for lash in lashes:                       # each grows out of the lid, away from the eye
+        root, tip = np.array(lash[0]), np.array(lash[-1])
+        assert np.linalg.norm(tip - centre) > np.linalg.norm(root - centre) + 0.2
+    sdl = emit(lids)
+    assert f"IC_Lash_Points = array[{len(lashes)}][5]" in sdl and "IC_Lashes(IC_Lash_Points" in sdl
+    assert _scene("lids: {upper: 3, lower: -4.5}, ").lids.lashes == lashes           # seeded: the same
+    assert _scene("lids: {upper: 3, lower: -4.5}, ", seed="4242").lids.lashes != lashes
+    none = _scene("lids: {upper: 3, lower: -4.5, lashes: 0}, ")
+    assert none.lids.lashes == () and "IC_Lash" not in emit(none)
+    longer = _scene("lids: {upper: 3, lower: -4.5, lash_length: 12, lash_curl: 90}, ").lids.lashes
+    reach = lambda ls: np.mean([np.linalg.norm(np.subtract(l[-1], l[0])) for l in ls])  # noqa: E731
+    assert reach(longer) > 1.2 * reach(lashes)
+    with pytest.raises(RecipeError) as e:
+        _scene("lids: {upper: 3, lower: -4.5, lashes: 12, lash_kurl: 3}, ")
+    assert "render lids lashes (per mm of the upper margin) 12 is out of range" in str(e.value)
+    assert "unknown key 'lash_kurl'" in str(e.value)
+
+
+def test_the_caruncle_sits_in_the_nasal_corner_and_the_meniscus_along_both_margins():
+    from iriscompile.compiler.labelscene import emit_highlight, emit_label
+    from iriscompile.compiler.sdl import emit
+
+    right = _scene("lids: {upper: 3, lower: -4.5}, ", eye="right")
+    left = _scene("lids: {upper: 3, lower: -4.5}, ", eye="left")
+    # seen from the front a right eye's nose is to the image's right (+x), a left eye's to the left
+    assert right.lids.caruncle[0][0] > 8 and left.lids.caruncle[0][0] < -8
+    assert right.lids.caruncle[0][1:] == left.lids.caruncle[0][1:]
+    upper, lower = right.lids.meniscus
+    assert all(p[1] > q[1] for p, q in zip(upper[1:-1], lower[1:-1]))          # two margins, apart
+    mid = len(upper) // 2
+    assert abs(upper[mid][1] - right.lids.upper) < 0.01 and abs(lower[mid][1] - right.lids.lower) < 0.01
+    assert "IC_Caruncle(" in emit(right) and "IC_TearMeniscus(" in emit(right)
+    assert "IC_LabelCaruncle(" in emit_label(right) and "IC_TearMeniscus(" not in emit_label(right)
+    assert "IC_TearMeniscus(" in emit_highlight(right)        # its reflections are highlights
+
+
+def test_the_camera_lighting_puts_two_leds_level_with_the_lens():
+    cam = _scene("lighting: camera, ")
+    a, b = cam.lights
+    loc = cam.camera.location
+    assert a.location[1] == b.location[1] == loc[1] and a.location[2] == b.location[2] == loc[2]
+    assert a.location[0] - loc[0] == pytest.approx(loc[0] - b.location[0], abs=1e-5)
+    off = math.degrees(math.atan2(abs(a.location[0] - b.location[0]) / 2, cam.camera.look_at[2] - loc[2]))
+    assert 8 <= off <= 16
+
+
+def test_lashes_are_a_mask_class_and_a_coco_category_and_not_usable_iris(lidded):
+    from pycocotools.coco import COCO
+    from iriscompile.catalog.groundtruth import disc
+    from iriscompile.compiler.labelscene import MASK_VALUES
+
+    coco = COCO(str(lidded / "annotations.json"))
+    cat = next(c["id"] for c in coco.dataset["categories"] if c["name"] == "eyelash")
+    over_iris = 0
+    for img in coco.dataset["images"]:
+        name = Path(img["file_name"]).stem
+        sc = json.loads((lidded / "truth" / f"{name}.json").read_text())
+        classes = _mask(lidded, name)
+        lash = classes == MASK_VALUES["eyelash"]
+        anns = coco.loadAnns(coco.getAnnIds(imgIds=img["id"], catIds=[cat]))
+        assert len(anns) == 1 and np.array_equal(coco.annToMask(anns[0]).astype(bool), lash)
+        assert sc["fractions"]["eyelash"] > 0.002 and sc["lids"]["lashes"] > 50
+        # the usable iris is the iris class less the highlights: no lash pixel in it
+        highlight = read_image(lidded / "truth" / f"{name}-highlight.png")[0][..., 0] > 0.5
+        usable = (classes == MASK_VALUES["iris"]) & ~highlight
+        assert sc["quality"]["usable_iris_px"] == int(usable.sum()) and not (usable & lash).any()
+        over_iris += int((lash & disc(classes.shape, sc["iris"])).sum())
+    assert over_iris > 0                      # some lashes hang over the iris and are taken out of it
+
+
+def test_the_lid_margins_are_curves_on_the_eyelid_boundary(lidded):
+    from iriscompile.compiler.labelscene import MASK_VALUES
+
+    lid, lash = MASK_VALUES["eyelid"], MASK_VALUES["eyelash"]
+    for path in sorted((lidded / "truth").glob("lid-*[0-9].json")):
+        sc = json.loads(path.read_text())
+        classes = _mask(lidded, path.stem)
+        margins = sc["lids"]["margins"]
+        upper, lower = np.array(margins["upper"]), np.array(margins["lower"])
+        assert len(upper) == len(lower) > 10 and (np.diff(upper[:, 0]) > 0).all()      # left to right
+        assert (lower[:, 1] > upper[:, 1]).all()
+        on_edge = []
+        for (x, y), side in [(p, +1) for p in upper] + [(p, -1) for p in lower]:
+            i, j = int(x), int(round(y))
+            lid_side, eye_side = (classes[j - 1, i], classes[j, i]) if side > 0 else (classes[j, i], classes[j - 1, i])
+            # the lid (or a lash over its edge) on one side, the fissure (or a lash over it) on the other
+            on_edge.append(lid_side in (lid, lash) and eye_side != lid)
+        assert np.mean(on_edge) >= 0.95, (path.stem, np.mean(on_edge))
+        # level gaze: the upper margin's highest point is where the sidecar's height puts it, 3 mm
+        # above the eye's centre, which is the image's middle row (the frame: expansion.camera_frame)
+        if sc["gaze"]["pitch"] == 0:
+            px_per_mm = sc["image"]["height"] / expansion.camera_frame(12.0, CAMERA)
+            expected = sc["image"]["height"] / 2 - sc["lids"]["upper"] * px_per_mm
+            assert abs(upper[:, 1].min() - expected) < 3, (upper[:, 1].min(), expected)
