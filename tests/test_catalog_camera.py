@@ -368,7 +368,8 @@ def test_lids_are_a_mask_class_and_a_coco_category_and_hide_part_of_the_iris(lid
         assert sc["quality"]["measures"]["usable_iris_area"] < 90
         assert 2 * sc["iris"]["radius"] >= 0.97 * CAMERA["iris_px"], sc["iris"]
         cx, cy = sc["iris"]["center"]
-        assert classes[int(cy - 0.9 * sc["iris"]["radius"]), int(cx)] == MASK_VALUES["eyelid"]   # above the iris
+        above = classes[int(cy - 0.9 * sc["iris"]["radius"]), int(cx)]                          # the lid, or a lash
+        assert above in (MASK_VALUES["eyelid"], MASK_VALUES["eyelash"])                          # over it, above the iris
         assert classes[int(cy), int(cx + 0.5 * sc["iris"]["radius"])] == MASK_VALUES["iris"]      # beside the pupil
 
 

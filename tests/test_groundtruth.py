@@ -212,8 +212,8 @@ def test_catalog_build_writes_coco_annotations_that_match_the_masks(tmp_path):
     assert r.returncode == 0, r.stderr
     assert "annotations.json (COCO, 4 images)" in r.stderr
     coco = COCO(str(out / "annotations.json"))
-    # every category, even one no image here has (eyelid: items without lids)
-    assert sorted(c["name"] for c in coco.loadCats(coco.getCatIds())) == ["eyelid", "highlight", "iris", "pupil", "sclera"]
+    # every category, even ones no image here has (eyelid, eyelash: items without lids)
+    assert sorted(c["name"] for c in coco.loadCats(coco.getCatIds())) == ["eyelash", "eyelid", "highlight", "iris", "pupil", "sclera"]
     assert len(coco.getImgIds()) == 4
     values = dict(labelscene.MASK_VALUES)
     seen = set()
