@@ -183,6 +183,10 @@ def test_iris_camera_catalog_has_several_pictures_per_eye_and_a_small_draw_is_it
     assert [it.axes for it in ex.items] == [it.axes for it in items[:24]]
     data = (tmp_path / "small" / "items" / f"{items[0].name}.yaml").read_text()
     assert "frame:" in data and "sensor:" in data and "gaze:" in data
+    item = load_recipe_text(data, "item.yaml")          # the lash axes are the item's lids' own keys
+    axes = dict(items[0].axes)
+    assert item.render.lighting == "camera" and item.render.lids.lashes == axes["lashes"]
+    assert (item.render.lids.lash_length, item.render.lids.lash_curl) == (axes["lash_length"], axes["lash_curl"])
     r = subprocess.run([PY, "-m", "iriscompile", "catalog", "expand", cat.path, "-o", str(tmp_path / "x"),
                         "--count", "101"], capture_output=True, text=True)
     assert r.returncode == 1 and "has 100 items" in r.stderr and "Traceback" not in r.stderr
