@@ -1,6 +1,7 @@
 """Identity in a built catalog: how far apart different eyes are, per view, for the test-side iris
 recogniser (tests/recogniser.py: rubber sheet from the sidecar's ellipses, highlight pixels masked,
-log-Gabor phase code, fractional Hamming distance with a rotation search).
+and, in items with lids, the mask's eyelid and eyelash pixels; log-Gabor phase code, fractional
+Hamming distance with a rotation search).
 
     python bench/identity.py DIR [--rgb] [--circles] [--keep-highlights]
 
@@ -46,8 +47,15 @@ def templates(folder: str, nir: bool = True, ellipses: bool = True, highlights: 
             pupil.pop("ellipse", None)
             iris.pop("ellipse", None)
         mask = None
+        truth = os.path.dirname(sidecar_path)
         if highlights and "highlight" in sc:
-            mask = read_image(os.path.join(os.path.dirname(sidecar_path), sc["highlight"]["file"]))[0][..., 0] > 0.5
+            mask = read_image(os.path.join(truth, sc["highlight"]["file"]))[0][..., 0] > 0.5
+        values = sc.get("mask", {}).get("values", {})
+        if "lids" in sc and "eyelid" in values:
+            # the truth's occlusions: what the lids and lashes hide is no iris to compare
+            classes = np.round(read_image(os.path.join(truth, sc["mask"]["file"]))[0][..., 0] * 255)
+            hidden = np.isin(classes, [values[k] for k in ("eyelid", "eyelash") if k in values])
+            mask = hidden if mask is None else mask | hidden
         out.append({"name": it["name"], "view": sc["view"], "seed": sc["seed"],
                     "base": os.path.basename(it["base"]).rsplit(".", 1)[0],
                     "code": recogniser.template(image, pupil, iris, mask)})
@@ -94,7 +102,8 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     codes = templates(a.folder, nir=not a.rgb, ellipses=not a.circles, highlights=not a.keep_highlights)
     print(f"{len(codes)} items of {a.folder} ({'RGB' if a.rgb else 'NIR'}, "
-          f"{'circles' if a.circles else 'ellipses'}, highlights {'kept' if a.keep_highlights else 'masked'})")
+          f"{'circles' if a.circles else 'ellipses'}, highlights {'kept' if a.keep_highlights else 'masked'}, "
+          f"lids and lashes masked)")
     print("\n".join(report(pairs(codes))))
     return 0
 
