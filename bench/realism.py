@@ -128,17 +128,37 @@ def describe(entries):
 
 
 def distances(entries):
-    """Genuine and impostor fractional Hamming distances over every pair of images."""
+    """Genuine and impostor fractional Hamming distances over every pair of images, and for each
+    genuine pair the smaller usable iris area of its two images (29794-6's measure, describe())."""
     import recogniser
 
     codes = []
     for e in entries:
         rgb = np.repeat((e["grey"] / 255.0)[..., None], 3, axis=2)
         codes.append(recogniser.template(rgb, e["pupil"], e["iris"], ~e["usable"]))
-    genuine, impostor = [], []
+    genuine, impostor, usable = [], [], []
     for (a, ca), (b, cb) in itertools.combinations(zip(entries, codes), 2):
-        (genuine if a["identity"] == b["identity"] else impostor).append(recogniser.hamming(ca, cb))
-    return np.array(genuine), np.array(impostor)
+        if a["identity"] == b["identity"]:
+            genuine.append(recogniser.hamming(ca, cb))
+            usable.append(min(a["measures"]["usable_iris_area"], b["measures"]["usable_iris_area"]))
+        else:
+            impostor.append(recogniser.hamming(ca, cb))
+    return np.array(genuine), np.array(impostor), np.array(usable)
+
+
+# Issue 27's identity targets: genuine pairs whose two images have at least GENUINE_USABLE % usable
+# iris within GENUINE_HD for at least 95% of them; impostors no closer than IMPOSTOR_MIN.
+GENUINE_USABLE, GENUINE_HD, IMPOSTOR_MIN = 50.0, 0.32, 0.40
+
+
+def targets(g, i, usable) -> str:
+    """One line: how a set's distances stand against issue 27's identity targets."""
+    kept = g[usable >= GENUINE_USABLE]
+    within = int((kept <= GENUINE_HD).sum())
+    share = f"{within} of {len(kept)} ({within / len(kept):.1%})" if len(kept) else "none"
+    low = f"{i.min():.3f}" if len(i) else "—"
+    return (f"genuine pairs with at least {GENUINE_USABLE:g}% usable iris in both images within {GENUINE_HD:g}: "
+            f"{share} (issue 27: at least 95%); impostor minimum {low} (issue 27: at least {IMPOSTOR_MIN:g})")
 
 
 def _range(values, fmt="{:.1f}"):
@@ -199,10 +219,12 @@ def report(real, synth, skipped, real_dirs, folder) -> list:
     L += ["", "Test-side recogniser (tests/recogniser.py, circles, unusable iris masked): Hamming distances as "
           "n, mean ± std (min–max); d′ between the two; degrees of freedom μ(1−μ)/σ² of the impostors:", "",
           "| set | genuine | impostor | d′ | degrees of freedom |", "|---|---|---|---|---|"]
+    lines = []
     for label, es in (("real NIR", real), ("synthetic NIR", synth)):
-        g, i = distances(es)
+        g, i, usable = distances(es)
         L.append(f"| {label} | " + " | ".join(_stats(g, i)) + " |")
-    return L
+        lines.append(f"{label}: {targets(g, i, usable)}.")
+    return L + [""] + lines
 
 
 def main(argv=None) -> int:
