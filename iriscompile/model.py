@@ -24,7 +24,6 @@ VIEWS = ("front", "oblique")
 LIGHTINGS = ("studio", "flat", "camera")   # camera: an iris camera's two NIR LEDs beside the lens
 SUBJECTS = ("eye", "prosthesis")   # what is rendered (--as): the living eye, or the ocularist's prosthesis
 PMMA_IOR = 1.49           # the prosthesis's clear cap (polymethyl methacrylate)
-TEAR_IOR = 1.336          # the tear film (the lids' tear meniscus)
 MAX_GAZE_DEG = 35.0       # how far --gaze may turn the eye, either way on either axis
 FRAME_MM = 16.0           # what the front view shows across: the iris and a rim of sclera
 FRAME_RANGE_MM = (4.0, 200.0)   # `render: frame:` from a close-up to a face

@@ -129,8 +129,8 @@
 #end
 
 // The caruncle is periocular tissue: the eyelid class. The tear meniscus is left out of the label
-// render (it is clear: a pixel shows what lies behind it) and drawn in the highlight pass, where
-// its reflections of the lights are highlights.
+// render (a wet film on the margin's edge: the pixel is the lid's or the eye's behind it) and drawn
+// in the highlight pass, where its reflections of the lights are highlights.
 #macro IC_LabelCaruncle(Centre, Radii, C, Yaw, Pitch)
   object {
     IC_CaruncleShape(Centre, Radii, C, Yaw, Pitch)

@@ -472,16 +472,20 @@
   }
 #end
 
-// Tear film: clear water with the cornea's wet reflection. No shadows: a thin lens of tears throws
-// none worth tracing.
-#macro IC_TearMeniscus(Points, R, C, Yaw, Pitch, Ior)
+// Tear film over the margin's edge: the lid's colour (Colour), wet: a sharp specular and a
+// reflection of 0.02 head-on rising to 0.5 at grazing angles (Schlick's falloff, the power 5;
+// water's Fresnel reflectance is 0.02 head-on). Opaque and not refracting, which a meniscus is not:
+// as a clear dielectric (ior 1.336), and even clear without refraction, the rays caught between it
+// and the cornea across the 0.15 mm gap bounced on at grazing angles, and a 96 x 72 final render of
+// a half-closed eye (lids at 1 and -1 mm) ran past a minute and a half against a second without it.
+// No shadows: a thread of tears throws none worth tracing.
+#macro IC_TearMeniscus(Points, R, C, Yaw, Pitch, Colour)
   object {
     IC_MeniscusShape(Points, R, C, Yaw, Pitch)
     texture {
-      pigment { rgbf <1, 1, 1, 1> }
-      finish { ambient 0 diffuse 0 specular 0.8 roughness 0.0015 reflection { 0, 1 fresnel on } conserve_energy }
+      pigment { color Colour }
+      finish { ambient IC_Ambient diffuse 0.6 specular 0.8 roughness 0.0015 reflection { 0.02, 0.5 falloff 5 } }
     }
-    interior { ior Ior }
     no_shadow
   }
 #end

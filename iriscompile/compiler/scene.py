@@ -358,7 +358,10 @@ CARUNCLE_RADII_MM = (1.8, 1.5, 1.2)
 CARUNCLE_INSET_MM = 1.4
 CARUNCLE_DROP_MM = 0.2              # it sits a little below the corner
 # The tear meniscus: a thin wet strip of tear film where each margin meets the eye, a tube of this
-# radius along the lid's inner edge (half of it inside the lid), from corner to corner.
+# radius along the lid's inner edge, from corner to corner: its centre one radius outside the lids'
+# inner sphere, so half of it stands out of the margin's face into the fissure and none of it
+# reaches the cornea (a tube through the cornea, two dielectrics overlapping, took a 96 x 72 final
+# render of a nearly closed eye past a minute, against a second and a half).
 MENISCUS_RADIUS_MM = 0.2
 MENISCUS_POINTS = 17
 MENISCUS_SPAN = 0.96                # of the half width: the corners themselves are a point
@@ -369,21 +372,24 @@ def _caruncle(nasal: float, centre_z: float, inner: float, sclera_radius: float)
     the sclera's (about the same centre, the eye's)."""
     x = nasal * (LID_WIDTH_MM / 2 - CARUNCLE_INSET_MM)
     y = -CARUNCLE_DROP_MM
-    lid = math.sqrt(inner * inner - x * x - y * y)
+    lid = math.sqrt(max(0.0, inner * inner - x * x - y * y))
     ball = math.sqrt(max(0.0, sclera_radius ** 2 - x * x - y * y))
     centre = (round(x, 6), round(y, 6), round(centre_z - (lid + ball) / 2, 6))
     return centre, CARUNCLE_RADII_MM
 
 
 def _meniscus(centre_z: float, inner: float, circle: Tuple[float, float], side: int):
-    """The points of one margin's meniscus: on the lids' inner sphere, along the margin's arc."""
+    """The points of one margin's meniscus: along the margin's arc, one tube radius outside the
+    lids' inner sphere."""
     yc, radius = circle
+    inner = inner + MENISCUS_RADIUS_MM
     half = MENISCUS_SPAN * LID_WIDTH_MM / 2
     out = []
     for k in range(MENISCUS_POINTS):
         x = -half + 2 * half * k / (MENISCUS_POINTS - 1)
         y = yc + side * math.sqrt(radius * radius - x * x)
-        out.append((round(x, 4) + 0.0, round(y, 4) + 0.0, round(centre_z - math.sqrt(inner * inner - x * x - y * y), 4)))
+        out.append((round(x, 4) + 0.0, round(y, 4) + 0.0,
+                    round(centre_z - math.sqrt(max(0.0, inner * inner - x * x - y * y)), 4)))
     return tuple(out)
 
 
@@ -426,7 +432,8 @@ def _lashes(lids: LidsSpec, seed: int, centre_z: float, outer: float, circle: Tu
 
     def on_lid(x: float, lift: float, r: float) -> np.ndarray:      # a point on the sphere of radius r
         y = yc + side * math.sqrt(radius * radius - x * x) + side * lift
-        return np.array([x, y, centre_z - math.sqrt(r * r - x * x - y * y)])
+        # (the margins stay well inside the sphere's outline: 8 mm high at most, 12.5 mm radius)
+        return np.array([x, y, centre_z - math.sqrt(max(0.0, r * r - x * x - y * y))])
 
     out = []
     for _ in range(count):

@@ -17,7 +17,7 @@ from typing import Iterable, List, Optional, Sequence
 from iriscompile import __version__
 from iriscompile.eye.composite import PAINT_THRESHOLD, limbus_ramp_start
 from iriscompile.eye.geometry import PUPIL_MARGIN_MM
-from iriscompile.model import RGB, SCLERA_SPAN_MM, TEAR_IOR, Cone, Scene, SphereZone
+from iriscompile.model import RGB, SCLERA_SPAN_MM, Cone, Scene, SphereZone
 
 VESSEL_COLOUR = (0.35, 0.03, 0.025)    # linear rgb of the sclera's blood vessels
 
@@ -222,7 +222,8 @@ def emit(scene: Scene) -> str:
         if scene.lids.lashes:
             w(f"  IC_Lashes(IC_Lash_Points, {lashes_args(scene)}, {rgb(scene.lids.lash_colour)})\n")
         w(f"  IC_Caruncle({caruncle_args(scene)}, {rgb(scene.lids.caruncle_colour)}, {scene.lids.seed})\n")
-        w(f"  IC_TearMeniscus(IC_Meniscus_Points, {num(scene.lids.meniscus_radius)}, {turn_args(scene)}, {num(TEAR_IOR)})\n")
+        w(f"  IC_TearMeniscus(IC_Meniscus_Points, {num(scene.lids.meniscus_radius)}, {turn_args(scene)}, "
+          f"{rgb(scene.lids.colour)})\n")
     w("  scale IC_Unit\n}\n")
     return "".join(out)
 
