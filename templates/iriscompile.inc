@@ -378,6 +378,118 @@
   }
 #end
 
+// The lashes (compiler/scene.py _lashes computes them): Points[lash][k] the polyline of each, root
+// first, in the lids' frame, turned with the lids (IC_LidsShape's last four lines). Each segment a
+// cone, its radius tapering from R0 at the root to R1 at the tip; no spheres at the joints (the
+// bends are a few degrees: the gaps are far below a pixel).
+#macro IC_LashesShape(Points, R0, R1, C, Yaw, Pitch)
+  #local N = dimension_size(Points, 1);
+  #local K = dimension_size(Points, 2) - 1;
+  union {
+    #local I = 0;
+    #while (I < N)
+      #local J = 0;
+      #while (J < K)
+        cone { Points[I][J], R0 + (R1 - R0) * J / K, Points[I][J + 1], R0 + (R1 - R0) * (J + 1) / K }
+        #local J = J + 1;
+      #end
+      #local I = I + 1;
+    #end
+    translate -C * z
+    rotate y * Yaw
+    rotate -x * Pitch
+    translate C * z
+  }
+#end
+
+// Hair: dark, with a narrow sheen. No shadows: a point light's hard shadow of every lash drew a
+// second, paler lash on the lid beside each one (the NIR illuminators sit beside the lens, where the
+// shadows fall behind the lashes).
+#macro IC_Lashes(Points, R0, R1, C, Yaw, Pitch, Colour)
+  object {
+    IC_LashesShape(Points, R0, R1, C, Yaw, Pitch)
+    texture {
+      pigment { color Colour }
+      finish { ambient IC_Ambient diffuse 0.8 specular 0.1 roughness 0.02 }
+    }
+    no_shadow
+  }
+#end
+
+// The caruncle (compiler/scene.py _caruncle): an ellipsoid in the fissure's inner corner, turned
+// with the lids.
+#macro IC_CaruncleShape(Centre, Radii, C, Yaw, Pitch)
+  sphere {
+    0, 1
+    scale Radii
+    translate Centre
+    translate -C * z
+    rotate y * Yaw
+    rotate -x * Pitch
+    translate C * z
+  }
+#end
+
+// Moist pink tissue: mottled, with a wet sheen.
+#macro IC_Caruncle(Centre, Radii, C, Yaw, Pitch, Colour, Seed)
+  object {
+    IC_CaruncleShape(Centre, Radii, C, Yaw, Pitch)
+    texture {
+      pigment {
+        bozo
+        color_map { [0 color Colour * 0.8] [1 color Colour * 1.1] }
+        scale 0.25
+        translate <Seed * 0.113, Seed * 0.057, Seed * 0.031>
+      }
+      normal { bumps 0.3 scale 0.12 }
+      finish { ambient IC_Ambient diffuse 0.8 specular 0.4 roughness 0.01 }
+    }
+  }
+#end
+
+// The tear meniscus (compiler/scene.py _meniscus): Points[margin][k] along where each lid meets
+// the eye, a tube of radius R through them, turned with the lids.
+#macro IC_MeniscusShape(Points, R, C, Yaw, Pitch)
+  #local M = dimension_size(Points, 1);
+  #local N = dimension_size(Points, 2);
+  union {
+    #local I = 0;
+    #while (I < M)
+      sphere_sweep {
+        linear_spline N,
+        #local K = 0;
+        #while (K < N)
+          Points[I][K], R
+          #local K = K + 1;
+        #end
+      }
+      #local I = I + 1;
+    #end
+    translate -C * z
+    rotate y * Yaw
+    rotate -x * Pitch
+    translate C * z
+  }
+#end
+
+// Tear film over the margin's edge: the lid's colour (Colour), wet: a sharp specular and a
+// reflection of 0.02 head-on rising to 0.5 at grazing angles (Schlick's falloff, the power 5;
+// water's Fresnel reflectance is 0.02 head-on). Opaque and not refracting, which a meniscus is not:
+// as a clear dielectric (ior 1.336), and even clear without refraction, the rays caught between it
+// and the cornea across the 0.15 mm gap bounced on at grazing angles, and a 96 x 72 final render of
+// a half-closed eye (lids at 1 and -1 mm) ran past a minute and a half against a second without it.
+// No shadows: a thread of tears throws none worth tracing.
+#macro IC_TearMeniscus(Points, R, C, Yaw, Pitch, Colour)
+  object {
+    IC_MeniscusShape(Points, R, C, Yaw, Pitch)
+    texture {
+      pigment { color Colour }
+      finish { ambient IC_Ambient diffuse 0.6 specular 0.8 roughness 0.0015 reflection { 0.02, 0.5 falloff 5 } }
+    }
+    no_shadow
+  }
+#end
+
 // Skin: matte, its colour mottled by a seeded pattern (pores and creases at a fraction of a mm).
 #macro IC_Lids(C, Inner, Outer, FaceZ, UpY, UpR, LoY, LoR, Yaw, Pitch, Colour, Seed)
   object {
