@@ -611,3 +611,20 @@ def test_central_heterochromia_is_fitted_as_a_pupillary_zone_of_its_own_colour(t
     errors = {z: float(mixing.delta_e(photo_thirds[z], render_thirds[z])) for z in photo_thirds}
     print("heterochromia thirds dE00", errors)
     assert max(errors.values()) <= 3.0, errors
+
+
+def test_a_render_s_circles_from_its_geometry_are_its_label_render_s(tmp_path):
+    """The last resort for a render whose circles neither finder can read (a very dark fitted iris):
+    the circles the geometry puts there, against the label render's."""
+    from iriscompile.match import fit
+    from iriscompile.model import Options
+    from iriscompile.pipeline import load, resolve
+
+    size = 192
+    recipe = load(str(ROOT / "recipes" / "blue-50.yaml"))
+    scene = resolve(recipe, Options(width=size, height=size, quality="preview", view="front"))
+    got = fit.geometric_render_circles(scene, recipe.geometry, size)
+    pupil, iris = truth(ROOT / "recipes" / "blue-50.yaml", tmp_path, size=size)
+    for want, have in ((pupil, got.pupil), (iris, got.iris)):
+        assert math.hypot(want.x - have.x, want.y - have.y) <= 0.02 * iris.r, (want, have)
+        assert abs(want.r - have.r) <= 0.03 * iris.r, (want, have)

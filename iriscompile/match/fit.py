@@ -49,6 +49,7 @@ from iriscompile.colour.mixing import Mix, delta_e, linear_to_lab
 from iriscompile.model import Paint
 from iriscompile.colour.paint import DEFAULT_PALETTE, to_linear
 from iriscompile.colour.srgb import linear_to_srgb
+from iriscompile.diagnostics import UserError
 from iriscompile.match.plan import renderable_pupil, BROAD_LIMBUS, LayerPlan, Plan, add_unreachable, initial_plan, palette_with, quantise, recipe_text
 
 
@@ -219,10 +220,36 @@ def render_reading(recipe, width: int, folder: str, circles: Optional[detect.Det
     reading = measure.read_render(image, circles, reflections)
     if circles is None and not _plausible_render_circles(reading.detection, width):
         # the search took a dark iris's pupil for the limbus (a dark portrait crop's fit): the
-        # real-photo finder, in log light, is asked instead
-        reading = measure.read_render(image, measure.render_circles_by_finder(
-            image, "the search's circles are not where a front render puts the eye"), reflections)
+        # real-photo finder, in log light, is asked instead, and where it cannot tell either,
+        # the circles are where the scene's geometry puts them
+        try:
+            found = measure.render_circles_by_finder(image, "the search's circles are not where a front render puts the eye")
+        except UserError:
+            found = None
+        if found is None or not _plausible_render_circles(found, width):
+            found = geometric_render_circles(scene, recipe.geometry, width)
+        reading = measure.read_render(image, found, reflections)
     return reading, image, scene.camera
+
+
+def geometric_render_circles(scene, g, width: int) -> detect.Detection:
+    """A front render's circles from its geometry: centred, the limbus RENDER_IRIS_SHARE of the
+    width, the pupil where the camera ray through the cornea meets the painting's pupil margin."""
+    from iriscompile.eye import geometry
+
+    eye = geometry.resolve_profile(g)
+    camera = scene.camera
+    tan_per_px = math.tan(math.radians(camera.angle) / 2) / (camera.width / 2)
+    lo, hi = 0.0, RENDER_IRIS_SHARE * width * tan_per_px
+    for _ in range(40):      # the ray's iris radius grows with its slope: bisection
+        mid = (lo + hi) / 2
+        if _ray_to_iris(mid, camera.location[2], g.cornea_radius, g.cornea_ior, eye.profile.iris) < eye.pupil_radius:
+            lo = mid
+        else:
+            hi = mid
+    c = width / 2
+    return detect.Detection(photograph.Circle(c, c, lo / tan_per_px), photograph.Circle(c, c, RENDER_IRIS_SHARE * width),
+                            float("nan"), float("nan"), ("pupil", "iris"))
 
 
 RENDER_IRIS_SHARE = 0.356    # a front render's iris radius, as a share of its width (the default geometry)
