@@ -561,14 +561,18 @@ def test_a_render_s_circles_are_checked_against_where_a_front_render_puts_the_ey
 
     w = 216
     r = fit.RENDER_IRIS_SHARE * w
-    good = detect.Detection(Circle(108.5, 107.6, 13.4), Circle(108.2, 108.1, r), float("nan"), float("nan"))
-    assert fit._plausible_render_circles(good, w)
-    pupil_as_iris = detect.Detection(Circle(108.2, 107.9, 13.3), Circle(104.1, 107.9, 28.8), float("nan"), float("nan"))
-    assert not fit._plausible_render_circles(pupil_as_iris, w)
-    off_centre = detect.Detection(Circle(96.0, 108.0, 13.0), Circle(96.0, 108.0, r), float("nan"), float("nan"))
-    assert not fit._plausible_render_circles(off_centre, w)
-    pupil_aside = detect.Detection(Circle(118.0, 108.0, 13.0), Circle(108.0, 108.0, r), float("nan"), float("nan"))
-    assert not fit._plausible_render_circles(pupil_aside, w)
+    nan = float("nan")
+    expected = detect.Detection(Circle(108.0, 108.0, 13.0), Circle(108.0, 108.0, r), nan, nan)
+    good = detect.Detection(Circle(108.5, 107.6, 13.4), Circle(108.2, 108.1, r), nan, nan)
+    assert fit._plausible_render_circles(good, expected)
+    pupil_as_iris = detect.Detection(Circle(108.2, 107.9, 13.3), Circle(104.1, 107.9, 28.8), nan, nan)
+    assert not fit._plausible_render_circles(pupil_as_iris, expected)
+    off_centre = detect.Detection(Circle(96.0, 108.0, 13.0), Circle(96.0, 108.0, r), nan, nan)
+    assert not fit._plausible_render_circles(off_centre, expected)
+    pupil_aside = detect.Detection(Circle(118.0, 108.0, 13.0), Circle(108.0, 108.0, r), nan, nan)
+    assert not fit._plausible_render_circles(pupil_aside, expected)
+    pupil_too_small = detect.Detection(Circle(108.0, 108.0, 9.0), Circle(108.0, 108.0, r), nan, nan)
+    assert not fit._plausible_render_circles(pupil_too_small, expected)
 
 
 def test_central_heterochromia_is_fitted_as_a_pupillary_zone_of_its_own_colour(tmp_path):
@@ -620,11 +624,20 @@ def test_a_render_s_circles_from_its_geometry_are_its_label_render_s(tmp_path):
     from iriscompile.model import Options
     from iriscompile.pipeline import load, resolve
 
+    import yaml
+
     size = 192
-    recipe = load(str(ROOT / "recipes" / "blue-50.yaml"))
-    scene = resolve(recipe, Options(width=size, height=size, quality="preview", view="front"))
-    got = fit.geometric_render_circles(scene, recipe.geometry, size)
-    pupil, iris = truth(ROOT / "recipes" / "blue-50.yaml", tmp_path, size=size)
-    for want, have in ((pupil, got.pupil), (iris, got.iris)):
-        assert math.hypot(want.x - have.x, want.y - have.y) <= 0.02 * iris.r, (want, have)
-        assert abs(want.r - have.r) <= 0.03 * iris.r, (want, have)
+    for diameter in (None, 2.5, 7.0):       # as painted, constricted, dilated
+        path = ROOT / "recipes" / "blue-50.yaml"
+        if diameter is not None:
+            data = yaml.safe_load(path.read_text())
+            data.setdefault("geometry", {})["pupil_diameter"] = diameter
+            path = tmp_path / f"blue-50-pupil-{diameter}.yaml"
+            path.write_text(yaml.safe_dump(data))
+        recipe = load(str(path))
+        scene = resolve(recipe, Options(width=size, height=size, quality="preview", view="front"))
+        got = fit.geometric_render_circles(scene, recipe.geometry, size)
+        pupil, iris = truth(path, tmp_path, size=size)
+        for want, have in ((pupil, got.pupil), (iris, got.iris)):
+            assert math.hypot(want.x - have.x, want.y - have.y) <= 0.02 * iris.r, (diameter, want, have)
+            assert abs(want.r - have.r) <= 0.03 * iris.r, (diameter, want, have)

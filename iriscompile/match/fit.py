@@ -218,7 +218,8 @@ def render_reading(recipe, width: int, folder: str, circles: Optional[detect.Det
     # a render has no eyelids, and once the first render's circles are known, the others' follow
     # (see _expected): a dark sphincter in a later render cannot be taken for the pupil's edge
     reading = measure.read_render(image, circles, reflections)
-    if circles is None and not _plausible_render_circles(reading.detection, width):
+    expected = geometric_render_circles(scene, recipe.geometry, width) if circles is None else None
+    if circles is None and not _plausible_render_circles(reading.detection, expected):
         # the search took a dark iris's pupil for the limbus (a dark portrait crop's fit): the
         # real-photo finder, in log light, is asked instead, and where it cannot tell either,
         # the circles are where the scene's geometry puts them
@@ -226,24 +227,26 @@ def render_reading(recipe, width: int, folder: str, circles: Optional[detect.Det
             found = measure.render_circles_by_finder(image, "the search's circles are not where a front render puts the eye")
         except UserError:
             found = None
-        if found is None or not _plausible_render_circles(found, width):
-            found = geometric_render_circles(scene, recipe.geometry, width)
+        if found is None or not _plausible_render_circles(found, expected):
+            found = expected
         reading = measure.read_render(image, found, reflections)
     return reading, image, scene.camera
 
 
 def geometric_render_circles(scene, g, width: int) -> detect.Detection:
     """A front render's circles from its geometry: centred, the limbus RENDER_IRIS_SHARE of the
-    width, the pupil where the camera ray through the cornea meets the painting's pupil margin."""
+    width, the pupil where the camera ray through the cornea meets the rendered pupil's margin."""
     from iriscompile.eye import geometry
 
     eye = geometry.resolve_profile(g)
+    # the rendered pupil (compiler.scene.pupil_shape: the recipe's diameter on the default profile)
+    pupil_mm = g.pupil_diameter / 2 if g.profile is None else eye.pupil_radius
     camera = scene.camera
     tan_per_px = math.tan(math.radians(camera.angle) / 2) / (camera.width / 2)
     lo, hi = 0.0, RENDER_IRIS_SHARE * width * tan_per_px
     for _ in range(40):      # the ray's iris radius grows with its slope: bisection
         mid = (lo + hi) / 2
-        if _ray_to_iris(mid, camera.location[2], g.cornea_radius, g.cornea_ior, eye.profile.iris) < eye.pupil_radius:
+        if _ray_to_iris(mid, camera.location[2], g.cornea_radius, g.cornea_ior, eye.profile.iris) < pupil_mm:
             lo = mid
         else:
             hi = mid
@@ -255,12 +258,13 @@ def geometric_render_circles(scene, g, width: int) -> detect.Detection:
 RENDER_IRIS_SHARE = 0.356    # a front render's iris radius, as a share of its width (the default geometry)
 
 
-def _plausible_render_circles(d: detect.Detection, width: int) -> bool:
-    """A front render's eye: centred in the frame, its iris radius RENDER_IRIS_SHARE of the width,
-    the pupil concentric (within 10%, 8% and 5% of that radius)."""
-    r = RENDER_IRIS_SHARE * width
-    return (abs(d.iris.r - r) <= 0.1 * r and math.hypot(d.iris.x - width / 2, d.iris.y - width / 2) <= 0.08 * r
-            and math.hypot(d.pupil.x - d.iris.x, d.pupil.y - d.iris.y) <= 0.05 * r)
+def _plausible_render_circles(d: detect.Detection, expected: detect.Detection) -> bool:
+    """Circles found in a front render near where its geometry puts them (geometric_render_circles):
+    the iris's radius within 10% and its centre within 8% of that radius, the pupil concentric
+    within 5% and its radius within 15% (a render's pupil edge includes the painted margin)."""
+    r, p = expected.iris.r, expected.pupil.r
+    return (abs(d.iris.r - r) <= 0.1 * r and math.hypot(d.iris.x - expected.iris.x, d.iris.y - expected.iris.y) <= 0.08 * r
+            and math.hypot(d.pupil.x - d.iris.x, d.pupil.y - d.iris.y) <= 0.05 * r and abs(d.pupil.r - p) <= 0.15 * p)
 
 
 # ---------------------------------------------------------------------------------------------
