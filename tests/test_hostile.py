@@ -834,7 +834,9 @@ def test_photo_file_name_cannot_inject_recipe_keys(tmp_path):
     assert proc.returncode == 0, proc.stderr
     text = out.read_text(encoding="utf-8")
     data = yaml.safe_load(text)
-    assert "sclera" not in data and data["base"]["family"] == "brown", data
+    # the recipe's own sclera is the fitted one, not the black the name tried to set
+    assert data["sclera"] == {"colour": "match_sclera"} and data["palette"]["match_sclera"] != "#000000", data
+    assert data["base"]["family"] == "brown", data
     header = [line for line in text.splitlines() if "matched by" in line]
     assert header == ["# r: matched by `iriscompile match eye\\x0asclera: {colour: '#000000'}\\x0d\\u2028"
                       "base: {family: green}\\udc80.jpg` from the photograph."], header
