@@ -1372,12 +1372,16 @@ def _pupil_outline(m: _Maps, pc: Ellipse) -> Optional[Ellipse]:
     return e if keep.sum() >= 36 else None
 
 
-def _unsquash(img2d: np.ndarray, shape: Ellipse, half: float) -> Tuple[np.ndarray, callable]:
+def _major_axis(shape: Ellipse) -> Tuple[float, float]:
+    """The angle of an ellipse's major axis and its ratio (minor / major)."""
+    return (shape.angle if shape.a >= shape.b else shape.angle + math.pi / 2), shape.ratio
+
+
+def _unsquash(img2d: np.ndarray, shape: Ellipse, half: float):
     """img2d resampled so that ellipses of `shape`'s ratio and angle about its centre become
     circles (the minor axis stretched to the major's length), on a canvas `half` px each side of
-    the centre; and the map from canvas pixels back to img2d's."""
-    q = shape.ratio
-    ang = shape.angle if shape.a >= shape.b else shape.angle + math.pi / 2   # the major axis
+    the centre; and the maps from canvas pixels back to img2d's and from img2d's to the canvas."""
+    ang, q = _major_axis(shape)
     ca, sa = math.cos(ang), math.sin(ang)
     side = int(math.ceil(2 * half))
     ox = oy = side / 2.0
@@ -1388,13 +1392,19 @@ def _unsquash(img2d: np.ndarray, shape: Ellipse, half: float) -> Tuple[np.ndarra
         pu, pv = du * ca + dv * sa, (-du * sa + dv * ca) * q
         return shape.x + pu * ca - pv * sa, shape.y + pu * sa + pv * ca
 
+    def forward(x, y):
+        # image -> ellipse frame, minor stretched by 1 / q -> canvas
+        dx, dy = x - shape.x, y - shape.y
+        pu, pv = dx * ca + dy * sa, (-dx * sa + dy * ca) / q
+        return ox + pu * ca - pv * sa, oy + pu * sa + pv * ca
+
     vv, uu = np.mgrid[0:side, 0:side].astype(np.float32) + 0.5
     x, y = back(uu, vv)
     canvas = np.where(_inside(img2d.shape, x, y), _sample(img2d, x, y), np.nan).astype(np.float32)
     # outside the photo: the nearest value along the stretch is unknown; the median keeps the
     # derivative there near zero
     canvas = np.where(np.isnan(canvas), np.float32(np.nanmedian(canvas)), canvas)
-    return canvas, back
+    return canvas, back, forward
 
 
 def _off_axis_iris(c: _Crop, irc: Ellipse, pe: Ellipse) -> Tuple[Ellipse, float]:
@@ -1402,29 +1412,23 @@ def _off_axis_iris(c: _Crop, irc: Ellipse, pe: Ellipse) -> Tuple[Ellipse, float]
     the camera foreshortens pupil and limbus alike), by the circle search on a copy unsquashed to
     that shape.
     Returns the ellipse (crop pixels) and the arcs' disagreement, as _refine's."""
+    ang, q = _major_axis(pe)
     major = pe.a if pe.a >= pe.b else pe.b
     unit = Ellipse(0, 0, pe.a / major, pe.b / major, pe.angle)
     # the circle search saw the limbus along the horizontal: the major axis is that over unit's
     # radius there
     r0 = irc.radius / float(np.mean(unit.radius_at(np.array([0.0, math.pi]))))
     # the searches below reach 1.15 + 0.1 radii out, and their blur and derivative a little more
-    canvas, back = _unsquash(c.m.luma, pe, 1.5 * r0)
-    side = canvas.shape[0]
-    cx0, cy0 = side / 2.0, side / 2.0
-    # the circle's centre in canvas pixels (the inverse of `back` about the pupil's centre)
-    q = pe.ratio
-    ang = pe.angle if pe.a >= pe.b else pe.angle + math.pi / 2
-    ca, sa = math.cos(ang), math.sin(ang)
-    dx, dy = irc.x - pe.x, irc.y - pe.y
-    pu, pv = dx * ca + dy * sa, (-dx * sa + dy * ca) / q
-    ux, uy = cx0 + pu * ca - pv * sa, cy0 + pu * sa + pv * ca
+    canvas, back, forward = _unsquash(c.m.luma, pe, 1.5 * r0)
+    centre = (canvas.shape[0] / 2.0, canvas.shape[0] / 2.0)      # the pupil's centre there
+    ux, uy = forward(irc.x, irc.y)
     th_l = _lateral_thetas(REFINE_DOWN, 21, REFINE_UP)
     x, y, r, _, _, _ = _daugman(canvas, ux, uy, r0, 0.1 * r0, 0.85 * r0, 1.15 * r0, th_l, +1, 0.75,
-                                prior_xy=(cx0, cy0), prior=REFINE_PRIOR)
+                                prior_xy=centre, prior=REFINE_PRIOR)
     spread = 0.0
     for up, dn in ((20, 45), (45, 20), (15, 15)):
         ax, ay, ar, _, _, _ = _daugman(canvas, x, y, r, 0.08 * r, 0.9 * r, 1.1 * r,
-                                       _lateral_thetas(dn, 15, up), +1, 0.75, prior_xy=(cx0, cy0),
+                                       _lateral_thetas(dn, 15, up), +1, 0.75, prior_xy=centre,
                                        prior=REFINE_PRIOR)
         spread = max(spread, math.hypot(ax - x, ay - y) / r, abs(ar - r) / r)
     ex, ey = back(np.float64(x), np.float64(y))
