@@ -32,6 +32,7 @@ import argparse
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -254,7 +255,7 @@ def main() -> int:
     ap.add_argument("--fixes", metavar="FILE.json",
                     help="corrections to truth files ({NAME: {\"pupil\"/\"iris\": circle, \"reason\": ...}}), each shown")
     args = ap.parse_args()
-    rows = []
+    rows, hints = [], []
     fixes = json.load(open(args.fixes)) if args.fixes else {}
     print(f"{'photo':36s} {'size':>10s} {'truth':7s} {'result':24s} {'iris c%':>7s} {'iris r%':>7s} "
           f"{'pup c%':>7s} {'pup r%':>7s} {'conf':>5s} {'s':>5s} verdict")
@@ -272,14 +273,14 @@ def main() -> int:
                 tp, ti, kind = c("pupil", tp), c("iris", ti), "fixed"
                 print(f"    truth corrected for {name}: {fix.get('reason', '')[:150]}")
             start = time.monotonic()
-            found, result = None, ""
+            found, result, hint = None, "", ""
             try:
                 image = photograph.read_photo(path)
                 found = detect.detect_legacy(image) if args.legacy else detect.detect(image)
                 result = "found, unverified" if args.legacy else found.how
             except UserError as e:
                 result = "refused"
-                why = e.message
+                why, hint = e.message, e.hint or ""
             seconds = time.monotonic() - start
             h, w = image.shape[:2] if found is not None or result == "refused" else (0, 0)
             errs = errors(found, tp, ti) if found is not None and ti is not None else [float("nan")] * 4
@@ -297,6 +298,18 @@ def main() -> int:
                   f"{''.join(fmt(e) + ' ' for e in errs)}{conf:5.2f} {seconds:5.1f} {verdict}", flush=True)
             if verdict in ("MISSED", "WRONG") and result == "refused":
                 print(f"    why: {why[:160]}")
+            pasted = re.search(r"--iris (\d+),(\d+),(\d+)", hint) if result == "refused" else None
+            if pasted and kind not in ("no_eye", None):
+                # what a user who pastes the refusal's --iris gets: the pupil looked for inside it
+                given = photograph.Circle(*(float(v) for v in pasted.groups()))
+                pasted_eye = detect.detect(image, iris=given)
+                assumed = pasted_eye.pupil_assumed
+                e = errors(pasted_eye, None if assumed else tp, ti)
+                ok = all(v <= 100 * TOLERANCE for v in e if v == v)
+                print(f"    the refusal's --iris {','.join(pasted.groups())}: iris c% {e[0]:.1f} r% {e[1]:.1f}; pupil "
+                      + ("assumed" if assumed else f"found, c% {e[2]:.1f} r% {e[3]:.1f}")
+                      + f" ({'within' if ok else 'not within'} {TOLERANCE:.0%})")
+                hints.append((ok, assumed))
             rows.append((kind, verdict))
             if args.fit and kind not in ("no_eye", None) and (found is not None or args.given):
                 with tempfile.TemporaryDirectory() as folder:
@@ -314,6 +327,9 @@ def main() -> int:
     print(f"\neyes: {eyes.count('OK')} found within {TOLERANCE:.0%} of the iris radius, {eyes.count('MISSED')} refused, "
           f"{eyes.count('WRONG')} wrong, of {len(eyes)}; photos without an eye: {none.count('OK')} refused, "
           f"{none.count('WRONG')} not, of {len(none)}")
+    print(f"refused eyes whose message gives an --iris to paste: {len(hints)}; pasted, within {TOLERANCE:.0%}: "
+          f"{sum(ok for ok, _ in hints)} (the pupil then found in {sum(ok and not a for ok, a in hints)}, "
+          f"assumed in {sum(ok and a for ok, a in hints)})")
     return 0
 
 

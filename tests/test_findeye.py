@@ -181,6 +181,42 @@ def test_a_pupil_that_cannot_be_seen_is_refused_with_the_iris_to_pass():
     assert math.hypot(x - 320, y - 215) <= 4 and abs(r - 80) <= 4, hint
 
 
+def test_the_iris_alone_given_finds_the_pupil_inside_it_or_says_it_is_assumed():
+    """--iris without --pupil: a pupil that shows is found inside that iris; one that cannot be
+    told from a dark iris is assumed (concentric, the model's 4 mm) and the detection says so."""
+    from iriscompile.match import detect, photograph
+
+    seen = detect.detect(draw_eye(pupil=0.45), iris=photograph.Circle(320, 215, 80))
+    assert not seen.pupil_assumed and seen.how == "pupil found in the given iris", seen
+    p = seen.pupil
+    assert math.hypot(p.x - 320, p.y - 215) <= 0.03 * 80 and abs(p.r - 0.45 * 80) <= 0.03 * 80, p
+    hidden = detect.detect(draw_eye(iris=(0.016, 0.012, 0.010)), iris=photograph.Circle(320, 215, 80))
+    assert hidden.pupil_assumed and hidden.how == "pupil assumed", hidden
+    p = hidden.pupil
+    assert (p.x, p.y) == (320, 215) and photograph.pupil_mm(p.r / 80) == pytest.approx(4.0), p
+    assert any(not ok for _, _, ok in hidden.checks), hidden.checks
+
+
+def test_an_assumed_pupil_is_reported_and_keeps_the_model_s_size(tmp_path):
+    """match with only --iris on a photo whose pupil cannot be seen: exit 0, the report and --json
+    say the pupil is assumed, and the recipe keeps the model's 4 mm pupil."""
+    import json
+
+    from conftest import run_cli
+    from iriscompile.colour import srgb
+    from iriscompile.files import store
+
+    photo, recipe, report = tmp_path / "dark.png", tmp_path / "dark.yaml", tmp_path / "dark.json"
+    dark = draw_eye(w=320, h=210, cx=160, cy=107, r=40, iris=(0.016, 0.012, 0.010))
+    store.write_png(photo, srgb.linear_to_srgb(dark))
+    done = run_cli("match", photo, "-o", recipe, "--iris", "160,107,40", "--rounds", "1", "--json", report,
+                   timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert "pupil: centre 160.0,107.0" in done.stdout and "(assumed: " in done.stdout, done.stdout
+    assert json.loads(report.read_text())["circles"]["pupil_assumed"] is True
+    assert "pupil_diameter: 4.00" in recipe.read_text()
+
+
 def test_the_sclera_colour_beside_the_limbus():
     """match reports the sclera's colour: the brighter half of the samples beside the limbus, so
     that lashes and shadow do not pull it; the drawn sclera is read back."""

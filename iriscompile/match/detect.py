@@ -11,7 +11,9 @@ import numpy as np
 
 from iriscompile.diagnostics import UserError
 from iriscompile.colour.srgb import linear_to_srgb
+from iriscompile.match import photograph
 from iriscompile.match.photograph import Circle, WORK_SIZE
+from iriscompile.model import GeometrySpec
 
 
 
@@ -82,6 +84,7 @@ class Detection:
     how: str = "given"          # "found" (the real-photo finder), "two finders agree", "given"
     iris_axes: Optional[Tuple[float, float, float]] = None   # (a, b, angle in degrees) when off-axis
     checks: Tuple[Tuple[str, float, bool], ...] = ()         # what verified it: (name, value, passed)
+    pupil_assumed: bool = False # no pupil could be seen in the given iris: a concentric one of the model's size
 
 
 def grey_of(image_linear: np.ndarray) -> np.ndarray:
@@ -229,18 +232,18 @@ def find_iris(grey: np.ndarray, pupil: Circle) -> Tuple[Circle, float]:
     return Circle(float(x), pupil.y, float(r)), jump
 
 
-def check_circles(pupil: Circle, iris: Circle, width: int, height: int) -> None:
-    """Refuse circles that cannot be an eye in this image."""
+def check_circles(pupil: Optional[Circle], iris: Circle, width: int, height: int) -> None:
+    """Refuse circles that cannot be an eye in this image (the iris alone when pupil is None)."""
     for name, c in (("pupil", pupil), ("iris", iris)):
-        if not (0 <= c.x <= width and 0 <= c.y <= height):
+        if c is not None and not (0 <= c.x <= width and 0 <= c.y <= height):
             raise UserError(f"the {name} circle's centre {c.x:g},{c.y:g} is outside the {width}x{height} image")
     if (iris.x - iris.r < -0.1 * iris.r or iris.x + iris.r > width + 0.1 * iris.r
             or iris.y - iris.r < -0.5 * iris.r or iris.y + iris.r > height + 0.5 * iris.r):
         raise UserError(f"the iris circle {iris.text()} reaches far outside the {width}x{height} image",
                         "the whole width of the iris must be in the photo")
-    if math.hypot(pupil.x - iris.x, pupil.y - iris.y) + pupil.r >= iris.r:
+    if pupil is not None and math.hypot(pupil.x - iris.x, pupil.y - iris.y) + pupil.r >= iris.r:
         raise UserError(f"the pupil {pupil.text()} is not inside the iris {iris.text()}")
-    if not 0.1 <= pupil.r / iris.r <= 0.8:
+    if pupil is not None and not 0.1 <= pupil.r / iris.r <= 0.8:
         raise UserError(f"a pupil of {pupil.r:.1f} px in an iris of {iris.r:.1f} px is not an eye "
                         f"(their ratio {pupil.r / iris.r:.2f} is outside 0.1 to 0.8)")
     if iris.r < 12:
@@ -300,10 +303,31 @@ def _refusal_hint(guess) -> str:
     failed = [k for k, (v, ok) in guess.checks.items() if not ok]
     if failed and all("pupil" in k for k in failed):
         i = guess.iris
-        return (f"the iris passed its checks at --iris {i.x:.0f},{i.y:.0f},{i.radius:.0f} (look at it on the photo); "
-                f"the pupil could not be told from the iris, as in a dark iris in visible light: pass it with "
-                f"--pupil X,Y,R (pixels) and that --iris")
+        return (f"the iris passed its checks at --iris {i.x:.0f},{i.y:.0f},{i.radius:.0f} and the pupil could not "
+                f"be told from it, as in a dark iris in visible light. If that circle is on the limbus (look at "
+                f"it on the photo), pass that --iris: the pupil is then looked for inside it, or assumed and "
+                f"said so (--pupil X,Y,R gives it)")
     return NO_EYE_HINT
+
+
+def _pupil_in_given_iris(image_linear: np.ndarray, iris: Circle) -> Detection:
+    """--iris without --pupil: the pupil looked for inside that iris and held to the finder's
+    pupil checks. Where none passes them (a dark iris in visible light shows no pupil edge), the
+    pupil is assumed: concentric, the model's painted size, and the report says so."""
+    from iriscompile.match import findeye
+
+    h, w = image_linear.shape[:2]
+    check_circles(None, iris, w, h)
+    found, verdicts = findeye.pupil_in(image_linear, (iris.x, iris.y, iris.r))
+    checks = tuple((k, float(v), bool(ok)) for k, (v, ok) in verdicts.items())
+    if found is not None:
+        pupil = _circle_of(found)
+        check_circles(pupil, iris, w, h)
+        return Detection(pupil, iris, float("nan"), float("nan"), ("iris",), None, "pupil found in the given iris",
+                         None, checks)
+    pupil = Circle(iris.x, iris.y, iris.r * photograph.pupil_ratio(GeometrySpec().pupil_diameter))
+    return Detection(pupil, iris, float("nan"), float("nan"), ("iris",), None, "pupil assumed", None, checks,
+                     pupil_assumed=True)
 
 
 def _circle_of(e) -> Circle:
@@ -337,6 +361,8 @@ def detect(image_linear: np.ndarray, pupil: Optional[Circle] = None, iris: Optio
     if pupil is not None and iris is not None:
         check_circles(pupil, iris, w, h)
         return Detection(pupil, iris, float("nan"), float("nan"), ("pupil", "iris"))
+    if iris is not None:
+        return _pupil_in_given_iris(image_linear, iris)
     # the two finders are independent and spend their time in numpy, which lets go of the GIL:
     # the search runs in a thread beside the real-photo finder
     with ThreadPoolExecutor(max_workers=1) as pool:

@@ -867,6 +867,38 @@ def _soft(v, lo, hi):
     return float(np.clip((v - lo) / (hi - lo), 0, 1))
 
 
+def _pupil_checks(m: _Maps, iris: Ellipse, pup: _Pupil, checks: Dict[str, Tuple[float, bool]],
+                  soft: Dict[str, float]) -> bool:
+    """The pupil's checks inside a limbus, added to `checks` and `soft`; True when one fails so
+    badly that the answer is no eye."""
+    th = (np.arange(72) + 0.5) * 2 * math.pi / 72
+    side_r = np.abs(np.cos(th)) > 0.8
+    hard_fail = False
+    p = pup.ell
+    ratio = p.radius / iris.radius
+    ok_ratio = PUPIL_RATIO[0] <= ratio <= PUPIL_RATIO[1]
+    checks["pupil/iris ratio"] = (round(ratio, 3), ok_ratio)
+    if not ok_ratio:
+        hard_fail = True
+    off = math.hypot(p.x - iris.x, p.y - iris.y) / iris.radius
+    checks["pupil offset / iris radius"] = (round(off, 3), off <= 0.2)
+    soft["concentric"] = _soft(off, 0.25, 0.1)
+    if off > 0.25 or off + ratio > 0.98:
+        hard_fail = True
+    # the pupil darker than the iris (log of max RGB, trimmed of catch-lights by the opening)
+    lp, _ = _ellipse_samples(m.logv, p, 0.0, 0.7, th)
+    lir, _ = _ellipse_samples(m.logv, iris, min(0.9, ratio + 0.1), 0.85, th[side_r])
+    dark = float(np.median(lir) - np.quantile(lp, 0.6))
+    checks["pupil darker than iris (log)"] = (round(dark, 3), dark >= 0.25)
+    soft["pupil darkness"] = _soft(dark, 0.1, 0.6)
+    if dark < 0.12:
+        hard_fail = True
+    checks["pupil edge jump (log)"] = (round(pup.jump, 3), pup.jump >= 0.1)
+    checks["pupil ring support"] = (round(pup.support, 2), pup.support >= 0.5)
+    soft["pupil support"] = _soft(pup.support, 0.3, 0.7)
+    return hard_fail
+
+
 def _verify(m: _Maps, lim: _Limbus, pup: Optional[_Pupil], frame_min: float, frame_scale: float) -> Tuple[float, Dict[str, Tuple[float, bool]]]:
     iris = lim.ell
     checks: Dict[str, Tuple[float, bool]] = {}
@@ -922,28 +954,8 @@ def _verify(m: _Maps, lim: _Limbus, pup: Optional[_Pupil], frame_min: float, fra
     if pup is None:
         checks["pupil found"] = (0.0, False)
         return 0.0, checks
-    p = pup.ell
-    ratio = p.radius / iris.radius
-    ok_ratio = PUPIL_RATIO[0] <= ratio <= PUPIL_RATIO[1]
-    checks["pupil/iris ratio"] = (round(ratio, 3), ok_ratio)
-    if not ok_ratio:
+    if _pupil_checks(m, iris, pup, checks, soft):
         hard_fail = True
-    off = math.hypot(p.x - iris.x, p.y - iris.y) / iris.radius
-    checks["pupil offset / iris radius"] = (round(off, 3), off <= 0.2)
-    soft["concentric"] = _soft(off, 0.25, 0.1)
-    if off > 0.25 or off + ratio > 0.98:
-        hard_fail = True
-    # the pupil darker than the iris (log of max RGB, trimmed of catch-lights by the opening)
-    lp, _ = _ellipse_samples(m.logv, p, 0.0, 0.7, th)
-    lir, _ = _ellipse_samples(m.logv, iris, min(0.9, ratio + 0.1), 0.85, th[side_r])
-    dark = float(np.median(lir) - np.quantile(lp, 0.6))
-    checks["pupil darker than iris (log)"] = (round(dark, 3), dark >= 0.25)
-    soft["pupil darkness"] = _soft(dark, 0.1, 0.6)
-    if dark < 0.12:
-        hard_fail = True
-    checks["pupil edge jump (log)"] = (round(pup.jump, 3), pup.jump >= 0.1)
-    checks["pupil ring support"] = (round(pup.support, 2), pup.support >= 0.5)
-    soft["pupil support"] = _soft(pup.support, 0.3, 0.7)
     checks["limbus edge score"] = (round(lim.score, 4), lim.score >= 0.01)
     soft["limbus edge"] = _soft(lim.score, 0.003, 0.02)
     vals = np.array(list(soft.values()))
@@ -1502,3 +1514,27 @@ def _final(img, grey, found: Found) -> Tuple[Optional[Found], Dict[str, Tuple[fl
     f2 = Found(back(pc) if pc is not None else found.pupil, back(ir), found.confidence,
                {**found.checks, **{"final: " + k: v for k, v in checks.items()}}, off_axis)
     return f2, checks
+
+
+def pupil_in(image_linear: np.ndarray, iris: Tuple[float, float, float]) -> Tuple[Optional[Ellipse], Dict[str, Tuple[float, bool]]]:
+    """The pupil inside an iris circle given from elsewhere (x, y, r in the photo's pixels: the
+    command line's --iris): the finder's pupil search inside that limbus, refined by Daugman's
+    operator, and held to every pupil check of the search and of the final gate. Returns the
+    pupil, or None when no ring passes them all (a dark iris in visible light shows no pupil
+    edge), with the checks either way."""
+    img, grey = _as_rgb(image_linear)
+    x, y, r = iris
+    c = _crop_maps(img, grey, x, y, r)
+    if c is None:
+        return None, {"pupil found": (0.0, False)}
+    t = Ellipse(x, y, r, r, 0.0).scaled(1 / c.f, -c.x0 / c.f, -c.y0 / c.f)
+    pup = _fit_pupil(c.m, t, True)
+    if pup is None:
+        return None, {"pupil found": (0.0, False)}
+    checks: Dict[str, Tuple[float, bool]] = {}
+    _pupil_checks(c.m, t, pup, checks, {})
+    _, pc, _ = _refine(c, t, pup.ell)
+    checks.update({"final: " + k: v for k, v in _gate(c, t, pc).items() if "pupil" in k})
+    if not all(ok for _, ok in checks.values()):
+        return None, checks
+    return pc.scaled(c.f, c.x0, c.y0), checks

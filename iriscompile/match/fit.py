@@ -411,10 +411,11 @@ def fit(reading: measure.Reading, palette: Sequence[Paint], name: str, seed: int
                 plan = _step(plan, scene, radii, (ring_k, ring_b), cluster_k, partitions, target, weights, palette,
                              n_rings, most)
                 scene = with_plan(scene, plan)
-            # the pupil: the render's ratio to the photo's
-            r_ratio = rendered.detection.pupil.r / rendered.detection.iris.r
-            plan.photo_pupil_mm = plan.pupil_diameter * photo_ratio / r_ratio
-            plan.pupil_diameter = round(renderable_pupil(plan.photo_pupil_mm), 2)
+            # the pupil: the render's ratio to the photo's (an assumed pupil stays the model's)
+            if not reading.detection.pupil_assumed:
+                r_ratio = rendered.detection.pupil.r / rendered.detection.iris.r
+                plan.photo_pupil_mm = plan.pupil_diameter * photo_ratio / r_ratio
+                plan.pupil_diameter = round(renderable_pupil(plan.photo_pupil_mm), 2)
         kept = min(range(len(history)), key=lambda i: history[i].score)
         best = history[kept]
         if reading.sclera is not None and best.reading.sclera is not None:

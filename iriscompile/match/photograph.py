@@ -35,6 +35,18 @@ WORK_SIZE = 320            # circles are searched on a copy at most this many pi
 RHO_BINS = 40              # rows of the unwrapped annulus
 ANGLE_BINS = 360           # columns: one a degree
 RHO_RANGE = (0.03, 0.985)  # the unwrapped rows skip the very margins, where the circles blur
+IRIS_DIAMETER_MM = 12.0    # the iris a photo's limbus is taken to be (the model's)
+PUPIL_SEEN_GAIN = 1.14     # the pupil seen through the cornea, against the limbus: its apparent size over its painted size
+
+
+def pupil_mm(ratio: float) -> float:
+    """The painted pupil diameter (mm) of a photo's pupil/iris radius ratio."""
+    return IRIS_DIAMETER_MM * ratio / PUPIL_SEEN_GAIN
+
+
+def pupil_ratio(mm: float) -> float:
+    """The photo's pupil/iris radius ratio of a painted pupil diameter (mm): pupil_mm's inverse."""
+    return mm * PUPIL_SEEN_GAIN / IRIS_DIAMETER_MM
 
 
 @dataclass(frozen=True)

@@ -11,15 +11,13 @@ from typing import Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from iriscompile.colour import mixing
-from iriscompile.match import measure
+from iriscompile.match import measure, photograph
 from iriscompile.colour.mixing import Mix, linear_to_lab
 from iriscompile.model import Paint
 from iriscompile.colour.paint import to_linear
 from iriscompile.colour.srgb import encode
 from iriscompile.lang.recipe import PUPIL_RANGE_MM
 
-
-IRIS_DIAMETER_MM = 12.0
 
 # How thick each layer is painted. Thin: under equation (2) every layer dims the light reaching the
 # layers below by its colour, so a stack of thick layers cannot be light whatever its paints.
@@ -111,7 +109,7 @@ def initial_plan(m: measure.Measurement, pupil_ratio: float, name: str, seed: in
                   "the darkening towards the limbus (a broad, soft ring)", np.array(zones["limbal ring"])),
         LayerPlan("limbus", "limbal ring", limbus_t, OPACITY["limbus"], "the limbal ring's colour", np.array(zones["limbal ring"])),
     ]
-    pupil = renderable_pupil(IRIS_DIAMETER_MM * pupil_ratio / 1.14)
+    pupil = renderable_pupil(photograph.pupil_mm(pupil_ratio))
     return Plan(name, seed, family, style, f"base-{family}-1", np.array(zones["ciliary zone"]), None, layers,
                 round(pupil, 2))
 

@@ -75,6 +75,9 @@ def match_photo(photo: str, output: str, *, sheet_path: Optional[str] = None, js
     d, mask, m = reading.detection, reading.mask, reading.measurement
     for which, c in (("pupil", d.pupil), ("iris", d.iris)):
         how = "given" if which in d.given else "found"
+        if which == "pupil" and d.pupil_assumed:
+            how = ("assumed: no pupil edge shows inside the given iris, as in a dark iris in visible light; "
+                   "a concentric pupil of the model's size, which --pupil X,Y,R replaces")
         line(f"{which}: centre {c.x:.1f},{c.y:.1f} radius {c.r:.1f} px ({how})")
     if d.confidence is not None:
         shape = (f"; off-axis: the limbus is an ellipse {d.iris_axes[0]:.1f} x {d.iris_axes[1]:.1f} px at "
@@ -113,7 +116,7 @@ def match_photo(photo: str, output: str, *, sheet_path: Optional[str] = None, js
                           title=f"{os.path.basename(photo)} -> {os.path.basename(output)}")
         line(f"wrote {sheet_path}")
     data = {"circles": {"pupil": [d.pupil.x, d.pupil.y, d.pupil.r], "iris": [d.iris.x, d.iris.y, d.iris.r],
-                        "given": list(d.given)},
+                        "given": list(d.given), "pupil_assumed": d.pupil_assumed},
             "detection": {"confidence": d.confidence, "how": d.how,
                           "iris_ellipse": list(d.iris_axes) if d.iris_axes else None,
                           "checks": [{"check": k, "value": v if v == v else None, "passed": ok}
