@@ -19,8 +19,9 @@ the inner, middle and outer thirds of the iris between pupil and limbus (measure
 lashes and catch-lights masked), in the photo through the true circles where the json has them
 (with the ellipse's shape match found for an off-axis eye) and in the render through the circles of
 its own label render, its catch-lights taken from the same render with every paint black, as
-CIEDE2000; each one's fibre ratio (measure.py's texture statistic: radial against tangential
-detail in the unwrapped iris); and the CIEDE2000 of the sclera
+CIEDE2000; each one's pattern statistics (measure.py: the fibre ratio, radial against tangential
+correlation length, and the radial energy share and frequency centroid of the unwrapped iris's
+power spectrum); and the CIEDE2000 of the sclera
 beside the limbus (measure.sclera_colour) in photo and render. --given passes the true circles
 to `match`, so the colour fit is measured apart from the detection.
 
@@ -203,7 +204,8 @@ def black_render(recipe_path, size, folder):
 
 
 def fit_case(photo, pupil, iris, args, folder):
-    """Run `match` and render its recipe: (report or error text, zone dE00 list, fibre ratios)."""
+    """Run `match` and render its recipe: (report or error text, zone dE00 list, pattern statistics
+    of photo and render and the sclera's dE00)."""
     recipe = os.path.join(folder, "fitted.yaml")
     report = os.path.join(folder, "match.json")
     cmd = [sys.executable, "-m", "iriscompile", "match", photo, "-o", recipe, "--json", report, "--force",
@@ -234,7 +236,8 @@ def fit_case(photo, pupil, iris, args, folder):
     render_reading = measure.read_render(render_img, detect.Detection(rp, ri, float("nan"), float("nan"), ("pupil", "iris")),
                                          black_render(recipe, size, folder))
     des = [float(mixing.delta_e(a, b)) for a, b in zip(thirds(photo_reading), thirds(render_reading))]
-    fibre = [photo_reading.measurement.fibre_ratio, render_reading.measurement.fibre_ratio]
+    pm, rm = photo_reading.measurement, render_reading.measurement
+    fibre = [pm.fibre_ratio, rm.fibre_ratio, pm.radial_share, rm.radial_share, pm.frequency, rm.frequency]
     scleras = [measure.sclera_colour(photo_img, i), measure.sclera_colour(render_img, ri)]
     sclera_de = (float(mixing.delta_e(*(mixing.linear_to_lab(np.asarray(c)) for c in scleras)))
                  if None not in scleras else float("nan"))
@@ -320,7 +323,9 @@ def main() -> int:
                     else:
                         print(f"    fit: thirds dE00 {des[0]:.1f} {des[1]:.1f} {des[2]:.1f} (within 3: "
                               f"{'yes' if max(des) <= 3 else 'no'}); fibre ratio photo {fibre[0]:.2f} "
-                              f"render {fibre[1]:.2f}; sclera dE00 {fibre[2]:.1f}; "
+                              f"render {fibre[1]:.2f}; radial energy share photo {fibre[2]:.2f} render "
+                              f"{fibre[3]:.2f}; frequency photo {fibre[4]:.1f} render {fibre[5]:.1f} /R; "
+                              f"sclera dE00 {fibre[6]:.1f}; "
                               f"{time.monotonic() - start:.0f} s", flush=True)
     eyes = [v for k, v in rows if k not in ("no_eye", None)]
     none = [v for k, v in rows if k == "no_eye"]

@@ -376,6 +376,25 @@ def test_a_renders_catch_lights_are_left_out_as_its_black_render_shows_them():
 # The mix solver
 
 
+def test_the_radial_energy_share_tells_spokes_from_rings_and_the_centroid_fine_from_broad():
+    """measure.orientation_energy on unwrapped patterns drawn in numpy (40 rings x 360 degrees, a
+    pupil 0.3 of the iris): spokes round the iris score near 1, concentric rings near 0, noise of
+    no orientation in between; finer spokes have the higher frequency centroid."""
+    rows, cols = photograph.RHO_BINS, photograph.ANGLE_BINS
+    rho = (np.arange(rows)[:, None] + 0.5) / rows * np.ones((1, cols))
+    theta = np.arange(cols)[None, :] * 2 * np.pi / cols * np.ones((rows, 1))
+    usable = np.ones((rows, cols), bool)
+    spokes, _ = measure.orientation_energy(10 * np.sin(48 * theta), usable, 0.3)
+    rings, _ = measure.orientation_energy(10 * np.sin(2 * np.pi * 6 * rho), usable, 0.3)
+    noise, _ = measure.orientation_energy(np.random.default_rng(1).normal(0, 10, (rows, cols)), usable, 0.3)
+    assert spokes > 0.95 and rings < 0.05 and 0.3 < noise < 0.7, (spokes, rings, noise)
+    _, coarse = measure.orientation_energy(10 * np.sin(24 * theta), usable, 0.3)
+    _, fine = measure.orientation_energy(10 * np.sin(96 * theta), usable, 0.3)
+    assert fine > 2 * coarse, (coarse, fine)
+    flat = measure.orientation_energy(np.zeros((rows, cols)), usable, 0.3)
+    assert all(v != v for v in flat), flat
+
+
 def test_mix_solver_recovers_every_palette_pair_within_1():
     rng = random.Random(16)
     worst = 0.0

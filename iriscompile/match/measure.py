@@ -40,6 +40,8 @@ class Measurement:
     fibre_ratio: float        # correlation length along rho over that along the angle
     grain_deg: float          # correlation length along the angle, in degrees
     usable: float
+    radial_share: float = float("nan")   # share of the pattern's energy in radial structure (orientation_energy)
+    frequency: float = float("nan")      # its energy-weighted spatial frequency, cycles per iris radius
 
 
 PROFILE_BINS = 8
@@ -130,8 +132,43 @@ def _correlation_length(residual: np.ndarray, usable: np.ndarray, axis: int, mos
     return float(most)
 
 
-def measure(linear: np.ndarray, lab: np.ndarray, usable: np.ndarray) -> Measurement:
-    """Every figure the recipe is fitted to, from an unwrapped annulus (linear and CIELAB)."""
+ORIENTATION_LOWEST = 4.0     # cycles per iris radius: slower than this is shading, not pattern
+
+
+def orientation_energy(residual: np.ndarray, usable: np.ndarray, pupil_ratio: float) -> Tuple[float, float]:
+    """The pattern's character in two figures, from the power spectrum of the unwrapped iris's L*
+    (its radial profile taken out, unusable samples zero, a Hann window along rho, round the
+    angle periodic), with both axes in cycles per iris radius (a row spans (1 - pupil_ratio) / rows
+    of it, a column the circumference at mid-radius / columns):
+
+    - the radial share: the energy whose frequency runs more round the iris than along its radius,
+      over all of it. Radial fibres and spokes vary round the iris: they score near 1; concentric
+      rings, furrows and the collarette's ring near 0; dots and crypts in between (0.5 for
+      structure of no orientation);
+    - the frequency centroid: the energy-weighted mean frequency, fine speckle high, broad
+      patches low.
+
+    Both count frequencies from ORIENTATION_LOWEST to the coarser axis's Nyquist limit. NaN when the
+    iris has no pattern."""
+    rows, cols = residual.shape
+    r = np.where(usable, residual, 0.0) * np.hanning(rows)[:, None]
+    power = np.abs(np.fft.fft2(r)) ** 2
+    row_len = (1.0 - pupil_ratio) / rows
+    col_len = math.pi * (1.0 + pupil_ratio) / cols
+    k_rho = np.abs(np.fft.fftfreq(rows, row_len))[:, None]
+    k_angle = np.abs(np.fft.fftfreq(cols, col_len))[None, :]
+    k = np.hypot(k_rho, k_angle)
+    band = (k >= ORIENTATION_LOWEST) & (k <= 0.5 / max(row_len, col_len))
+    total = float(power[band].sum())
+    if total <= 1e-12:
+        return float("nan"), float("nan")
+    radial = float(power[band & (k_angle > k_rho)].sum())
+    return radial / total, float((power * k)[band].sum()) / total
+
+
+def measure(linear: np.ndarray, lab: np.ndarray, usable: np.ndarray, pupil_ratio: float) -> Measurement:
+    """Every figure the recipe is fitted to, from an unwrapped annulus (linear and CIELAB) of an
+    iris whose pupil is `pupil_ratio` of its radius."""
     if usable.sum() == 0:
         raise UserError("no part of the iris can be measured")
     base = tuple(float(v) for v in linear[usable].mean(axis=0))
@@ -149,7 +186,8 @@ def measure(linear: np.ndarray, lab: np.ndarray, usable: np.ndarray) -> Measurem
     return Measurement(base, zone_means(linear, usable, ZONES), zone_means(linear, usable, THIRDS),
                        tuple(prof[z[0]] for z in profile_zones()),
                        dominant_colours(lab, linear, usable), contrast,
-                       along_rho / along_angle, along_angle * deg_per_col, float(usable.mean()))
+                       along_rho / along_angle, along_angle * deg_per_col, float(usable.mean()),
+                       *orientation_energy(residual, usable, pupil_ratio))
 
 
 @dataclass(frozen=True)
@@ -215,7 +253,8 @@ def read_iris(image_linear: np.ndarray, pupil: Optional[Circle] = None, iris: Op
                         f"highlights {mask.highlight:.0%}, unlike the iris {mask.outlier:.0%}, outside the "
                         f"photo {mask.outside:.0%}); at least {minimum:.0%} is needed",
                         "a photo with the eye wide open, or pass the circles with --pupil/--iris")
-    return Reading(found, mask, measure(annulus, lab, mask.usable), annulus, sclera_colour(image_linear, found.iris))
+    return Reading(found, mask, measure(annulus, lab, mask.usable, found.pupil.r / found.iris.r), annulus,
+                   sclera_colour(image_linear, found.iris))
 
 
 def render_circles_by_finder(image_linear: np.ndarray, why: str) -> Detection:
@@ -259,7 +298,8 @@ def without(reading: Reading, excluded: np.ndarray) -> Reading:
     extra = float((m.usable & excluded).sum() / usable.size)
     mask = replace(m, usable=usable, highlight=m.highlight + extra)
     return replace(reading, mask=mask,
-                   measurement=measure(reading.annulus, linear_to_lab(reading.annulus), usable))
+                   measurement=measure(reading.annulus, linear_to_lab(reading.annulus), usable,
+                                       reading.detection.pupil.r / reading.detection.iris.r))
 
 
 def read_render(image_linear: np.ndarray, circles: Optional[Detection] = None,
