@@ -1,7 +1,8 @@
 """Identity in a built catalog: how far apart different eyes are, per view, for the test-side iris
 recogniser (tests/recogniser.py: rubber sheet from the sidecar's ellipses, highlight pixels masked,
 and, in items with lids, the mask's eyelid and eyelash pixels; log-Gabor phase code, fractional
-Hamming distance with a rotation search).
+Hamming distance with a rotation search; raw, and with Daugman's score normalisation to
+recogniser.REFERENCE_BITS bits compared).
 
     python bench/identity.py DIR [--rgb] [--circles] [--keep-highlights]
 
@@ -63,12 +64,17 @@ def templates(folder: str, nir: bool = True, ellipses: bool = True, highlights: 
 
 
 def pairs(codes):
-    """(distance, a, b) for every pair of different eyes seen in the same view. An eye is its base
-    recipe and seed (README, "Using a catalog as a data set")."""
+    """((raw, normalised, bits), a, b) for every pair of different eyes seen in the same view:
+    the raw distance, Daugman's normalised one (recogniser.compare) and the bits the raw one
+    compared. An eye is its base recipe and seed (README, "Using a catalog as a data set")."""
     import recogniser
 
-    return [(recogniser.hamming(a["code"], b["code"]), a, b) for a, b in itertools.combinations(codes, 2)
-            if a["view"] == b["view"] and (a["base"], a["seed"]) != (b["base"], b["seed"])]
+    found = []
+    for a, b in itertools.combinations(codes, 2):
+        if a["view"] == b["view"] and (a["base"], a["seed"]) != (b["base"], b["seed"]):
+            raw, bits, norm, _ = recogniser.compare(a["code"], b["code"])
+            found.append(((raw, norm, bits), a, b))
+    return found
 
 
 def report(found) -> list:
@@ -76,20 +82,22 @@ def report(found) -> list:
         return ["no two different eyes in the same view"]
     lines = []
     for view in sorted({a["view"] for _, a, _ in found}):
-        d = sorted((h, a["name"], b["name"]) for h, a, b in found if a["view"] == view)
-        hd = np.array([h for h, _, _ in d])
-        closest = ", ".join(f"{h:.3f} ({a}, {b})" for h, a, b in d[:3])
-        lines.append(f"{view}: {len(hd)} pairs of different eyes, Hamming distance min {hd.min():.3f} "
-                     f"mean {hd.mean():.3f}; closest {closest}")
+        for k, kind in enumerate(("raw", "normalised")):
+            d = sorted((h[k], h[2], a["name"], b["name"]) for h, a, b in found if a["view"] == view)
+            hd = np.array([x[0] for x in d])
+            closest = ", ".join(f"{h:.3f} ({a}, {b}; {n} bits)" for h, n, a, b in d[:3])
+            lines.append(f"{view}, {kind}: {len(hd)} pairs of different eyes, Hamming distance min {hd.min():.3f} "
+                         f"mean {hd.mean():.3f}; closest {closest}")
     lines.append("")
-    lines.append("| view | recipes | pairs | min | mean | std |")
-    lines.append("|---|---|---|---|---|---|")
+    lines.append("| view | recipes | pairs | min | mean | std | normalised min | normalised mean | normalised std |")
+    lines.append("|---|---|---|---|---|---|---|---|---|")
     groups = {}
     for h, a, b in found:
-        groups.setdefault((a["view"],) + tuple(sorted((a["base"], b["base"]))), []).append(h)
+        groups.setdefault((a["view"],) + tuple(sorted((a["base"], b["base"]))), []).append(h[:2])
     for (view, r1, r2), v in sorted(groups.items()):
-        v = np.array(v)
-        lines.append(f"| {view} | {r1} / {r2} | {len(v)} | {v.min():.3f} | {v.mean():.3f} | {v.std():.3f} |")
+        raw, norm = np.array(v).T
+        lines.append(f"| {view} | {r1} / {r2} | {len(raw)} | {raw.min():.3f} | {raw.mean():.3f} | {raw.std():.3f} "
+                     f"| {norm.min():.3f} | {norm.mean():.3f} | {norm.std():.3f} |")
     return lines
 
 

@@ -1,7 +1,10 @@
 """How a built catalog's NIR items compare with real NIR iris images: the ISO/IEC 29794-6 quality
 measures (iriscompile/catalog/quality.py, one implementation for both), the iris's grey-level
 histogram, the power spectrum of the unwrapped iris, and the test-side recogniser's genuine and
-impostor Hamming distances (tests/recogniser.py), printed side by side.
+impostor Hamming distances (tests/recogniser.py), raw and with Daugman's score normalisation (the
+distance's departure from 0.5 scaled by the square root of the bits compared over
+recogniser.REFERENCE_BITS, so that pairs that compare few bits are not taken for close ones),
+printed side by side.
 
     python bench/realism.py CATALOG_DIR [--real DIR ...]
 
@@ -128,22 +131,27 @@ def describe(entries):
 
 
 def distances(entries):
-    """Genuine and impostor fractional Hamming distances over every pair of images, and for each
-    genuine pair the smaller usable iris area of its two images (29794-6's measure, describe())."""
+    """Every pair of images scored by the recogniser: for genuine ("g") and impostor ("i") pairs the
+    raw and normalised fractional Hamming distances (recogniser.compare: Daugman's score
+    normalisation to recogniser.REFERENCE_BITS, the same for both sides), the bits each compared,
+    and for each genuine pair the smaller usable iris area of its two images (29794-6's measure,
+    describe())."""
     import recogniser
 
     codes = []
     for e in entries:
         rgb = np.repeat((e["grey"] / 255.0)[..., None], 3, axis=2)
         codes.append(recogniser.template(rgb, e["pupil"], e["iris"], ~e["usable"]))
-    genuine, impostor, usable = [], [], []
+    out = {k: [] for k in ("g_raw", "g_norm", "g_bits", "g_usable", "i_raw", "i_norm", "i_bits")}
     for (a, ca), (b, cb) in itertools.combinations(zip(entries, codes), 2):
-        if a["identity"] == b["identity"]:
-            genuine.append(recogniser.hamming(ca, cb))
-            usable.append(min(a["measures"]["usable_iris_area"], b["measures"]["usable_iris_area"]))
-        else:
-            impostor.append(recogniser.hamming(ca, cb))
-    return np.array(genuine), np.array(impostor), np.array(usable)
+        raw, bits, norm, _ = recogniser.compare(ca, cb)
+        side = "g" if a["identity"] == b["identity"] else "i"
+        out[side + "_raw"].append(raw)
+        out[side + "_norm"].append(norm)
+        out[side + "_bits"].append(bits)
+        if side == "g":
+            out["g_usable"].append(min(a["measures"]["usable_iris_area"], b["measures"]["usable_iris_area"]))
+    return {k: np.array(v) for k, v in out.items()}
 
 
 # Issue 27's identity targets: genuine pairs whose two images have at least GENUINE_USABLE % usable
@@ -159,6 +167,12 @@ def targets(g, i, usable) -> str:
     low = f"{i.min():.3f}" if len(i) else "—"
     return (f"genuine pairs with at least {GENUINE_USABLE:g}% usable iris in both images within {GENUINE_HD:g}: "
             f"{share} (issue 27: at least 95%); impostor minimum {low} (issue 27: at least {IMPOSTOR_MIN:g})")
+
+
+def _bits(d) -> str:
+    """The bits compared by a set's pairs (at each pair's smallest raw distance): median (min–max)."""
+    b = np.concatenate([d["g_bits"], d["i_bits"]])
+    return f"{np.median(b):.0f} ({b.min()}–{b.max()})" if len(b) else "—"
 
 
 def _range(values, fmt="{:.1f}"):
@@ -216,14 +230,23 @@ def report(real, synth, skipped, real_dirs, folder) -> list:
         L.append(f"| {label} | " + " | ".join(_range([s["bands"][f"{lo}-{hi}"] for s in sp], "{:.2f}")
                                              for lo, hi in quality.SPECTRUM_BANDS)
                  + f" | {_range([s['slope'] for s in sp], '{:.2f}')} |")
+    import recogniser
+
     L += ["", "Test-side recogniser (tests/recogniser.py, circles, unusable iris masked): Hamming distances as "
-          "n, mean ± std (min–max); d′ between the two; degrees of freedom μ(1−μ)/σ² of the impostors:", "",
-          "| set | genuine | impostor | d′ | degrees of freedom |", "|---|---|---|---|---|"]
+          "n, mean ± std (min–max); d′ between the two; degrees of freedom μ(1−μ)/σ² of the impostors; "
+          "the bits each pair compared, median (min–max), of "
+          f"{4 * recogniser.RINGS * recogniser.ANGLES}. Raw, and with Daugman's score normalisation "
+          f"HD_norm = 0.5 − (0.5 − HD)·√(n/{recogniser.REFERENCE_BITS}) (n bits compared; the reference is "
+          "recogniser.REFERENCE_BITS, the real pairs' median):", "",
+          "| set | distances | genuine | impostor | d′ | degrees of freedom | bits compared |",
+          "|---|---|---|---|---|---|---|"]
     lines = []
     for label, es in (("real NIR", real), ("synthetic NIR", synth)):
-        g, i, usable = distances(es)
-        L.append(f"| {label} | " + " | ".join(_stats(g, i)) + " |")
-        lines.append(f"{label}: {targets(g, i, usable)}.")
+        d = distances(es)
+        for kind in ("raw", "norm"):
+            name = {"raw": "raw", "norm": "normalised"}[kind]
+            L.append(f"| {label} | {name} | " + " | ".join(_stats(d["g_" + kind], d["i_" + kind])) + f" | {_bits(d)} |")
+            lines.append(f"{label}, {name}: {targets(d['g_' + kind], d['i_' + kind], d['g_usable'])}.")
     return L + [""] + lines
 
 

@@ -7,7 +7,12 @@
    a few scales, the signs of the real and imaginary parts as bits;
 3. the fractional Hamming distance between two codes over the bits both images can use (not in a
    highlight: the ground truth's highlight mask when given, and any sample too bright to be paint),
-   the smallest over a search of rotations.
+   the smallest over a search of rotations;
+4. optionally (normalised=True) Daugman's score normalisation, which scales each distance's departure
+   from 0.5 by the square root of how many bits it compared against a reference count, so that a
+   comparison of few bits, whose chance agreement spreads wider, is not taken for a close match
+   (Daugman, "How iris recognition works", IEEE TCSVT 14(1), 2004, section 5; "New methods in iris
+   recognition", IEEE TSMC-B 37(5), 2007). Used identically for real images and rendered ones.
 
 Independent irises give distances near 0.5; the same iris far less. It knows nothing of how the
 renders were made: it sees pixels, boundaries and a highlight mask, as a recogniser trained on a
@@ -22,6 +27,15 @@ ANGLES = 256        # angular samples
 INNER, OUTER = 0.05, 0.9     # the band of the iris used, as a share of pupil edge .. limbus
 WAVELENGTHS = (16.0, 32.0)   # log-Gabor centre wavelengths, in angular samples
 MAX_SHIFT = 12               # rotation search, in angular samples (about +-17 degrees)
+# The bits compared at which score normalisation leaves a distance as it is. Daugman used 911, the
+# typical number of bits two of his 2,048-bit codes had in common; this code has 16,384 bits
+# (4 planes x RINGS x ANGLES, heavily oversampled), so 911 would mean nothing here. Ours is the
+# median number of bits compared over the 28 pairs of the 8 real NIR images that bench/realism.py
+# reads (Warsaw, OpenEDS, MMU: 11,624 of 16,384, 71%; it prints that median as "bits compared"),
+# rounded: the typical overlap of real iris-camera pictures, fixed here so that no catalog moves it.
+# Five of those eight have no occlusion mask, so their lids count as usable and the figure is high
+# rather than low (a higher reference pulls every distance nearer 0.5: impostors and genuine pairs).
+REFERENCE_BITS = 11600
 
 
 def grey(rgb: np.ndarray) -> np.ndarray:
@@ -86,18 +100,39 @@ def code(sheet: np.ndarray):
     return np.stack(bits)          # (2 x len(WAVELENGTHS)) x RINGS x ANGLES
 
 
-def hamming(a, b) -> float:
-    """The fractional Hamming distance of two (code, usable) pairs, smallest over the rotations."""
+def normalised_hd(hd, n, reference: float = None):
+    """Daugman's normalised distance 0.5 - (0.5 - hd) sqrt(n / reference): a distance from n bits
+    compared, rescaled to the spread it would have from the reference count. Fewer bits pull it
+    towards 0.5, more push it away; n equal to the reference leaves it unchanged."""
+    reference = REFERENCE_BITS if reference is None else reference
+    return 0.5 - (0.5 - np.asarray(hd, dtype=np.float64)) * np.sqrt(np.asarray(n, dtype=np.float64) / reference)
+
+
+def compare(a, b):
+    """(raw, raw_bits, normalised, normalised_bits) for two (code, usable) pairs: the smallest
+    fractional Hamming distance over the rotations and the bits it compared, and the smallest
+    normalised one (normalised at each rotation, with that rotation's bits, then the smallest) and
+    its bits. (1.0, 0, 1.0, 0) when no rotation has a bit both can use."""
     (ca, ua), (cb, ub) = a, b
-    best = 1.0
+    raw = (1.0, 0)
+    norm = (1.0, 0)
     for shift in range(-MAX_SHIFT, MAX_SHIFT + 1):
         cs, us = np.roll(cb, shift, axis=2), np.roll(ub, shift, axis=1)
         both = ua & us
-        n = both.sum() * ca.shape[0]
+        n = int(both.sum()) * ca.shape[0]
         if n == 0:
             continue
-        best = min(best, float(((ca != cs) & both[None]).sum() / n))
-    return best
+        hd = float(((ca != cs) & both[None]).sum() / n)
+        raw = min(raw, (hd, n))
+        norm = min(norm, (float(normalised_hd(hd, n)), n))
+    return raw[0], raw[1], norm[0], norm[1]
+
+
+def hamming(a, b, normalised: bool = False) -> float:
+    """The fractional Hamming distance of two (code, usable) pairs, smallest over the rotations;
+    with normalised, the smallest of Daugman's normalised distances (normalised_hd)."""
+    raw, _, norm, _ = compare(a, b)
+    return norm if normalised else raw
 
 
 def template(image: np.ndarray, pupil: dict, iris: dict, highlight: np.ndarray = None):
