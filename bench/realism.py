@@ -6,7 +6,7 @@ distance's departure from 0.5 scaled by the square root of the bits compared ove
 recogniser.REFERENCE_BITS, so that pairs that compare few bits are not taken for close ones),
 printed side by side.
 
-    python bench/realism.py CATALOG_DIR [--real DIR ...]
+    python bench/realism.py CATALOG_DIR [--real DIR ...] [--reference-bits N]
 
 CATALOG_DIR is a folder `catalog build` made with `nir: true` (recipes/catalogs/realism.yaml is a
 small one with four images of each eye). The real images are read from the --real folders (default
@@ -130,12 +130,12 @@ def describe(entries):
         e["iris_grey"] = (float(e["grey"][e["usable"]].mean()), float(e["grey"][e["usable"]].std()))
 
 
-def distances(entries):
+def distances(entries, reference=None):
     """Every pair of images scored by the recogniser: for genuine ("g") and impostor ("i") pairs the
     raw and normalised fractional Hamming distances (recogniser.compare: Daugman's score
     normalisation to recogniser.REFERENCE_BITS, the same for both sides), the bits each compared,
     and for each genuine pair the smaller usable iris area of its two images (29794-6's measure,
-    describe())."""
+    describe()). `reference`: normalise to this many bits instead of recogniser.REFERENCE_BITS."""
     import recogniser
 
     codes = []
@@ -144,7 +144,7 @@ def distances(entries):
         codes.append(recogniser.template(rgb, e["pupil"], e["iris"], ~e["usable"]))
     out = {k: [] for k in ("g_raw", "g_norm", "g_bits", "g_usable", "i_raw", "i_norm", "i_bits")}
     for (a, ca), (b, cb) in itertools.combinations(zip(entries, codes), 2):
-        raw, bits, norm, _ = recogniser.compare(ca, cb)
+        raw, bits, norm, _ = recogniser.compare(ca, cb, reference)
         side = "g" if a["identity"] == b["identity"] else "i"
         out[side + "_raw"].append(raw)
         out[side + "_norm"].append(norm)
@@ -202,7 +202,7 @@ def _stats(g, i):
     return one(g), one(i), dprime, dof
 
 
-def report(real, synth, skipped, real_dirs, folder) -> list:
+def report(real, synth, skipped, real_dirs, folder, reference=None) -> list:
     L = [f"Real NIR: {len(real)} images from {', '.join(real_dirs)} "
          f"({', '.join(sorted({identity_of(e['name']) for e in real}))}); synthetic: {len(synth)} NIR items of {folder}."]
     if skipped:
@@ -232,17 +232,19 @@ def report(real, synth, skipped, real_dirs, folder) -> list:
                  + f" | {_range([s['slope'] for s in sp], '{:.2f}')} |")
     import recogniser
 
+    ref = recogniser.REFERENCE_BITS if reference is None else reference
     L += ["", "Test-side recogniser (tests/recogniser.py, circles, unusable iris masked): Hamming distances as "
           "n, mean ± std (min–max); d′ between the two; degrees of freedom μ(1−μ)/σ² of the impostors; "
           "the bits each pair compared, median (min–max), of "
           f"{4 * recogniser.RINGS * recogniser.ANGLES}. Raw, and with Daugman's score normalisation "
-          f"HD_norm = 0.5 − (0.5 − HD)·√(n/{recogniser.REFERENCE_BITS}) (n bits compared; the reference is "
-          "recogniser.REFERENCE_BITS, the real pairs' median):", "",
+          f"HD_norm = 0.5 − (0.5 − HD)·√(n/{ref}) (n bits compared; the reference is "
+          + ("recogniser.REFERENCE_BITS, the real pairs' median" if reference is None else "--reference-bits")
+          + "):", "",
           "| set | distances | genuine | impostor | d′ | degrees of freedom | bits compared |",
           "|---|---|---|---|---|---|---|"]
     lines = []
     for label, es in (("real NIR", real), ("synthetic NIR", synth)):
-        d = distances(es)
+        d = distances(es, ref)
         for kind in ("raw", "norm"):
             name = {"raw": "raw", "norm": "normalised"}[kind]
             L.append(f"| {label} | {name} | " + " | ".join(_stats(d["g_" + kind], d["i_" + kind])) + f" | {_bits(d)} |")
@@ -254,7 +256,12 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("folder", metavar="CATALOG_DIR")
     ap.add_argument("--real", action="append", metavar="DIR", help=f"a folder of real NIR images (default {', '.join(REAL_DIRS)})")
+    ap.add_argument("--reference-bits", type=int, metavar="N",
+                    help="normalise the distances to N bits compared instead of the recogniser's reference "
+                         "(to see how the normalised figures depend on it)")
     a = ap.parse_args(argv)
+    if a.reference_bits is not None and a.reference_bits < 1:
+        ap.error("--reference-bits: must be at least 1")
     if not os.path.isfile(os.path.join(a.folder, "catalog.json")):
         ap.error(f"{a.folder}: not a built catalog folder (no catalog.json)")
     dirs = a.real or list(REAL_DIRS)
@@ -264,7 +271,7 @@ def main(argv=None) -> int:
     synth = catalog_images(a.folder)
     describe(real)
     describe(synth)
-    print("\n".join(report(real, synth, skipped, dirs, a.folder)))
+    print("\n".join(report(real, synth, skipped, dirs, a.folder, a.reference_bits)))
     return 0
 
 

@@ -108,11 +108,12 @@ def normalised_hd(hd, n, reference: float = None):
     return 0.5 - (0.5 - np.asarray(hd, dtype=np.float64)) * np.sqrt(np.asarray(n, dtype=np.float64) / reference)
 
 
-def compare(a, b):
+def compare(a, b, reference: float = None):
     """(raw, raw_bits, normalised, normalised_bits) for two (code, usable) pairs: the smallest
     fractional Hamming distance over the rotations and the bits it compared, and the smallest
     normalised one (normalised at each rotation, with that rotation's bits, then the smallest) and
-    its bits. (1.0, 0, 1.0, 0) when no rotation has a bit both can use."""
+    its bits. (1.0, 0, 1.0, 0) when no rotation has a bit both can use. `reference`: the bits at
+    which normalisation changes nothing (default REFERENCE_BITS)."""
     (ca, ua), (cb, ub) = a, b
     raw = (1.0, 0)
     norm = (1.0, 0)
@@ -124,7 +125,7 @@ def compare(a, b):
             continue
         hd = float(((ca != cs) & both[None]).sum() / n)
         raw = min(raw, (hd, n))
-        norm = min(norm, (float(normalised_hd(hd, n)), n))
+        norm = min(norm, (float(normalised_hd(hd, n, reference)), n))
     return raw[0], raw[1], norm[0], norm[1]
 
 
