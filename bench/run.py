@@ -8,7 +8,7 @@ renders each cut of a recipe once, in turn (alternating), and the report gives m
 POV-Ray's own statistics (pixels, antialiasing samples, rays, shadow-ray tests, CPU-seconds) come
 with every render; they do not depend on the load and say where the time goes.
 
-    python bench/run.py [--runs 2] [--size 512] [--recipe NAME ...] [--no-views] [--no-layers] [--no-catalog] [--quick]
+    python bench/run.py [--runs 2] [--size 512] [--recipe NAME ...] [--no-views] [--no-layers] [--no-meniscus] [--no-catalog] [--quick]
                         [--dataset-items 500]
 """
 from __future__ import annotations
@@ -23,6 +23,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Dict, List, Optional
 
@@ -31,7 +32,7 @@ sys.path.insert(0, str(ROOT))
 
 from iriscompile import pipeline
 from iriscompile.compiler.compare import compare
-from iriscompile.model import Options, Selection
+from iriscompile.model import LidsSpec, Options, Selection
 
 LAYERS_RECIPE = ROOT / "bench" / "blue-70.yaml"
 LAYER_COUNTS = (1, 12, 30, 50, 70)
@@ -72,12 +73,16 @@ def povray_stats(log: str) -> Dict[str, float]:
 
 
 class Case:
-    """One render to time: a recipe under some options, compiled once (2D composites cached)."""
+    """One render to time: a recipe under some options, compiled once (2D composites cached).
+    `loaded`: the recipe as loaded and changed (the file's otherwise); `drop`: leave out the SDL
+    lines that call this macro (the scene without one object, to time what it costs)."""
 
-    def __init__(self, label: str, recipe: Path, opts: Options, out: str):
+    def __init__(self, label: str, recipe: Path, opts: Options, out: str, loaded=None, drop: str = ""):
         self.label, self.recipe, self.opts, self.out = label, recipe, opts, out
-        self.scene = pipeline.resolve(pipeline.load(str(recipe)), opts)
+        self.scene = pipeline.resolve(loaded if loaded is not None else pipeline.load(str(recipe)), opts)
         self.text = pipeline.emit(self.scene)
+        if drop:
+            self.text = "".join(line for line in self.text.splitlines(True) if f"{drop}(" not in line)
         self.walls: List[float] = []
         self.stats: List[Dict[str, float]] = []
 
@@ -197,6 +202,42 @@ def views_section(size: int, runs: int, tmp: str, say) -> List[str]:
             f"`render {VIEW_RECIPE.relative_to(ROOT)} --width {size} --height {size} --quality Q --view V`, "
             f"povray alone, median of {runs} alternating runs (wall), and povray's CPU-seconds. "
             f"Target: oblique <= {TARGET_RATIO:g}x front at every quality.", ""] + table
+
+
+# -- the tear meniscus ------------------------------------------------------------------------------------
+
+MENISCUS_RECIPE = ROOT / "recipes" / "green-30.yaml"
+MENISCUS_LIDS = LidsSpec(upper=1.0, lower=-1.0)     # half closed: the margins 2 mm apart, over the cornea
+MENISCUS_WIDTH = 192                                # the final render's width (4:3, as an iris camera's)
+
+
+def meniscus_section(size: int, runs: int, tmp: str, say) -> List[str]:
+    """A half-closed eye with and without its tear meniscus (IC_TearMeniscus, a clear dielectric
+    shell), rendered alternately: final quality under the studio lights, and as the iris-camera
+    catalog renders (preview, NIR, the camera's LEDs, 640 x 480)."""
+    recipe = pipeline.load(str(MENISCUS_RECIPE))
+    recipe = replace(recipe, render=replace(recipe.render, lids=MENISCUS_LIDS))
+    table = ["| render | without s | with s | with / without (wall) | without CPU s | with CPU s | "
+             "with / without (CPU) | rays without | rays with |", "|---|---|---|---|---|---|---|---|---|"]
+    for label, opts in ((f"final {size} x {size * 3 // 4}, studio", Options(width=size, height=size * 3 // 4, quality="final")),
+                        ("preview 640 x 480, NIR, camera LEDs", Options(width=640, height=480, quality="preview",
+                                                                        nir=True, lighting="camera"))):
+        say(f"the tear meniscus: {label} ...")
+        stem = label.split(",")[0].replace(" ", "")
+        cases = [Case("without", MENISCUS_RECIPE, opts, f"{tmp}/meniscus-{stem}-without.png", loaded=recipe,
+                      drop="IC_TearMeniscus"),
+                 Case("with", MENISCUS_RECIPE, opts, f"{tmp}/meniscus-{stem}-with.png", loaded=recipe)]
+        alternate(cases, runs, say)
+        without, with_ = cases
+        table.append(f"| {label} | {without.wall:.1f} | {with_.wall:.1f} | {with_.wall / without.wall:.2f} | "
+                     f"{without.cpu:.2f} | {with_.cpu:.2f} | {with_.cpu / without.cpu:.2f} | "
+                     f"{without.stat('rays'):.0f} | {with_.stat('rays'):.0f} |")
+    return ["## The tear meniscus", "",
+            f"{MENISCUS_RECIPE.relative_to(ROOT)} with `render: lids: {{upper: {MENISCUS_LIDS.upper:g}, lower: "
+            f"{MENISCUS_LIDS.lower:g}}}` (a half-closed eye: the meniscus along both margins, near the cornea), "
+            "without the meniscus (its `IC_TearMeniscus` line left out of the scene) and with it. Wall seconds of "
+            f"povray, median of {runs} alternating runs; CPU is povray's own CPU-seconds; rays: every ray traced.",
+            ""] + table
 
 
 # -- exact and optimised against layers -----------------------------------------------------------------
@@ -390,6 +431,7 @@ def main(argv=None) -> int:
     ap.add_argument("--no-final", action="store_true")
     ap.add_argument("--no-views", action="store_true", help="skip the oblique against front section")
     ap.add_argument("--no-layers", action="store_true")
+    ap.add_argument("--no-meniscus", action="store_true", help="skip the tear meniscus section")
     ap.add_argument("--no-other", action="store_true")
     ap.add_argument("--no-catalog", action="store_true")
     ap.add_argument("--no-match", action="store_true")
@@ -430,6 +472,8 @@ def main(argv=None) -> int:
         section("Final renders", lambda: final_section(a.size, a.runs, a.solos, a.recipe, tmp, say))
     if not a.no_views:
         section("The oblique view against the front view", lambda: views_section(a.size, a.runs, tmp, say))
+    if not a.no_meniscus:
+        section("The tear meniscus", lambda: meniscus_section(MENISCUS_WIDTH, a.runs, tmp, say))
     if not a.no_catalog:
         def catalog():
             say("catalog ...")

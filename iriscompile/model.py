@@ -24,6 +24,7 @@ VIEWS = ("front", "oblique")
 LIGHTINGS = ("studio", "flat", "camera")   # camera: an iris camera's two NIR LEDs beside the lens
 SUBJECTS = ("eye", "prosthesis")   # what is rendered (--as): the living eye, or the ocularist's prosthesis
 PMMA_IOR = 1.49           # the prosthesis's clear cap (polymethyl methacrylate)
+TEAR_IOR = 1.336          # the tear film (the lids' tear meniscus)
 MAX_GAZE_DEG = 35.0       # how far --gaze may turn the eye, either way on either axis
 FRAME_MM = 16.0           # what the front view shows across: the iris and a rim of sclera
 FRAME_RANGE_MM = (4.0, 200.0)   # `render: frame:` from a close-up to a face
@@ -349,9 +350,11 @@ class Lids:
     # the caruncle at the inner corner (IC_Caruncle): an ellipsoid's centre and semi-axes (mm)
     caruncle: Tuple[Tuple[float, float, float], Tuple[float, float, float]] = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
     caruncle_colour: RGB = (0.0, 0.0, 0.0)
-    # the tear meniscus along each margin (IC_TearMeniscus): points where the lid meets the eye, a radius
+    # the tear meniscus along each margin (IC_TearMeniscus): points where the lid meets the eye, a
+    # radius, and the thickness of its clear shell of tears
     meniscus: Tuple[Tuple[Tuple[float, float, float], ...], ...] = ()
     meniscus_radius: float = 0.0
+    meniscus_shell: float = 0.0
 
 
 @dataclass(frozen=True)

@@ -448,45 +448,50 @@
 #end
 
 // The tear meniscus (compiler/scene.py _meniscus): Points[margin][k] along where each lid meets
-// the eye, a tube of radius R through them, turned with the lids.
-#macro IC_MeniscusShape(Points, R, C, Yaw, Pitch)
-  #local M = dimension_size(Points, 1);
+// the eye; IC_MeniscusTube is margin I's tube of radius R through them, in the lids' frame.
+#macro IC_MeniscusTube(Points, I, R)
   #local N = dimension_size(Points, 2);
+  sphere_sweep {
+    linear_spline N,
+    #local K = 0;
+    #while (K < N)
+      Points[I][K], R
+      #local K = K + 1;
+    #end
+  }
+#end
+
+// Tears: a clear shell of water (ior Ior, Fresnel reflection, the wet glint a sharp specular) T thick
+// round the meniscus's tube, so the margin and the eye show through it and it shines where it turns
+// from the view. Two choices keep it cheap and look right:
+// - a shell, not a solid rod: a rod of water 0.4 mm across is a strong lens that images the unlit
+//   inside of the lids, a black band along each margin (a real meniscus is a concave wedge of tears
+//   between lid and eye, no lens); the shell's two faces nearly cancel;
+// - no_reflection: with adc_bailout 0 and the cornea 0.15 mm away, rays reflected between the two
+//   at grazing angles split at every bounce down to max_trace_level (a 96 x 72 final render of a
+//   half-closed eye, lids at 1 and -1 mm, with a clear rod: 2.97 million rays, 41 thousand without).
+//   Reflected rays do not see it: the cornea's mirror image of the margin has no meniscus, and its
+//   own inside reflects nothing.
+// No shadows: a thread of tears throws none worth tracing.
+#macro IC_TearMeniscus(Points, R, T, C, Yaw, Pitch, Ior)
   union {
+    // one shell per margin, so that each is bounded on its own
     #local I = 0;
-    #while (I < M)
-      sphere_sweep {
-        linear_spline N,
-        #local K = 0;
-        #while (K < N)
-          Points[I][K], R
-          #local K = K + 1;
-        #end
-      }
+    #while (I < dimension_size(Points, 1))
+      difference { IC_MeniscusTube(Points, I, R) IC_MeniscusTube(Points, I, R - T) }
       #local I = I + 1;
     #end
     translate -C * z
     rotate y * Yaw
     rotate -x * Pitch
     translate C * z
-  }
-#end
-
-// Tear film over the margin's edge: the lid's colour (Colour), wet: a sharp specular and a
-// reflection of 0.02 head-on rising to 0.5 at grazing angles (Schlick's falloff, the power 5;
-// water's Fresnel reflectance is 0.02 head-on). Opaque and not refracting, which a meniscus is not:
-// as a clear dielectric (ior 1.336), and even clear without refraction, the rays caught between it
-// and the cornea across the 0.15 mm gap bounced on at grazing angles, and a 96 x 72 final render of
-// a half-closed eye (lids at 1 and -1 mm) ran past a minute and a half against a second without it.
-// No shadows: a thread of tears throws none worth tracing.
-#macro IC_TearMeniscus(Points, R, C, Yaw, Pitch, Colour)
-  object {
-    IC_MeniscusShape(Points, R, C, Yaw, Pitch)
     texture {
-      pigment { color Colour }
-      finish { ambient IC_Ambient diffuse 0.6 specular 0.8 roughness 0.0015 reflection { 0.02, 0.5 falloff 5 } }
+      pigment { rgbf <1, 1, 1, 1> }
+      finish { ambient 0 diffuse 0 specular 0.8 roughness 0.0015 reflection { 0, 1 fresnel on } conserve_energy }
     }
+    interior { ior Ior }
     no_shadow
+    no_reflection
   }
 #end
 

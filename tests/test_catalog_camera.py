@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 import textwrap
@@ -24,7 +25,7 @@ from iriscompile.diagnostics import RecipeError
 from iriscompile.files.images import read_image
 from iriscompile.lang import catalogspec
 from iriscompile.lang.recipe import load_recipe_text
-from iriscompile.model import Options, SensorSpec
+from iriscompile.model import TEAR_IOR, Options, SensorSpec
 
 ROOT = Path(__file__).resolve().parent.parent
 PY = sys.executable
@@ -456,6 +457,16 @@ def test_the_caruncle_sits_in_the_nasal_corner_and_the_meniscus_along_both_margi
     assert "IC_Caruncle(" in emit(right) and "IC_TearMeniscus(" in emit(right)
     assert "IC_LabelCaruncle(" in emit_label(right) and "IC_TearMeniscus(" not in emit_label(right)
     assert "IC_TearMeniscus(" in emit_highlight(right)        # its reflections are highlights
+    # a dielectric: a clear shell of tears, thinner than its tube, with the tear film's ior, the same
+    # in the picture and in the highlight pass
+    assert 0 < right.lids.meniscus_shell < right.lids.meniscus_radius
+    call = re.search(r"IC_TearMeniscus\(IC_Meniscus_Points, ([\d.]+), ([\d.]+), .*, ([\d.]+)\)", emit(right))
+    assert call and float(call.group(1)) == right.lids.meniscus_radius and float(call.group(2)) == right.lids.meniscus_shell
+    assert float(call.group(3)) == TEAR_IOR == 1.336 and call.group(0) in emit_highlight(right)
+    inc = (ROOT / "templates" / "iriscompile.inc").read_text(encoding="utf-8")
+    macro = inc[inc.index("#macro IC_TearMeniscus("):]
+    macro = macro[:macro.index("\n#end")]          # its own #end, at the start of a line
+    assert "interior { ior Ior }" in macro and "rgbf <1, 1, 1, 1>" in macro and "no_reflection" in macro
 
 
 def test_the_camera_lighting_puts_two_leds_level_with_the_lens():

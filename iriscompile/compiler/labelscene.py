@@ -56,7 +56,7 @@ def emit_highlight(scene: Scene) -> str:
     """The highlight pass's SDL: the label scene's camera and eye, every surface black, under the
     real cornea (IC_Cornea: the tear film's specular and Fresnel reflection) and the scene's lights
     with their panels; no studio sky. What is not black is the cornea's reflection of the lights."""
-    from iriscompile.compiler.sdl import caruncle_args, chamber_calls, cone_array, eye_arrays, lash_array, lashes_args, lids_args, light_calls, meniscus_array, num, turn_args
+    from iriscompile.compiler.sdl import caruncle_args, chamber_calls, cone_array, eye_arrays, lash_array, lashes_args, lids_args, light_calls, meniscus_args, meniscus_array
 
     out = [_label_head(scene, "Highlight pass", "the cornea's reflection of the lights alone")]
     w = out.append
@@ -75,7 +75,7 @@ def emit_highlight(scene: Scene) -> str:
         if scene.lids.lashes:
             w(f"  IC_LabelBlackLashes(IC_Lash_Points, {lashes_args(scene)})\n")
         w(f"  IC_LabelBlackCaruncle({caruncle_args(scene)})\n")
-        # black like the rest of the eye here: what shows is its reflection of the lights
-        w(f"  IC_TearMeniscus(IC_Meniscus_Points, {num(scene.lids.meniscus_radius)}, {turn_args(scene)}, rgb 0)\n")
+        # clear as in the picture: what shows of it is its reflection of the lights
+        w(f"  IC_TearMeniscus({meniscus_args(scene)})\n")
     w("  IC_LabelBlack(IC_Revolution(IC_Base_Cones))\n  scale IC_Unit\n}\n")
     return "".join(out)

@@ -347,7 +347,7 @@ def _lids(recipe: Recipe, lids: LidsSpec, gaze: Tuple[float, float], centre_z: f
                 round(centre_z - FACE_CAP * outer, 6), uc, ur, lc, lr,
                 (gaze[0], gaze[1]), lin(colour), seed,
                 round(upper, 6), round(lower, 6), lashes, LASH_RADII_MM, lin(lash_colour),
-                caruncle, lin(caruncle_colour), meniscus, MENISCUS_RADIUS_MM)
+                caruncle, lin(caruncle_colour), meniscus, MENISCUS_RADIUS_MM, MENISCUS_SHELL_MM)
 
 
 # The caruncle: the pink mound of tissue in the fissure's inner (nasal) corner, an ellipsoid in the
@@ -363,6 +363,9 @@ CARUNCLE_DROP_MM = 0.2              # it sits a little below the corner
 # reaches the cornea (a tube through the cornea, two dielectrics overlapping, took a 96 x 72 final
 # render of a nearly closed eye past a minute, against a second and a half).
 MENISCUS_RADIUS_MM = 0.2
+# It is a shell of tears this thick, not a solid rod (IC_TearMeniscus says why: a rod of water is a
+# lens that images the lids' unlit inside as a black band along each margin).
+MENISCUS_SHELL_MM = 0.03
 MENISCUS_POINTS = 17
 MENISCUS_SPAN = 0.96                # of the half width: the corners themselves are a point
 

@@ -17,7 +17,7 @@ from typing import Iterable, List, Optional, Sequence
 from iriscompile import __version__
 from iriscompile.eye.composite import PAINT_THRESHOLD, limbus_ramp_start
 from iriscompile.eye.geometry import PUPIL_MARGIN_MM
-from iriscompile.model import RGB, SCLERA_SPAN_MM, Cone, Scene, SphereZone
+from iriscompile.model import RGB, SCLERA_SPAN_MM, TEAR_IOR, Cone, Scene, SphereZone
 
 VESSEL_COLOUR = (0.35, 0.03, 0.025)    # linear rgb of the sclera's blood vessels
 
@@ -122,6 +122,14 @@ def lids_args(scene: Scene) -> str:
                                      d.lower_centre, d.lower_radius, d.turn[0], d.turn[1]))
 
 
+def meniscus_args(scene: Scene) -> str:
+    """IC_TearMeniscus's arguments: its points, radius and shell, the lids' turn and the tears' ior
+    (the same in the picture and in the highlight pass)."""
+    lids = scene.lids
+    return (f"IC_Meniscus_Points, {num(lids.meniscus_radius)}, {num(lids.meniscus_shell)}, {turn_args(scene)}, "
+            f"{num(TEAR_IOR)}")
+
+
 def lash_array(scene: Scene) -> str:
     """`#declare IC_Lash_Points`, the lashes' polylines (model.Lids.lashes) as a two-dimensional
     array, lash by point; empty without lashes (IC_LashesShape cannot be an empty union)."""
@@ -222,8 +230,7 @@ def emit(scene: Scene) -> str:
         if scene.lids.lashes:
             w(f"  IC_Lashes(IC_Lash_Points, {lashes_args(scene)}, {rgb(scene.lids.lash_colour)})\n")
         w(f"  IC_Caruncle({caruncle_args(scene)}, {rgb(scene.lids.caruncle_colour)}, {scene.lids.seed})\n")
-        w(f"  IC_TearMeniscus(IC_Meniscus_Points, {num(scene.lids.meniscus_radius)}, {turn_args(scene)}, "
-          f"{rgb(scene.lids.colour)})\n")
+        w(f"  IC_TearMeniscus({meniscus_args(scene)})\n")
     w("  scale IC_Unit\n}\n")
     return "".join(out)
 
