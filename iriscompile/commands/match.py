@@ -17,6 +17,7 @@ from iriscompile.commands.common import point
 from iriscompile.diagnostics import UserError
 from iriscompile.match import photograph
 from iriscompile.match.session import match_photo
+from iriscompile.model import GeometrySpec
 
 
 def _circle(text: str):
@@ -30,7 +31,10 @@ def configure(p) -> None:
     p.add_argument("photo", metavar="PHOTO", help="a photograph of the eye (JPEG, PNG, TIFF, 8 or 16 bit)")
     p.add_argument("-o", "--output", metavar="RECIPE.yaml", required=True)
     p.add_argument("--pupil", type=_circle, metavar="X,Y,R", help="the pupil's circle in pixels (default: found)")
-    p.add_argument("--iris", type=_circle, metavar="X,Y,R", help="the limbus circle in pixels (default: found)")
+    p.add_argument("--iris", type=_circle, metavar="X,Y,R",
+                   help="the limbus circle in pixels (default: found); alone, the pupil is looked for inside it, "
+                        f"or assumed (concentric, {GeometrySpec().pupil_diameter:g} mm) where none can be seen, "
+                        "and the report says so")
     p.add_argument("--white", type=point, metavar="X,Y",
                    help="a pixel of a white or grey card to balance by (default: trust the photo's balance)")
     p.add_argument("--sheet", metavar="SHEET.png", help="photo, render, unwrapped annuli and zone colours side by side")
