@@ -86,6 +86,12 @@ class Detection:
     checks: Tuple[Tuple[str, float, bool], ...] = ()         # what verified it: (name, value, passed)
     pupil_assumed: bool = False # no pupil could be seen in the given iris: a concentric one of the model's size
 
+    def source(self, which: str) -> str:
+        """How the "pupil" or the "iris" circle was decided: given, found or assumed."""
+        if which in self.given:
+            return "given"
+        return "assumed" if which == "pupil" and self.pupil_assumed else "found"
+
 
 def grey_of(image_linear: np.ndarray) -> np.ndarray:
     """sRGB-encoded luminance: edges in a dark iris are as visible as in a light one."""

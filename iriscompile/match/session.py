@@ -74,8 +74,8 @@ def match_photo(photo: str, output: str, *, sheet_path: Optional[str] = None, js
     reading = measure.read_iris(image, pupil, iris)
     d, mask, m = reading.detection, reading.mask, reading.measurement
     for which, c in (("pupil", d.pupil), ("iris", d.iris)):
-        how = "given" if which in d.given else "found"
-        if which == "pupil" and d.pupil_assumed:
+        how = d.source(which)
+        if how == "assumed":
             how = ("assumed: no pupil edge shows inside the given iris, as in a dark iris in visible light; "
                    "a concentric pupil of the model's size, which --pupil X,Y,R replaces")
         line(f"{which}: centre {c.x:.1f},{c.y:.1f} radius {c.r:.1f} px ({how})")

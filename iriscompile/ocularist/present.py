@@ -99,8 +99,8 @@ def write_presentation(photo_path: str, recipe: Recipe, options: Options, folder
         image = image * photograph.white_gains(photograph.patch_colour(image, *white))
     reading = measure.read_iris(image, pupil, iris)
     d = reading.detection
-    report(f"photo: pupil {d.pupil.text()}, iris {d.iris.text()} (x,y,radius px, "
-           f"{'given' if d.given else 'found'}); {reading.mask.share:.0%} of the iris usable")
+    report(f"photo: pupil {d.pupil.text()} ({d.source('pupil')}), iris {d.iris.text()} ({d.source('iris')}) "
+           f"(x,y,radius px); {reading.mask.share:.0%} of the iris usable")
     side = int(min(MAX_SIDE, max(64, round(2 * HALF_IRIS * d.iris.r))))
 
     os.makedirs(os.path.join(folder, "frames"), exist_ok=True)
