@@ -2,10 +2,13 @@
 dependency file byte for byte. It says whether a change to how items are built (issue 26: an item's
 passes as the frames of one povray run) changed anything a data-set user gets.
 
-    python bench/catalog_identity.py [--before REV] [--size 128] [--quality Q ...]
+    python bench/catalog_identity.py [--before REV] [--size 128] [--quality Q ...] [--dataset N] [--jobs J]
 
-A tiny catalog (two bundled recipes, NIR and truth) is built with this checkout and with the
-checkout of REV (default: where this branch left main), each with an empty cache, then compared. povray's own PNGs carry
+A tiny catalog (two bundled recipes, NIR and truth; or with --dataset N the first N items of
+recipes/catalogs/dataset-1000.yaml, every axis drawn) is built with this checkout and with the
+checkout of REV (default: where this branch left main), each with an empty cache and `--jobs J`
+(default 1: one job, so that a checkout that builds items in batches builds them together), then
+compared. povray's own PNGs carry
 the render date, so they are compared by pixels; the files iriscompile writes itself by bytes.
 `run(report)` is for bench/run.py.
 """
@@ -13,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -26,15 +30,22 @@ POVRAY_PNGS = ("images", "nir")        # and truth/*-label.png: povray's renders
 KERNEL = "iriscompile/eye/_kernel.so"
 
 
-def build(checkout: Path, folder: Path, size: int, quality: str) -> Path:
-    cat = folder / "tiny.yaml"
-    cat.write_text("catalog: 1\nname: tiny\n"
-                   f"recipes: [{', '.join(f'{ROOT}/recipes/{r}.yaml' for r in RECIPES)}]\n"
-                   "axes: {seed: [100]}\n")
+def build(checkout: Path, folder: Path, size: int, quality: str, dataset: int = 0, jobs: int = 1) -> Path:
+    if dataset:
+        cat = folder / "dataset.yaml"
+        text = (ROOT / "recipes" / "catalogs" / "dataset-1000.yaml").read_text()
+        text = re.sub(r"(?m)^count: \d+$", f"count: {dataset}", text)
+        cat.write_text(text.replace("../", f"{ROOT}/recipes/"))
+    else:
+        cat = folder / "tiny.yaml"
+        cat.write_text("catalog: 1\nname: tiny\n"
+                       f"recipes: [{', '.join(f'{ROOT}/recipes/{r}.yaml' for r in RECIPES)}]\n"
+                       "axes: {seed: [100]}\n")
     out = folder / "out"
     env = dict(os.environ, PYTHONPATH=str(checkout), IRISCOMPILE_CACHE=str(folder / "cache"))
     r = subprocess.run([sys.executable, "-m", "iriscompile", "catalog", "build", str(cat), "-o", str(out),
-                        "--width", str(size), "--height", str(size), "--quality", quality, "--nir", "--no-index"],
+                        "--width", str(size), "--height", str(size), "--quality", quality, "--nir", "--no-index",
+                        "--jobs", str(jobs)],
                        cwd=folder, env=env, capture_output=True, text=True)
     if r.returncode != 0:
         raise SystemExit(f"the build with {checkout} failed:\n{r.stderr[-2000:]}")
@@ -82,7 +93,8 @@ def branch_point() -> str:
     return r.stdout.strip() or "main"
 
 
-def compare(before: str = "main", size: int = 128, quality: str = "preview") -> tuple:
+def compare(before: str = "main", size: int = 128, quality: str = "preview", dataset: int = 0,
+            jobs: int = 1) -> tuple:
     with tempfile.TemporaryDirectory(prefix="catalog-identity-") as tmp:
         tmp = Path(tmp)
         old = tmp / "before-checkout"
@@ -93,8 +105,8 @@ def compare(before: str = "main", size: int = 128, quality: str = "preview") -> 
                 shutil.copy(ROOT / KERNEL, old / KERNEL)
             (tmp / "a").mkdir()
             (tmp / "b").mkdir()
-            a = build(old, tmp / "a", size, quality)
-            b = build(ROOT, tmp / "b", size, quality)
+            a = build(old, tmp / "a", size, quality, dataset, jobs)
+            b = build(ROOT, tmp / "b", size, quality, dataset, jobs)
             files = sum(1 for p in a.rglob("*") if p.is_file())
             return files, differences(a, b, [(old, "CHECKOUT"), (tmp / "a", "BUILD")],
                                       [(ROOT, "CHECKOUT"), (tmp / "b", "BUILD")])
@@ -102,14 +114,16 @@ def compare(before: str = "main", size: int = 128, quality: str = "preview") -> 
             subprocess.run(["git", "worktree", "remove", "--force", str(old)], cwd=ROOT, capture_output=True)
 
 
-def run(report: Optional[list] = None, before: Optional[str] = None, qualities=("preview", "final"), size: int = 128) -> bool:
+def run(report: Optional[list] = None, before: Optional[str] = None, qualities=("preview", "final"), size: int = 128,
+        dataset: int = 0, jobs: int = 1) -> bool:
     before = before or branch_point()
     lines = ["### The same catalog as before (bench/catalog_identity.py)", ""]
     same = True
     for q in qualities:
-        files, diff = compare(before, size, q)
+        files, diff = compare(before, size, q, dataset, jobs)
         same = same and not diff
-        lines.append(f"- {q}, {size} px, NIR and truth, {len(RECIPES)} items: {files} files against `{before}`'s build: "
+        what = f"the first {dataset} items of dataset-1000.yaml" if dataset else f"{len(RECIPES)} items"
+        lines.append(f"- {q}, {size} px, NIR and truth, {what}, --jobs {jobs}: {files} files against `{before}`'s build: "
                      + ("all identical (povray's PNGs by decoded pixels, the rest by bytes)" if not diff
                         else "DIFFERENT: " + "; ".join(diff[:8])))
     if report is not None:
@@ -123,8 +137,11 @@ def main(argv=None) -> int:
     ap.add_argument("--before", help="the git revision to compare with (default: where this branch left main)")
     ap.add_argument("--size", type=int, default=128)
     ap.add_argument("--quality", action="append", choices=("draft", "preview", "final"))
+    ap.add_argument("--dataset", type=int, default=0, metavar="N",
+                    help="the first N items of recipes/catalogs/dataset-1000.yaml instead of the tiny catalog")
+    ap.add_argument("--jobs", type=int, default=1, help="the builds' --jobs (default 1)")
     a = ap.parse_args(argv)
-    return 0 if run(None, a.before, tuple(a.quality or ("preview", "final")), a.size) else 1
+    return 0 if run(None, a.before, tuple(a.quality or ("preview", "final")), a.size, a.dataset, a.jobs) else 1
 
 
 if __name__ == "__main__":

@@ -206,10 +206,10 @@ WINDOW = 64     # tasks in flight in the memory bench: more than the default (2 
                 # 100,000 answers come faster, and a harder test of the client's memory than the default
 
 
-def answer_at_once(task: dict) -> dict:
-    """The workers' task in the memory bench: no render, an answer at once (as a failed item,
+def answer_at_once(tasks: list) -> list:
+    """The workers' task in the memory bench: no render, an answer at once (as failed items,
     so the client writes nothing: the figure is the client's bookkeeping, not 600,000 files)."""
-    return {"status": "failed", "message": ""}
+    return [{"status": "failed", "message": ""} for _ in tasks]
 
 
 def big_catalog(folder: Path, count: int) -> Path:

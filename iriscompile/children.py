@@ -80,3 +80,51 @@ def run(argv: Sequence[str], *, cwd: str, timeout: float) -> subprocess.Complete
     finally:
         unregister(proc)
     return subprocess.CompletedProcess(proc.args, proc.returncode, None, err)
+
+
+def run_lines(argv: Sequence[str], *, cwd: str, timeout: float,
+              line: Callable[[str], None]) -> subprocess.CompletedProcess:
+    """As `run`, but the child's standard output is handed to `line` a line at a time as it comes
+    (a batch of catalog items reports each item as it ends). Past `timeout` seconds the child is
+    stopped and subprocess.TimeoutExpired raised."""
+    import tempfile
+
+    with tempfile.TemporaryFile(mode="w+", encoding="utf-8", errors="replace") as err:
+        proc = subprocess.Popen(list(argv), cwd=cwd, stdout=subprocess.PIPE, stderr=err,
+                                stdin=subprocess.DEVNULL, text=True, errors="replace",
+                                preexec_fn=die_with_parent(signal.SIGTERM))
+        register(proc)
+        late = threading.Event()
+
+        def stop() -> None:
+            late.set()
+            proc.terminate()
+
+        timer = threading.Timer(timeout, stop)
+        timer.daemon = True
+        timer.start()
+        try:
+            try:
+                for text in proc.stdout:
+                    line(text)
+                proc.wait()
+            except BaseException:
+                proc.terminate()
+                try:
+                    proc.wait(5)
+                except subprocess.TimeoutExpired:
+                    proc.kill()
+                raise
+            finally:
+                timer.cancel()
+                proc.stdout.close()
+        finally:
+            unregister(proc)
+        if late.is_set():
+            try:
+                proc.wait(5)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+            raise subprocess.TimeoutExpired(proc.args, timeout)
+        err.seek(0)
+        return subprocess.CompletedProcess(proc.args, proc.returncode, None, err.read())

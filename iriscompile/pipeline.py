@@ -269,11 +269,12 @@ def render_passes(passes: Sequence[Pass], *, threads: int = 0, timeout: float = 
 
 
 class PassFailed(UserError):
-    """A pass of render_passes failed: `name` is the pass's, the message povray's."""
+    """A pass of render_passes failed: `failed` is the pass, `name` its name, the message povray's."""
 
     def __init__(self, p: Pass, e: UserError):
         super().__init__(e.message, e.hint)
         self.name = p.name
+        self.failed = p
 
 
 def _render_frames(group: Sequence[Pass], search: tuple, threads: int, timeout: float) -> str:

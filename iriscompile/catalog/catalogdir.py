@@ -37,6 +37,7 @@ from iriscompile.diagnostics import Diagnostic, RecipeError, UserError
 from iriscompile.lang.catalogspec import Catalog, Item, load_catalog
 from iriscompile.catalog.expansion import ITEM_FILES, BaseRecipes, dump_recipe, expand_items, item_recipe
 from iriscompile.catalog.jobs import Job, make_job, plan
+from iriscompile.catalog.runner import BATCH
 
 
 @dataclass
@@ -50,10 +51,11 @@ class Expansion:
 
 def expand(catalog_path: str, out_dir: str, *, width: Optional[int] = None, height: Optional[int] = None,
            quality: Optional[str] = None, nir: Optional[bool] = None, threads: int = 1,
-           count: Optional[int] = None) -> Expansion:
+           count: Optional[int] = None, batch: Optional[int] = None) -> Expansion:
     """Write one standalone recipe per item, catalog.json and build.mk into out_dir. Files whose
     bytes would not change are left alone (their times too), so make rebuilds only what changed.
-    `count`: fewer items than the catalog's (random order: the first of its draw, the same items)."""
+    `count`: fewer items than the catalog's (random order: the first of its draw, the same items).
+    `batch`: the items one build.mk rule builds together (default runner.BATCH)."""
     cat = load_catalog(catalog_path)
     if count is not None:
         if not 1 <= count <= cat.count:
@@ -90,7 +92,8 @@ def expand(catalog_path: str, out_dir: str, *, width: Optional[int] = None, heig
     for it in items:
         ex.written += _write_if_changed(os.path.join(out_dir, "items", it.name + ".yaml"), text_of(it))
     ex.written += _write_if_changed(os.path.join(out_dir, "catalog.json"), manifest_json(cat, items, ex.jobs))
-    ex.written += _write_if_changed(os.path.join(out_dir, "build.mk"), build_mk(cat, items, threads, out_dir))
+    ex.written += _write_if_changed(os.path.join(out_dir, "build.mk"), build_mk(cat, items, threads, out_dir,
+                                                                                 batch or BATCH))
     return ex
 
 
@@ -239,7 +242,16 @@ def manifest_json(cat: Catalog, items: Sequence[Item], jobs: Sequence[Job]) -> s
     return "".join(parts)
 
 
-def build_mk(cat: Catalog, items: Sequence[Item], threads: int = 1, folder: Optional[str] = None) -> str:
+def batch_size(items: int, batch: int) -> int:
+    """The items of one build.mk rule: `batch`, or fewer when the catalog has fewer than
+    make's suggested -j (runner.default_jobs) x `batch` items, so that every job has some."""
+    from iriscompile.catalog.runner import default_jobs
+
+    return max(1, min(batch, -(-items // default_jobs())))
+
+
+def build_mk(cat: Catalog, items: Sequence[Item], threads: int = 1, folder: Optional[str] = None,
+             batch: int = 1) -> str:
     """The job list as make rules: `make -C DIR -f build.mk -jN` or `make -f DIR/build.mk -jN`.
     HERE is found by make from build.mk's own place, so the folder can move; a folder whose path
     has a space, ':' or '#' (which make's functions would split or read as syntax) is written
@@ -257,7 +269,7 @@ def build_mk(cat: Catalog, items: Sequence[Item], threads: int = 1, folder: Opti
            "# (-j6 on 2): each povray run spends most of its time waiting (iriscompile/catalog/runner.py, JOBS_PER_CORE)\n",
            "# Each render writes a dependency file (deps/*.d: recipe, textures, templates, package version),\n",
            "# so a changed texture or template re-renders exactly the items that use it.\n",
-           ".DELETE_ON_ERROR:\n.SUFFIXES:\n",
+           ".SUFFIXES:\n",
            "# absolute, so the targets (and the .d files) are spelled the same however make is started\n",
            here, here_sh,
            f"IRIS ?= {iris} -m iriscompile\n\n",
@@ -270,14 +282,23 @@ def build_mk(cat: Catalog, items: Sequence[Item], threads: int = 1, folder: Opti
     if cat.nir:
         out.append("nir:" + "".join(f" \\\n  {j.nir}" for j in jobs) + "\n")
     out.append("\n")
-    # one rule an item, its outputs a grouped target (`&:`): `catalog item` makes them all at once,
-    # the same library call as `catalog build` and a Dask worker
-    for j in jobs:
-        sh = shell_jobs[j.name]
-        folders = sorted({os.path.dirname(o) for o in sh.outputs + tuple(s.deps for s in sh.steps)})
-        cmd = " ".join(["$(IRIS) catalog item", sh.recipe] + (["--nir"] if j.with_nir else [])
-                       + ["--threads", str(j.threads)])
-        out.append(f"{' '.join(j.outputs)} &: {j.recipe}\n\t@mkdir -p {' '.join(folders)}\n\t{cmd}\n")
+    # One rule a batch of items (runner.BATCH: one Python process, the fewest povray runs), its
+    # outputs a grouped target (`&:`): `catalog item --skip-up-to-date` makes them all at once,
+    # the same library call as `catalog build` and a Dask worker, and builds again only the items
+    # of the batch that are not up to date (as `catalog build` decides it: a changed recipe, a
+    # newer texture or template in its dependency file). The outputs are .PRECIOUS: each is written
+    # whole or not at all, and make would otherwise delete every output of a batch whose one item
+    # failed or was interrupted, the other items' finished ones too (so no .DELETE_ON_ERROR).
+    size = batch_size(len(jobs), batch)
+    for k in range(0, len(jobs), size):
+        group = jobs[k:k + size]
+        sh = [shell_jobs[j.name] for j in group]
+        folders = sorted({os.path.dirname(o) for j in sh for o in j.outputs + tuple(s.deps for s in j.steps)})
+        cmd = " ".join(["$(IRIS) catalog item --skip-up-to-date"] + [j.recipe for j in sh]
+                       + (["--nir"] if cat.nir else []) + ["--threads", str(threads)])
+        var = f"BATCH_{k // size + 1}"
+        out.append(f"{var} := {' '.join(o for j in group for o in j.outputs)}\n.PRECIOUS: $({var})\n"
+                   f"$({var}) &: {' '.join(j.recipe for j in group)}\n\t@mkdir -p {' '.join(folders)}\n\t{cmd}\n")
     out.append("\n-include $(wildcard $(HERE)deps/*.d)\n")
     return "".join(out)
 

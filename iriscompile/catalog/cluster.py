@@ -4,9 +4,9 @@
     result = runner.build(jobs, "out/", DaskRunner(client))       # the same build as the local one
 
 No shared filesystem: a task carries the item's standalone recipe text and the job's options
-(`item_task`); the worker runs the job's own commands (`runner.run_job`, exactly what the local build
-runs) in a private temporary folder and sends back the bytes of every output and the list of files
-the renders depended on (`render_item`); the client writes them into DIR atomically, sidecar last,
+(`item_task`); a task is a batch of such items (runner.BATCH), and the worker builds them as the local
+build does (`runner.run_batch`: one process, the fewest povray runs) in a private temporary folder and sends back the bytes of every output and the list of files
+the renders depended on (`render_items`); the client writes them into DIR atomically, sidecar last,
 and the dependency files with the client's own paths, so an item built on the cluster is up to
 date for a local build and the reverse. Workers need iriscompile and povray, nothing else.
 
@@ -42,7 +42,7 @@ from typing import Dict, Iterator, List, Optional, Tuple
 from iriscompile import __version__
 from iriscompile.diagnostics import RecipeError, UserError
 from iriscompile.files.deps import read_deps
-from iriscompile.catalog.runner import Finished, Runner, run_job
+from iriscompile.catalog.runner import BATCH, Finished, Runner, batches
 
 CONNECT_TIMEOUT = 5          # seconds; with Python's start the error comes well within 10 s
 TASKS_PER_THREAD = 2         # in flight per worker thread: one running, one queued behind it
@@ -205,51 +205,69 @@ def _roots(catalog_folder: str) -> List[Tuple[str, str]]:
 
 
 def render_item(task: dict) -> dict:
-    """Run on a worker: render one item in a private folder and return its files' bytes.
+    """One item: `render_items([task])`'s one result."""
+    return render_items([task])[0]
 
-    Returns {"status": "ok", "outputs": [bytes per job output], "deps": [portable paths per step],
-    "worker", "seconds"}, or {"status": "failed", "message"} for an item that cannot be made (not
-    retried: it would fail again), or {"status": "mismatch", "message"} for a worker that must
-    not render for this client."""
+
+def render_items(tasks: List[dict]) -> List[dict]:
+    """Run on a worker: render a batch of items (item_task each) in one private folder, in one
+    process and the fewest povray runs (runner.run_batch, exactly what the local build runs), and
+    return each item's files' bytes, in the order of `tasks`.
+
+    Each result is {"status": "ok", "outputs": [bytes per job output], "deps": [portable paths per
+    step], "clean", "worker", "seconds"}, or {"status": "failed", "message"} for an item that cannot
+    be made (not retried: it would fail again), or {"status": "mismatch", "message"} for a worker
+    that must not render for this client."""
     from iriscompile.catalog.jobs import make_job
+    from iriscompile.catalog.runner import run_batch
 
     start = time.monotonic()
-    problem = _worker_ready(task["fingerprint"])
+    problem = _worker_ready(tasks[0]["fingerprint"])
     if problem:
-        return {"status": "mismatch", "message": f"worker {_worker_name()} cannot render for this client: {problem}"}
-    job = make_job(task["name"], task["nir"])
-    work = os.path.realpath(tempfile.mkdtemp(prefix=f"iriscompile-{task['name']}-"))
+        return [{"status": "mismatch", "message": f"worker {_worker_name()} cannot render for this client: {problem}"}
+                for _ in tasks]
+    jobs = [make_job(t["name"], t["nir"]) for t in tasks]
+    work = os.path.realpath(tempfile.mkdtemp(prefix=f"iriscompile-{tasks[0]['name']}-"))
     try:
-        for sub in {os.path.dirname(p) for p in (job.recipe, job.sidecar, job.image, job.nir, job.steps[0].deps)
-                    if p}:
-            os.makedirs(os.path.join(work, sub), exist_ok=True)
-        with open(os.path.join(work, job.recipe), "w", encoding="utf-8") as f:
-            f.write(task["recipe"])
-        for rel, data in task.get("files", {}).items():
-            path = os.path.join(work, os.path.dirname(job.recipe), rel)
-            os.makedirs(os.path.dirname(path), exist_ok=True)
-            with open(path, "wb") as f:
-                f.write(data)
+        for task, job in zip(tasks, jobs):
+            for sub in {os.path.dirname(p) for p in (job.recipe, job.sidecar, job.image, job.nir, job.steps[0].deps)
+                        if p}:
+                os.makedirs(os.path.join(work, sub), exist_ok=True)
+            with open(os.path.join(work, job.recipe), "w", encoding="utf-8") as f:
+                f.write(task["recipe"])
+            for rel, data in task.get("files", {}).items():
+                path = os.path.join(work, os.path.dirname(job.recipe), rel)
+                os.makedirs(os.path.dirname(path), exist_ok=True)
+                with open(path, "wb") as f:
+                    f.write(data)
+        errors: Dict[str, Optional[str]] = {}
         try:
-            run_job(job, work, timeout=STEP_TIMEOUT)
+            run_batch(jobs, work, lambda job, error: errors.__setitem__(job.name, error), timeout=STEP_TIMEOUT)
         except (UserError, RecipeError, OSError) as e:
-            return {"status": "failed", "message": f"{e} (on worker {_worker_name()})"}
-        except Exception as e:  # e.g. subprocess.TimeoutExpired: the item, not the worker
-            return {"status": "failed", "message": f"{type(e).__name__}: {e} (on worker {_worker_name()})"}
-        outputs = []
-        for rel in job.outputs:
-            with open(os.path.join(work, rel), "rb") as f:
-                outputs.append(f.read())
-        # an item with `sensor:` faults also made its clean renders (clean/images, clean/nir)
-        clean = {}
-        for rel in (job.clean_image, job.clean_nir):
-            if os.path.isfile(os.path.join(work, rel)):
-                with open(os.path.join(work, rel), "rb") as f:
-                    clean[rel] = f.read()
+            errors = {j.name: str(e) for j in jobs}
+        except Exception as e:  # e.g. a failure to start the process: the items, not the worker
+            errors = {j.name: f"{type(e).__name__}: {e}" for j in jobs}
         roots = _roots(work)
-        deps = [[_portable(p, roots) for p in read_deps(os.path.join(work, s.deps))] for s in job.steps]
-        return {"status": "ok", "outputs": outputs, "deps": deps, "clean": clean, "worker": _worker_name(),
-                "seconds": round(time.monotonic() - start, 3)}
+        results = []
+        for job in jobs:
+            error = errors.get(job.name)
+            if error is not None:
+                results.append({"status": "failed", "message": f"{error} (on worker {_worker_name()})"})
+                continue
+            outputs = []
+            for rel in job.outputs:
+                with open(os.path.join(work, rel), "rb") as f:
+                    outputs.append(f.read())
+            # an item with `sensor:` faults also made its clean renders (clean/images, clean/nir)
+            clean = {}
+            for rel in (job.clean_image, job.clean_nir):
+                if os.path.isfile(os.path.join(work, rel)):
+                    with open(os.path.join(work, rel), "rb") as f:
+                        clean[rel] = f.read()
+            deps = [[_portable(p, roots) for p in read_deps(os.path.join(work, s.deps))] for s in job.steps]
+            results.append({"status": "ok", "outputs": outputs, "deps": deps, "clean": clean,
+                            "worker": _worker_name(), "seconds": round(time.monotonic() - start, 3)})
+        return results
     finally:
         shutil.rmtree(work, ignore_errors=True)
 
@@ -426,16 +444,19 @@ def write_result(job, folder: str, result: dict) -> None:
 
 
 class DaskRunner(Runner):
-    """Jobs as Dask tasks, at most `window` in flight (default TASKS_PER_THREAD per worker thread,
-    followed as workers come and go); results written as they complete, then released."""
+    """Batches of jobs (at most `batch` items each, runner.batches) as Dask tasks, at most `window`
+    tasks in flight (default TASKS_PER_THREAD per worker thread, followed as workers come and
+    go); results written as they complete, then released. `task(list of item_task)` returns one
+    result per item (render_items)."""
 
-    def __init__(self, client, window: Optional[int] = None, task=render_item):
+    def __init__(self, client, window: Optional[int] = None, task=render_items, batch: int = BATCH):
         self.client = client
         self.fixed_window = window
         self.task = task
+        self.batch = max(1, batch)
         self._threads = (0.0, 0)         # (when asked, worker threads)
         self._running = (0.0, 0)
-        self._keys: set = set()
+        self._keys: Dict[str, int] = {}  # our tasks' keys -> their items
 
     def window(self) -> int:
         if self.fixed_window:
@@ -449,11 +470,11 @@ class DaskRunner(Runner):
         return max(2, TASKS_PER_THREAD * self._threads[1])
 
     def running(self) -> int:
-        """Our tasks a worker is processing now (asked of the scheduler at most once a second)."""
+        """Items of our tasks a worker is processing now (asked of the scheduler at most once a second)."""
         now = time.monotonic()
         if now - self._running[0] > 1:
             try:
-                busy = sum(1 for keys in self.client.processing().values() for k in keys if k in self._keys)
+                busy = sum(self._keys.get(k, 0) for keys in self.client.processing().values() for k in keys)
             except Exception:  # a progress line is not worth failing the build for (_next notices a loss)
                 busy = self._running[1]
             self._running = (now, busy)
@@ -464,32 +485,34 @@ class DaskRunner(Runner):
 
         _dask()
         client_fp = fingerprint()
-        batch = uuid.uuid4().hex[:8]
-        in_flight: Dict[object, object] = {}
+        build_id = uuid.uuid4().hex[:8]
+        in_flight: Dict[object, List] = {}        # future -> its batch of jobs
         ended: "queue.Queue" = queue.Queue()      # futures as they finish, err or are cancelled
+        next_batch = batches(jobs, self.batch, self.window())
 
         def fill() -> None:
             while len(in_flight) < self.window():
-                job = next(jobs, None)
-                if job is None:
+                batch = next_batch(self.window() - len(in_flight))
+                if not batch:
                     return
-                key = f"{job.name}-{batch}"
-                fut = self.client.submit(self.task, item_task(job, folder, client_fp), key=key,
+                key = f"{batch[0].name}-{len(batch)}-{build_id}"
+                fut = self.client.submit(self.task, [item_task(job, folder, client_fp) for job in batch], key=key,
                                          pure=False, retries=RETRIES)
-                self._keys.add(key)
-                in_flight[fut] = job
+                self._keys[key] = len(batch)
+                in_flight[fut] = batch
                 fut.add_done_callback(ended.put)
 
         try:
             fill()
             while in_flight:
                 fut = self._next(ended)
-                job = in_flight.pop(fut)
-                self._keys.discard(fut.key)
-                error = self._settle(fut, job, folder)
+                batch = in_flight.pop(fut)
+                self._keys.pop(fut.key, None)
+                errors = self._settle(fut, batch, folder)
                 fut.release()            # the scheduler and the worker forget the result
                 del fut
-                finished(job, error)
+                for job, error in zip(batch, errors):
+                    finished(job, error)
                 fill()
         except BaseException:
             self._cancel(list(in_flight))
@@ -511,33 +534,40 @@ class DaskRunner(Runner):
                            "what was written is kept; run the same command again to resume "
                            "(on the cluster, or without --scheduler to finish here)")
 
-    def _settle(self, fut, job, folder: str) -> Optional[str]:
-        """Write a finished task's files; the item's error message, or None. Raises for the build."""
+    def _settle(self, fut, batch: List, folder: str) -> List[Optional[str]]:
+        """Write a finished task's files; each item's error message, or None. Raises for the build."""
         if fut.status == "cancelled":
             raise self._lost()
         if fut.status == "error":
             exc = fut.exception()
             name = type(exc).__name__
             if name == "KilledWorker":
-                return (f"the workers running it died {exc.args[1] if len(exc.args) > 1 else 'several'} "
-                        f"times over (KilledWorker): does it need more memory than a worker has?")
+                return [(f"the workers running it died {exc.args[1] if len(exc.args) > 1 else 'several'} "
+                         f"times over (KilledWorker): does it need more memory than a worker has?")] * len(batch)
             if isinstance(exc, (ImportError, AttributeError)):
                 raise UserError(f"a worker cannot run iriscompile's tasks: {name}: {exc}",
                                 "install the same iriscompile (pip install 'iriscompile[cluster]') on every worker")
-            return f"{name}: {exc}"
+            return [f"{name}: {exc}"] * len(batch)
         try:
-            result = fut.result()
-        except Exception as e:  # lost between finishing and fetching: counted as this item's failure
+            results = fut.result()
+        except Exception as e:  # lost between finishing and fetching: counted as these items' failure
             if self.client.status not in ("running", "connecting"):
                 raise self._lost() from None
-            return f"{type(e).__name__}: {e}"
-        if result["status"] == "mismatch":
-            raise UserError(result["message"], "install the same iriscompile version (and templates and texture "
-                                               "manifest) on the client and on every worker")
-        if result["status"] == "failed":
-            return result["message"]
-        write_result(job, folder, result)
-        return None
+            return [f"{type(e).__name__}: {e}"] * len(batch)
+        if not isinstance(results, list) or len(results) != len(batch):
+            return [f"the worker sent {len(results) if isinstance(results, list) else 'no'} results "
+                    f"for {len(batch)} items"] * len(batch)
+        errors: List[Optional[str]] = []
+        for job, result in zip(batch, results):
+            if result["status"] == "mismatch":
+                raise UserError(result["message"], "install the same iriscompile version (and templates and texture "
+                                                   "manifest) on the client and on every worker")
+            if result["status"] == "failed":
+                errors.append(result["message"])
+                continue
+            write_result(job, folder, result)
+            errors.append(None)
+        return errors
 
     def _cancel(self, futures: list) -> None:
         if not futures or self.client.status != "running":

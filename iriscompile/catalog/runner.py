@@ -81,34 +81,95 @@ def default_jobs() -> int:
     return min(256, JOBS_PER_CORE * usable_cores())      # --jobs' own upper bound
 
 
+# How many items one job builds at most: one Python process, and povray runs whose frames are the
+# passes of every item of the batch (catalog.item.build_items). At preview a batch is one povray
+# start-up, at final two (the antialiased image and NIR passes, then the label and highlight
+# passes), instead of one or two per item; Python's start and imports (~0.2 CPU-s) and what the
+# process caches (the manifest, decoded library maps, the import graph) are paid once a batch. A
+# batch's items end together, so a bigger batch reports progress in bigger steps and loses more
+# to an interruption; a build with fewer items than workers x BATCH gets smaller batches
+# (`batches`), so that every worker has some. `catalog build --batch`, `catalog expand --batch`.
+BATCH = 4
+
+
+def batches(jobs: Iterator["Job"], size: int, workers: int) -> Callable[[int], List["Job"]]:
+    """next_batch(free): the next batch of at most `size` jobs for `free` idle workers; [] when
+    none is left. Looks ahead `workers` x `size` jobs, and when that is all that is left, shares
+    it out evenly (ceil(left / free) a batch) rather than leaving workers idle at the end."""
+    ahead: List["Job"] = []
+    ended = [False]
+    size = max(1, size)
+
+    def next_batch(free: int) -> List["Job"]:
+        while not ended[0] and len(ahead) < size * max(1, workers):
+            job = next(jobs, None)
+            if job is None:
+                ended[0] = True
+            else:
+                ahead.append(job)
+        n = size if not ended[0] else min(size, -(-len(ahead) // max(1, free)))
+        out = ahead[:n]
+        del ahead[:n]
+        return out
+
+    return next_batch
+
+
 def command(argv: Sequence[str]) -> List[str]:
     return [sys.executable, "-m", "iriscompile"] + list(argv[1:]) if argv and argv[0] == "iriscompile" else list(argv)
 
 
-def job_command(job: "Job", timeout: Optional[float] = None) -> List[str]:
-    """The process that builds one item (iriscompile/jobprocess.py: catalog.item.build_item), each
-    povray run stopped after `timeout` seconds."""
+def batch_command(jobs: Sequence["Job"], timeout: Optional[float] = None) -> List[str]:
+    """The process that builds a batch of items (iriscompile/jobprocess.py: catalog.item.build_items),
+    each povray run stopped after `timeout` seconds per item in it."""
     limit = ["--timeout", f"{timeout:g}"] if timeout else []
-    spec = {"name": job.name, "nir": job.with_nir, "threads": job.threads}
+    spec = {"names": [j.name for j in jobs], "nir": jobs[0].with_nir, "threads": jobs[0].threads}
     return [sys.executable, "-m", "iriscompile.jobprocess", *limit, json.dumps(spec, sort_keys=True)]
 
 
-def run_job(job: "Job", folder: str, timeout: float = 3600) -> None:
-    """Build one item in `folder` (the catalog folder, or a worker's private copy of it), in a
-    process of its own; each povray run is stopped after `timeout` seconds."""
+Report = Callable[["Job", Optional[str]], None]    # (job, None) when done, (job, message) when it failed
+
+
+def run_batch(jobs: Sequence["Job"], folder: str, report: Report, timeout: float = 3600) -> None:
+    """Build a batch of items in `folder` (the catalog folder, or a worker's private copy of it),
+    in one process of their own; `report(job, error)` once per job, as each ends (the process says
+    so on its standard output), in this thread. Jobs of a batch share `with_nir` and `threads`."""
     import subprocess
 
-    limit = timeout * len(job.steps) + 60
+    if len({(j.with_nir, j.threads) for j in jobs}) > 1:
+        raise ValueError("a batch's jobs must agree on NIR and threads")
+    pending = {j.name: j for j in jobs}
+
+    def line(text: str) -> None:
+        try:
+            said = json.loads(text)
+        except ValueError:
+            return                  # not the process's report of an item
+        job = pending.pop(said.get("item"), None) if isinstance(said, dict) else None
+        if job is not None:
+            error = said.get("error")
+            report(job, None if error is None else str(error))
+
+    limit = timeout * sum(len(j.steps) for j in jobs) + 60
     try:
         # registered, so that a SIGTERM to the build reaches it; and it dies with the build. Each povray
         # run has its own limit; this one only catches a process that hangs past them all.
-        proc = children.run(job_command(job, timeout), cwd=folder, timeout=limit)
-    except subprocess.TimeoutExpired:
-        raise UserError(f"{job.name}: its build ran past {limit:g} s and was stopped") from None
-    if proc.returncode != 0:
-        message = proc.stderr.strip()[-1500:] or f"exit status {proc.returncode}"
+        proc = children.run_lines(batch_command(jobs, timeout), cwd=folder, timeout=limit, line=line)
+        why = proc.stderr.strip()[-1500:] or f"exit status {proc.returncode}"
         prefix = "iriscompile: error: "
-        raise UserError(message[len(prefix):] if message.startswith(prefix) else f"{job.name}: {message}")
+        why = why[len(prefix):] if why.startswith(prefix) else why
+    except subprocess.TimeoutExpired:
+        why = f"its build ran past {limit:g} s and was stopped"
+    for job in list(pending.values()):      # not reported: the process ended without them
+        report(job, why if why.startswith(job.name + ":") else f"{job.name}: {why}")
+
+
+def run_job(job: "Job", folder: str, timeout: float = 3600) -> None:
+    """Build one item in `folder` in a process of its own (a batch of one); a UserError if it failed."""
+    errors = []
+    run_batch([job], folder, lambda _job, error: errors.append(error), timeout)
+    if errors[0] is not None:
+        raise UserError(errors[0])
 
 
 # ---------------------------------------------------------------------------------------------
@@ -132,47 +193,65 @@ class Runner:
 
 
 class LocalRunner(Runner):
-    """Each job's commands run here, in the catalog folder, `workers` jobs at a time."""
+    """Each batch of jobs runs here, in the catalog folder, in a process of its own (`run_one`:
+    run_batch; tests give another), `workers` batches at a time, at most `batch` items each."""
 
-    def __init__(self, workers: int = 2, run_one: Callable[["Job", str], None] = run_job):
+    def __init__(self, workers: int = 2, run_one: Callable[..., None] = run_batch, batch: int = BATCH):
         self.workers = max(1, workers)
         self.run_one = run_one
+        self.batch = max(1, batch)
         self._in_flight = 0
 
     def run(self, jobs: Iterator["Job"], folder: str, finished: Finished) -> None:
-        from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
-        from itertools import chain
+        import queue
+        from concurrent.futures import ThreadPoolExecutor
 
-        first = next(jobs, None)
-        if first is None:
+        next_batch = batches(jobs, self.batch, self.workers)
+        batch = next_batch(self.workers)
+        if not batch:
             return
-        if self.run_one is run_job:       # the items share this machine's cache
-            prepare_shared(first, folder)
-        jobs = chain([first], jobs)
-        in_flight = {}
+        if self.run_one is run_batch:       # the items share this machine's cache
+            prepare_shared(batch[0], folder)
+        ended: "queue.Queue" = queue.Queue()   # (job, error) as each item ends, then (None, None) for its batch
+
+        def one(jobs: List["Job"]) -> None:
+            left = {j.name: j for j in jobs}
+
+            def report(job: "Job", error: Optional[str]) -> None:
+                if left.pop(job.name, None) is not None:
+                    ended.put((job, error))
+            try:
+                self.run_one(jobs, folder, report)
+                error = None                # what it did not report, it built
+            except Exception as e:          # the batch as a whole failed: its items not reported
+                error = str(e)
+            finally:
+                for job in left.values():
+                    ended.put((job, error))
+                ended.put((None, None))
+
+        futures, running = [], 0
         with ThreadPoolExecutor(max_workers=self.workers) as pool:
             try:
                 while True:
-                    while len(in_flight) < self.workers:
-                        job = next(jobs, None)
-                        if job is None:
+                    while running < self.workers:
+                        batch = batch or next_batch(self.workers - running)
+                        if not batch:
                             break
-                        in_flight[pool.submit(self.run_one, job, folder)] = job
-                    self._in_flight = len(in_flight)
-                    if not in_flight:
+                        futures.append(pool.submit(one, batch))
+                        running += 1
+                        self._in_flight += len(batch)
+                        batch = []
+                    if not running:
                         return
-                    done, _ = wait(in_flight, return_when=FIRST_COMPLETED)
-                    for fut in done:
-                        job = in_flight.pop(fut)
-                        self._in_flight = len(in_flight)
-                        try:
-                            fut.result()
-                        except Exception as e:  # one bad item does not stop the catalog
-                            finished(job, str(e))
-                        else:
-                            finished(job, None)
+                    job, error = ended.get()
+                    if job is None:                     # a batch ended: room for the next
+                        running -= 1
+                        continue
+                    self._in_flight -= 1
+                    finished(job, error)                # one bad item does not stop the catalog
             except BaseException:
-                for fut in in_flight:
+                for fut in futures:
                     fut.cancel()
                 raise
 
@@ -242,9 +321,10 @@ def build(jobs: Sequence["Job"], folder: str, runner: Runner,
 
 def run_jobs(jobs: Sequence["Job"], folder: str, workers: int = 2,
              progress: Optional[Callable[[Progress], None]] = None,
-             runner: Callable[["Job", str], None] = run_job) -> BuildResult:
-    """The local build: `build` on a LocalRunner (`runner` runs one job; tests replace it)."""
-    return build(jobs, folder, LocalRunner(workers, runner), progress)
+             runner: Callable[..., None] = run_batch, batch: int = BATCH) -> BuildResult:
+    """The local build: `build` on a LocalRunner (`runner(jobs, folder, report)` runs one batch;
+    tests replace it)."""
+    return build(jobs, folder, LocalRunner(workers, runner, batch), progress)
 
 
 def prepare_shared(job: "Job", folder: str) -> None:

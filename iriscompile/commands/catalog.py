@@ -3,7 +3,7 @@
     catalog expand CATALOG.yaml -o DIR     one standalone recipe per item + DIR/build.mk (make -C DIR -f build.mk -j6: 3 per core)
     catalog build  CATALOG.yaml -o DIR     the same, rendered here: parallel, resumable, with progress
          ... --scheduler tcp://HOST:8786     or every item a task on a Dask cluster (docs/cluster.md)
-    catalog item   DIR/items/NAME.yaml [--nir]   one expanded item, every stage (build.mk's rule)
+    catalog item   DIR/items/NAME.yaml ... [--nir]   expanded items, every stage, together (build.mk's rule)
     catalog truth  RECIPE -o SIDECAR.json --mask MASK.png [--highlight H.png --image IMAGE.png]
                                            one item's ground truth (a build step)
     catalog index  DIR                     contact sheet + index.html + annotations.json (COCO) of a built catalog
@@ -16,7 +16,7 @@ import shlex
 import sys
 import time
 
-from iriscompile.catalog.runner import JOBS_PER_CORE, default_jobs
+from iriscompile.catalog.runner import BATCH, JOBS_PER_CORE, default_jobs
 from iriscompile.commands.common import positive_int, ranged
 
 
@@ -33,6 +33,9 @@ def configure(p) -> None:
         q.add_argument("--nir", action="store_true", default=None, help="also a near-infrared-like grey render")
         q.add_argument("--count", type=ranged(1, 100_000), help="only this many of the catalog's items (random order: "
                                                           "the first of its draw)")
+        q.add_argument("--batch", type=ranged(1, 256), default=BATCH,
+                       help=f"items built together by one process and its povray runs (default {BATCH}; "
+                            "fewer when the catalog has fewer than jobs x this)")
     b.add_argument("--jobs", "-j", type=ranged(1, 256), default=None,
                    help=f"items rendered at once, each povray on one thread (default: {JOBS_PER_CORE} per core, "
                         "as povray mostly waits)")
@@ -51,8 +54,11 @@ def configure(p) -> None:
     t.add_argument("--image", metavar="IMAGE.png", help="the recipe's render, that --highlight is measured against")
     t.add_argument("--deps", metavar="FILE.d")
     t.add_argument("--threads", type=ranged(0, 1024), default=1)
-    it = sub.add_parser("item", help="build one expanded item: its render, NIR render and ground truth (build.mk's step)")
-    it.add_argument("item", metavar="DIR/items/NAME.yaml")
+    it = sub.add_parser("item", help="build expanded items together: their renders, NIR renders and ground truth "
+                                     "(build.mk's step)")
+    it.add_argument("item", metavar="DIR/items/NAME.yaml", nargs="+")
+    it.add_argument("--skip-up-to-date", action="store_true",
+                    help="leave the items that are up to date alone, as `catalog build` does (build.mk's batches)")
     it.add_argument("--nir", action="store_true", help="also the near-infrared-like render")
     it.add_argument("--threads", type=ranged(0, 1024), default=1)
     it.add_argument("--timeout", type=ranged(0.1, 864000, integer=False, unit=" s"), default=3600,
@@ -98,9 +104,7 @@ def run(args) -> int:
                      threads=args.threads, deps=args.deps)
         return 0
     if cmd == "item":
-        from iriscompile.catalog.item import build_item, job_of_item
-        build_item(job_of_item(args.item, args.nir, args.threads), timeout=args.timeout)
-        return 0
+        return _items(args)
     if cmd == "index":
         from iriscompile.catalog.annotations import write_annotations
         from iriscompile.catalog.gallery import write_index
@@ -115,10 +119,33 @@ def run(args) -> int:
     raise AssertionError(f"catalog subcommand {cmd!r} has no branch")      # argparse allows only the above
 
 
+def _items(args) -> int:
+    """`catalog item ITEM...`: the items built together (catalog.item.build_items); a failing item
+    is reported by name as it fails and the others are built; exit 1 if one failed."""
+    from iriscompile.catalog.item import build_items, error_text, job_of_item
+    from iriscompile.catalog.runner import up_to_date
+    from iriscompile.diagnostics import format_error
+
+    jobs = []
+    for path in dict.fromkeys(args.item):
+        job = job_of_item(path, args.nir, args.threads)
+        if not (args.skip_up_to_date and up_to_date(job, "")):   # the job's paths are the folder's already
+            jobs.append(job)
+    failed = []
+
+    def done(job, error) -> None:
+        if error is not None:
+            failed.append(job.name)
+            print(format_error(error_text(job, error)), file=sys.stderr, flush=True)
+
+    build_items(jobs, done, timeout=args.timeout)
+    return 1 if failed else 0
+
+
 def _prepare(args):
     from iriscompile.catalog.catalogdir import expand
     return expand(args.catalog, args.output, width=args.width, height=args.height, quality=args.quality,
-                  nir=args.nir, count=args.count)
+                  nir=args.nir, count=args.count, batch=args.batch)
 
 
 def _expand(args) -> int:
@@ -147,7 +174,8 @@ def _build(args) -> int:
         return _build_on_cluster(args)
     ex = _prepare(args)
     ensure_library()
-    res = build(ex.jobs, args.output, LocalRunner(args.jobs or default_jobs()), progress=_progress_bar())
+    res = build(ex.jobs, args.output, LocalRunner(args.jobs or default_jobs(), batch=args.batch),
+                progress=_progress_bar())
     return _report(args, res)
 
 
@@ -161,7 +189,7 @@ def _build_on_cluster(args) -> int:
         ex = _prepare(args)
         ensure_library()       # here too: the dependency files name this machine's textures
         print(f"iriscompile: {describe(client)}", file=sys.stderr)
-        res = build(ex.jobs, args.output, DaskRunner(client), progress=_progress_bar())
+        res = build(ex.jobs, args.output, DaskRunner(client, batch=args.batch), progress=_progress_bar())
     finally:
         client.close(timeout=2)
     return _report(args, res)
