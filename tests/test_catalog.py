@@ -331,10 +331,11 @@ def test_make_is_up_to_date_then_touching_a_texture_rebuilds_only_its_users(buil
     os.utime(texture, (later, later))
     try:
         plan = dry()
-        # one rule an item: `catalog item DIR/items/NAME.yaml` remakes its render, NIR and truth
-        rebuilt = {line.split(" catalog item ")[1].split()[0] for line in plan.splitlines() if " catalog item " in line}
-        assert rebuilt and all(user in r for r in rebuilt), plan
-        assert any(r.endswith(f"items/{user}.yaml") for r in rebuilt)
+        # one rule a batch: `catalog item --skip-up-to-date DIR/items/NAME.yaml ...` remakes what
+        # of its render, NIR and truth is out of date (tests/test_catalog_batch.py runs it)
+        rebuilt = [line.split(" catalog item --skip-up-to-date ")[1].split(" --")[0].split()
+                   for line in plan.splitlines() if " catalog item " in line]
+        assert len(rebuilt) == 1 and any(r.endswith(f"items/{user}.yaml") for r in rebuilt[0]), plan
         # the catalog build agrees: only that item is out of date
         stale = [j.name for j in ex.jobs if not runner.up_to_date(j, str(out))]
         assert stale == [user]
@@ -356,8 +357,9 @@ def _sidecars(out: Path) -> list:
 def test_build_resumes_after_being_killed_and_leaves_no_partial_files(tmp_path, textures):
     c = _tiny_catalog(tmp_path, width=64)
     out = tmp_path / "out"
+    # one item a batch, so that the kill comes between items (a batch's items end together)
     proc = subprocess.Popen([PY, "-m", "iriscompile", "catalog", "build", str(c), "-o", str(out), "--jobs", "1",
-                             "--no-index"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+                             "--batch", "1", "--no-index"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and proc.poll() is None:
         if (out / "truth").is_dir() and _sidecars(out):
@@ -386,7 +388,7 @@ def test_build_resumes_after_being_killed_and_leaves_no_partial_files(tmp_path, 
     c.write_text(text)
     ran = []
     ex = cat.expand(str(c), str(out))
-    res = runner.run_jobs(ex.jobs, str(out), workers=2, runner=lambda j, f: ran.append(j.name))
+    res = runner.run_jobs(ex.jobs, str(out), workers=2, runner=lambda js, f, report: ran.extend(j.name for j in js))
     assert ran == ["t-0002"] and res.skipped == 2
 
 

@@ -242,16 +242,8 @@ def manifest_json(cat: Catalog, items: Sequence[Item], jobs: Sequence[Job]) -> s
     return "".join(parts)
 
 
-def batch_size(items: int, batch: int) -> int:
-    """The items of one build.mk rule: `batch`, or fewer when the catalog has fewer than
-    make's suggested -j (runner.default_jobs) x `batch` items, so that every job has some."""
-    from iriscompile.catalog.runner import default_jobs
-
-    return max(1, min(batch, -(-items // default_jobs())))
-
-
 def build_mk(cat: Catalog, items: Sequence[Item], threads: int = 1, folder: Optional[str] = None,
-             batch: int = 1) -> str:
+             batch: int = BATCH) -> str:
     """The job list as make rules: `make -C DIR -f build.mk -jN` or `make -f DIR/build.mk -jN`.
     HERE is found by make from build.mk's own place, so the folder can move; a folder whose path
     has a space, ':' or '#' (which make's functions would split or read as syntax) is written
@@ -289,7 +281,9 @@ def build_mk(cat: Catalog, items: Sequence[Item], threads: int = 1, folder: Opti
     # newer texture or template in its dependency file). The outputs are .PRECIOUS: each is written
     # whole or not at all, and make would otherwise delete every output of a batch whose one item
     # failed or was interrupted, the other items' finished ones too (so no .DELETE_ON_ERROR).
-    size = batch_size(len(jobs), batch)
+    # Exactly `batch` items a rule (the last one fewer), whatever the machine: a catalog of fewer
+    # than -j x batch items runs fewer than -j processes (`catalog expand --batch 1`: one an item).
+    size = max(1, batch)
     for k in range(0, len(jobs), size):
         group = jobs[k:k + size]
         sh = [shell_jobs[j.name] for j in group]

@@ -35,7 +35,7 @@ def configure(p) -> None:
                                                           "the first of its draw)")
         q.add_argument("--batch", type=ranged(1, 256), default=BATCH,
                        help=f"items built together by one process and its povray runs (default {BATCH}; "
-                            "fewer when the catalog has fewer than jobs x this)")
+                            + ("one build.mk rule each)" if q is e else "fewer when there are fewer than jobs x this)"))
     b.add_argument("--jobs", "-j", type=ranged(1, 256), default=None,
                    help=f"items rendered at once, each povray on one thread (default: {JOBS_PER_CORE} per core, "
                         "as povray mostly waits)")
