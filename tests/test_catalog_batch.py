@@ -186,3 +186,25 @@ def test_make_rebuilds_only_the_changed_item_of_a_batch_and_keeps_the_others_whe
     assert "b-0003.yaml" in r.stderr and "Traceback" not in r.stderr, r.stderr
     assert (out / "truth" / "b-0001.json").is_file() and (out / "images" / "b-0001.png").is_file()
     assert (out / "truth" / "b-0002.json").stat().st_mtime_ns == now["b-0002"]
+
+
+def test_a_dask_task_of_several_items_sends_back_each_ones_files_or_its_failure(tmp_path, textures, monkeypatch):
+    """What a Dask worker runs for a batch (cluster.render_items, called here directly, without a
+    cluster) and what the client writes: the items that were built are up to date afterwards;
+    the one whose povray run fails comes back as that item's failure."""
+    from iriscompile.catalog import cluster
+
+    c = _catalog(tmp_path, "preview")
+    out = tmp_path / "out"
+    ex = cat.expand(str(c), str(out), nir=True)
+    for k, v in _povray(tmp_path, refuse="b-0002").items():
+        monkeypatch.setenv(k, v)
+    monkeypatch.setenv("PYTHONPATH", str(ROOT))
+    results = cluster.render_items([cluster.item_task(j, str(out), cluster.fingerprint()) for j in ex.jobs])
+    assert [r["status"] for r in results] == ["ok", "failed", "ok"], results
+    assert results[1]["message"].startswith("b-0002: `iriscompile render items/b-0002.yaml"), results[1]
+    assert _runs(tmp_path) == 4, "the batch's run, then each item alone"
+    for job, result in zip(ex.jobs, results):
+        if result["status"] == "ok":
+            cluster.write_result(job, str(out), result)
+    assert [runner.up_to_date(j, str(out)) for j in ex.jobs] == [True, False, True]

@@ -88,7 +88,7 @@ def test_an_items_process_keeps_openblas_on_one_thread(tmp_path):
             "rc = jobprocess.main(['{\"name\": \"nothing-here\"}']); "
             "print(rc, os.environ.get('OPENBLAS_NUM_THREADS'), 'numpy' in sys.modules)")
     r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True)
-    assert r.stdout.split() == ["1", "1", "True"], (r.stdout, r.stderr)
+    assert r.stdout.splitlines()[-1].split() == ["1", "1", "True"], (r.stdout, r.stderr)   # after the item's own line
 
 
 def test_a_local_build_makes_the_shared_maps_before_its_items(tmp_path, monkeypatch):
