@@ -32,7 +32,7 @@ from typing import Dict, List, Optional, Sequence
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from iriscompile.catalog.runner import JOBS_PER_CORE
+from iriscompile.catalog.runner import BATCH, JOBS_PER_CORE
 
 # povray's messages copied to a file per run ($$: the wrapper's pid, unique while it runs)
 POVRAY_WRAPPER = """#!/bin/bash
@@ -231,11 +231,12 @@ def table(rows: List[Dict], expand_1000: Optional[float], idle: Optional[Dict] =
                      f"{100 * r['trace_share']:.0f} % | {r['startups_per_item']:.2f} |")
     if idle is not None:
         lines += ["", f"One povray run of a 16 px sphere (`povray +W16 +H16 -D +WT1`, median of 3): {idle['wall']:.2f} s wall, "
-                      f"{idle['cpu']:.2f} s CPU, whatever the scene: POV-Ray's frontend waits in 50 ms steps. An item's "
-                      f"passes (image, NIR, label, highlight) are the frames of as few povray runs as their "
-                      f"options allow (pipeline.render_passes): one at preview; two at final, where the image and "
-                      f"NIR are antialiased and the label passes must not be. `catalog build` runs "
-                      f"{JOBS_PER_CORE} jobs per core by default (iriscompile/catalog/runner.py)."]
+                      f"{idle['cpu']:.2f} s CPU, whatever the scene: POV-Ray's frontend waits in 50 ms steps. The passes "
+                      f"(image, NIR, label, highlight) of a batch of up to {BATCH} items are the frames of as few "
+                      f"povray runs as their options allow (catalog.item.build_items, pipeline.render_passes): one "
+                      f"at preview; two at final, where the image and NIR are antialiased and the label passes "
+                      f"must not be. `catalog build` runs {JOBS_PER_CORE} jobs (batches) per core by default "
+                      f"(iriscompile/catalog/runner.py)."]
     lines += ["", "One item built again alone, as the build builds it (jobprocess.py, `--threads 1`, the cache warm; "
               "wall seconds, Python's start included); tracing is povray's own Trace Time:", "",
               "| quality | item | wall (s) | povray start-ups | povray tracing (s) | share of the wall time | CPU-s |",

@@ -67,9 +67,8 @@ def main(argv: Optional[List[str]] = None) -> int:
     # threads spinning on tiny products were ~1 CPU-s of a cold blue-50 item's 3.8 (an item
     # started from a Python that never set it, as bench/catalog_bench.py's builds were).
     _one_blas_thread()
-    from iriscompile.catalog.item import build_items, error_text
+    from iriscompile.catalog.item import build_items, error_lines, error_text
     from iriscompile.catalog.jobs import make_job
-    from iriscompile.diagnostics import format_error
 
     jobs = [make_job(name, spec.get("nir", False), spec.get("threads", 1)) for name in names]
     failed = []
@@ -78,7 +77,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         message = None if error is None else error_text(job, error)
         if message is not None:
             failed.append(job.name)
-            print(format_error(message), file=sys.stderr, flush=True)
+            print(error_lines(job, error), file=sys.stderr, flush=True)
         sys.stdout.write(json.dumps({"item": job.name, "error": message}) + "\n")
         sys.stdout.flush()
 

@@ -141,16 +141,16 @@ def test_a_failing_item_of_a_batch_is_named_and_the_others_are_built_and_reporte
     assert res.skipped == 2 and len(res.failed) == 1 and _runs(tmp_path) == 5
 
 
-def test_batches_are_full_until_the_end_then_shared_out_among_the_free_workers():
+def test_batches_are_full_until_the_end_then_shrink_with_what_is_left():
     jobs = lambda n: iter([cat.make_job(f"x-{k:04d}", False) for k in range(1, n + 1)])  # noqa: E731
-    take = runner.batches(jobs(30), 4, 3)
-    assert [len(take(3)) for _ in range(4)] == [4, 4, 4, 4], "more left than 3 workers' batches hold: full ones"
-    # 10 items for 3 workers: 4, then the 6 left as 3 and 3 for two free workers (not 4 and 2)
+    take = runner.batches(jobs(40), 4, 3)
+    # full while 3 workers' full batches (12) are left, then ceil(left / 3): the workers end together
+    assert [len(take()) for _ in range(14)] == [4] * 8 + [3, 2, 1, 1, 1, 0]
     take = runner.batches(jobs(10), 4, 3)
-    assert [len(take(3)), len(take(2)), len(take(1)), len(take(1))] == [4, 3, 3, 0]
+    assert [len(take()) for _ in range(6)] == [4, 2, 2, 1, 1, 0]
     # fewer items than workers: one each
     take = runner.batches(jobs(2), 4, 6)
-    assert [len(take(6)), len(take(5)), len(take(4))] == [1, 1, 0]
+    assert [len(take()), len(take()), len(take())] == [1, 1, 0]
 
 
 def test_make_rebuilds_only_the_changed_item_of_a_batch_and_keeps_the_others_when_one_fails(tmp_path, textures):

@@ -492,7 +492,7 @@ class DaskRunner(Runner):
 
         def fill() -> None:
             while len(in_flight) < self.window():
-                batch = next_batch(self.window() - len(in_flight))
+                batch = next_batch()
                 if not batch:
                     return
                 key = f"{batch[0].name}-{len(batch)}-{build_id}"

@@ -176,6 +176,14 @@ def error_text(job: Job, e: BaseException) -> str:
     return text if text.startswith(job.name + ":") else f"{job.name}: {text}"
 
 
+def error_lines(job: Job, e: BaseException) -> str:
+    """An item's failure as its process prints it: a recipe's diagnostics as they are (they name
+    the item's file), anything else as `iriscompile: error: NAME: ...`."""
+    from iriscompile.diagnostics import format_error
+
+    return str(e) if isinstance(e, RecipeError) else format_error(error_text(job, e))
+
+
 @contextmanager
 def _stage(job: Job, step: Step):
     """A failure inside names the stage, with the command line that does the same stage alone."""

@@ -87,27 +87,29 @@ def default_jobs() -> int:
 # passes), instead of one or two per item; Python's start and imports (~0.2 CPU-s) and what the
 # process caches (the manifest, decoded library maps, the import graph) are paid once a batch. A
 # batch's items end together, so a bigger batch reports progress in bigger steps and loses more
-# to an interruption; a build with fewer items than workers x BATCH gets smaller batches
-# (`batches`), so that every worker has some. `catalog build --batch`, `catalog expand --batch`.
+# to an interruption; the last items of a build come in smaller batches (`batches`), so that the
+# workers end together and a small build has some for every worker. `catalog build --batch`, `catalog expand --batch`.
 BATCH = 4
 
 
-def batches(jobs: Iterator["Job"], size: int, workers: int) -> Callable[[int], List["Job"]]:
-    """next_batch(free): the next batch of at most `size` jobs for `free` idle workers; [] when
-    none is left. Looks ahead `workers` x `size` jobs, and when that is all that is left, shares
-    it out evenly (ceil(left / free) a batch) rather than leaving workers idle at the end."""
+def batches(jobs: Iterator["Job"], size: int, workers: int) -> Callable[[], List["Job"]]:
+    """next_batch(): the next batch of at most `size` jobs; [] when none is left. It looks ahead
+    `workers` x `size` jobs; once that is all that is left, each batch is ceil(left / workers)
+    (guided self-scheduling): the last items are shared among the workers, which end together
+    rather than all but one waiting on a last full batch, and a small build has a batch for every
+    worker."""
     ahead: List["Job"] = []
     ended = [False]
-    size = max(1, size)
+    size, workers = max(1, size), max(1, workers)
 
-    def next_batch(free: int) -> List["Job"]:
-        while not ended[0] and len(ahead) < size * max(1, workers):
+    def next_batch() -> List["Job"]:
+        while not ended[0] and len(ahead) < size * workers:
             job = next(jobs, None)
             if job is None:
                 ended[0] = True
             else:
                 ahead.append(job)
-        n = size if not ended[0] else min(size, -(-len(ahead) // max(1, free)))
+        n = size if not ended[0] else min(size, -(-len(ahead) // workers))
         out = ahead[:n]
         del ahead[:n]
         return out
@@ -207,7 +209,7 @@ class LocalRunner(Runner):
         from concurrent.futures import ThreadPoolExecutor
 
         next_batch = batches(jobs, self.batch, self.workers)
-        batch = next_batch(self.workers)
+        batch = next_batch()
         if not batch:
             return
         if self.run_one is run_batch:       # the items share this machine's cache
@@ -235,7 +237,7 @@ class LocalRunner(Runner):
             try:
                 while True:
                     while running < self.workers:
-                        batch = batch or next_batch(self.workers - running)
+                        batch = batch or next_batch()
                         if not batch:
                             break
                         futures.append(pool.submit(one, batch))

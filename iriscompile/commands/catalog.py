@@ -122,9 +122,8 @@ def run(args) -> int:
 def _items(args) -> int:
     """`catalog item ITEM...`: the items built together (catalog.item.build_items); a failing item
     is reported by name as it fails and the others are built; exit 1 if one failed."""
-    from iriscompile.catalog.item import build_items, error_text, job_of_item
+    from iriscompile.catalog.item import build_items, error_lines, job_of_item
     from iriscompile.catalog.runner import up_to_date
-    from iriscompile.diagnostics import format_error
 
     jobs = []
     for path in dict.fromkeys(args.item):
@@ -136,7 +135,7 @@ def _items(args) -> int:
     def done(job, error) -> None:
         if error is not None:
             failed.append(job.name)
-            print(format_error(error_text(job, error)), file=sys.stderr, flush=True)
+            print(error_lines(job, error), file=sys.stderr, flush=True)
 
     build_items(jobs, done, timeout=args.timeout)
     return 1 if failed else 0
