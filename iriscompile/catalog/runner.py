@@ -59,11 +59,11 @@ def up_to_date(job: "Job", folder: str) -> bool:
     return True
 
 
-# How many items a local build renders at once, per core. An item's passes (image, NIR, label,
-# highlight) are one povray run at preview and two at final (pipeline.render_passes), and each run
-# spends about 0.6 s waiting in POV-Ray 3.7's own start-up and message loop whatever the scene: a
-# 16 px sphere takes 0.69 s wall for 0.02 s of CPU (bench/catalog_bench.py measures it). Items
-# beyond the cores fill that idle time. Measured there, when an item was four runs, on
+# How many jobs (batches of items, BATCH) a local build runs at once, per core. A batch's passes
+# (image, NIR, label, highlight of each item) are one povray run at preview and two at final
+# (pipeline.render_passes), and each run spends about 0.6 s waiting in POV-Ray 3.7's own start-up
+# and message loop whatever the scene: a 16 px sphere takes 0.69 s wall for 0.02 s of CPU
+# (bench/catalog_bench.py measures it). Jobs beyond the cores fill that idle time. Measured there, when an item was four runs, on
 # 2 cores, 12 items of 192 px with NIR from an empty cache, at 2 and 6 jobs: preview 23.2 and 40.7
 # items per minute, final 19.7 and 30.5 (bench/results.md).
 JOBS_PER_CORE = 3

@@ -35,10 +35,10 @@ def configure(p) -> None:
                                                           "the first of its draw)")
         q.add_argument("--batch", type=ranged(1, 256), default=BATCH,
                        help=f"items built together by one process and its povray runs (default {BATCH}; "
-                            + ("one build.mk rule each)" if q is e else "fewer when there are fewer than jobs x this)"))
+                            + ("one build.mk rule each)" if q is e else "smaller ones at the end of the build)"))
     b.add_argument("--jobs", "-j", type=ranged(1, 256), default=None,
-                   help=f"items rendered at once, each povray on one thread (default: {JOBS_PER_CORE} per core, "
-                        "as povray mostly waits)")
+                   help=f"jobs (batches of --batch items) run at once, each povray on one thread (default: "
+                        f"{JOBS_PER_CORE} per core, as povray mostly waits)")
     b.add_argument("--no-index", action="store_true", help="skip the contact sheet and index.html")
     where = b.add_mutually_exclusive_group()
     where.add_argument("--scheduler", metavar="ADDRESS", type=_address,
