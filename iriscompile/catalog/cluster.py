@@ -283,8 +283,11 @@ def _dask():
         raise UserError("a cluster build needs Dask distributed, which is not installed",
                         "pip install 'iriscompile[cluster]'") from None
     # Dask reports a lost connection by logging tracebacks; the build reports it in one line itself.
-    # (Its logging configuration gives some loggers levels of their own: quieten each of them.)
-    for name in ["distributed"] + [n for n in logging.root.manager.loggerDict if n.startswith("distributed.")]:
+    # (Its logging configuration gives some loggers levels of their own: quieten each of them.) So
+    # does tornado, its event loop, for a callback that fails while a Ctrl-C cancels the tasks
+    # (distributed's own cancel raised NameError there under load: "Exception in callback").
+    names = [n for n in logging.root.manager.loggerDict if n.startswith(("distributed.", "tornado."))]
+    for name in ["distributed", "tornado"] + names:
         logging.getLogger(name).setLevel(logging.CRITICAL)
     return distributed
 
