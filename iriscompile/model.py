@@ -265,6 +265,7 @@ class Mask:
     rotate: float
     source: str = ""              # the library/user file it was filtered from (resolution.py)
     pattern_seed: Optional[int] = None   # generate this library texture with another seed (patterns: seeded)
+    eye_seed: Optional[int] = None       # with pattern_seed: the eye whose traits it takes (textures/identity.py)
 
 
 @dataclass(frozen=True)

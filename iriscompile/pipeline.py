@@ -131,9 +131,9 @@ def ensure_textures(scene: Scene, specs, options: Options = Options()) -> Scene:
     def seeded(m):
         if m.pattern_seed is None:
             return m
-        key = (m.file, m.pattern_seed)
+        key = (m.file, m.pattern_seed, m.eye_seed)
         if key not in made:
-            made[key] = _seeded_texture(by_name[m.file[:-4]], m.pattern_seed, scene, options, folder)
+            made[key] = _seeded_texture(by_name[m.file[:-4]], m.pattern_seed, m.eye_seed, scene, options, folder)
         return replace(m, file=made[key], source=m.file)
 
     base = replace(scene.base, mask=seeded(scene.base.mask))
@@ -145,20 +145,26 @@ def _seeded_dir() -> Path:
     return places.cache_dir("seeded")
 
 
-def _seeded_texture(spec, seed: int, scene: Scene, options: Options, folder: Path) -> str:
-    """The library entry's generator and parameters with another seed: a new painting of the same
-    kind. Made at the resolution the output needs (at most the library's), so a catalog stays cheap."""
-    from dataclasses import replace
+def _seeded_texture(spec, seed: int, eye_seed: Optional[int], scene: Scene, options: Options, folder: Path) -> str:
+    """The library entry's generator with another seed, and its parameters with the eye's traits
+    (textures/identity.py): a new painting of the same kind, of this eye. Made at the resolution the
+    output needs (at most the library's), so a catalog stays cheap. The name carries a digest of the
+    parameters, so a map painted with other traits is never taken for this one."""
+    import hashlib
+    import json
     from iriscompile.eye.resolution import needed_size
     from iriscompile.textures import generate_texture, write_opacity_png
+    from iriscompile.textures.identity import seeded_spec
 
+    painted = seeded_spec(spec, seed, seed if eye_seed is None else eye_seed)
     size = spec.size if not options.match_textures else min(spec.size, needed_size(scene.iris_radius, scene))
-    name = f"{spec.name}-seed{seed}-{size}px.png"
+    traits = hashlib.sha256(json.dumps(painted.params, sort_keys=True).encode()).hexdigest()[:8]
+    name = f"{spec.name}-seed{seed}-{traits}-{size}px.png"
     out = folder / name
     if not store.cached(out):
         from iriscompile.eye.resolution import written_whole
 
-        image = generate_texture(replace(spec, seed=seed), size)
+        image = generate_texture(painted, size)
         write_opacity_png(out, image, seal=True)      # written beside the target, then renamed
         written_whole(out)
     return name

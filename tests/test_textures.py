@@ -376,3 +376,36 @@ def test_contact_sheet_has_the_expected_size_and_shows_ink_on_paper(tmp_path):
     assert pixels[6 + 16, 6 + 38 + 16].max() < 0.25     # full paint -> dark ink
     label_strip = pixels[6 + 32:6 + 32 + 18, 6:6 + 32]
     assert label_strip.min() < 0.5                      # a label was drawn
+
+
+# --- what a seed varies (patterns: seeded, textures/identity.py) ------------------------------
+
+
+def _collarette_radius(image):
+    """The collarette ring's radius: per angle the radius of the most ink between the pupil and
+    half the iris radius (the ring, which the spokes feed into), the median over the angles."""
+    polar, radii, _ = polar_resample(image, 0.34, 0.5)
+    return float(np.median(radii[np.argmax(polar, axis=1)]))
+
+
+def test_a_seed_is_an_eye_whose_traits_every_seeded_layer_shares():
+    """An eye's traits come from its seed alone: two layers of one eye (two pattern seeds) have
+    their collarette at one radius, another eye has it elsewhere, by the offset its traits draw;
+    the manifest's own texture keeps the library's radius."""
+    from iriscompile.textures.identity import TRAITS, eye_params, eye_traits, seeded_spec
+
+    spec = find_texture("collarette-spokes-detail-1", SPECS)
+    assert eye_traits(101) == eye_traits(101) and eye_traits(101) != eye_traits(103)
+    low, high = TRAITS["collarette radius"][:2]
+    for eye in (101, 103):
+        want = spec.params["ring_radius"] + eye_traits(eye)["collarette radius"]
+        assert spec.params["ring_radius"] + low <= want <= spec.params["ring_radius"] + high
+        layers = [_collarette_radius(generate_texture(seeded_spec(spec, s, eye), SIZE)) for s in (11, 12)]
+        assert abs(layers[0] - layers[1]) < 0.01, (eye, layers)
+        assert abs(np.mean(layers) - want) < 0.012, (eye, layers, want)
+    # 101 and 103 draw collarettes 0.048 apart: each eye's is measured where its traits put it
+    assert abs(eye_traits(101)["collarette radius"] - eye_traits(103)["collarette radius"]) > 0.03
+    assert abs(_collarette_radius(generate_texture(spec, SIZE)) - spec.params["ring_radius"]) < 0.012
+    # a trait scales only what the kind has: no dots appear where the library paints none
+    limbus = find_texture("limbus-ring-detail-1", SPECS)
+    assert eye_params(limbus.generator, limbus.params, 101).get("dots", 0) == 0

@@ -105,6 +105,12 @@ def pattern_seed(recipe: Recipe, picker: "TexturePicker", file: str, seed: int) 
     return (seed * 2654435761 + 97) % (2 ** 31)
 
 
+def _mask(recipe: Recipe, picker: "TexturePicker", file: str, rotate: float, seed: int) -> Mask:
+    """A layer's map; a seeded one also carries the eye (the recipe's seed) whose traits it takes."""
+    ps = pattern_seed(recipe, picker, file, seed)
+    return Mask(file, rotate, pattern_seed=ps, eye_seed=None if ps is None else recipe.seed)
+
+
 def resolve(recipe: Recipe, options: Options = Options(), texture_specs=None) -> Scene:
     if texture_specs is None:
         from iriscompile.textures import load_manifest
@@ -152,8 +158,7 @@ def resolve(recipe: Recipe, options: Options = Options(), texture_specs=None) ->
     under_spec = b.under or ColourSpec(("ivory_black",), 0.0, b.pos)
     under_colour, under_nir = colour_of(under_spec)
     base = BaseLayer(geometry.cones_from_profile(geometry.iris_layer_points(eye, 0, g.layer_spacing)),
-                     Mask(base_tex + ".png", _rotation(recipe.seed, None),
-                          pattern_seed=pattern_seed(recipe, picker, base_tex + ".png", recipe.seed)),
+                     _mask(recipe, picker, base_tex + ".png", _rotation(recipe.seed, None), recipe.seed),
                      base_colour, under_colour,
                      base_nir, under_nir)
 
@@ -169,8 +174,7 @@ def resolve(recipe: Recipe, options: Options = Options(), texture_specs=None) ->
                 name = comp.texture + ".png"
             else:
                 name = picker.pick(comp.kind, layer.style or recipe.style, seed) + ".png"
-            masks.append(Mask(name, _rotation(seed, comp.rotate),
-                              pattern_seed=pattern_seed(recipe, picker, name, seed)))
+            masks.append(_mask(recipe, picker, name, _rotation(seed, comp.rotate), seed))
         colour, nir = colour_of(layer.colour)
         pts = geometry.iris_layer_points(eye, layer.number, g.layer_spacing)
         layers.append(PaintedLayer(layer.number, layer.name,
