@@ -145,7 +145,7 @@ def _seeded_dir() -> Path:
     return places.cache_dir("seeded")
 
 
-def _seeded_texture(spec, seed: int, eye_seed: Optional[int], scene: Scene, options: Options, folder: Path) -> str:
+def _seeded_texture(spec, seed: int, eye_seed: int, scene: Scene, options: Options, folder: Path) -> str:
     """The library entry's generator with another seed, and its parameters with the eye's traits
     (textures/identity.py): a new painting of the same kind, of this eye. Made at the resolution the
     output needs (at most the library's), so a catalog stays cheap. The name carries a digest of the
@@ -156,7 +156,7 @@ def _seeded_texture(spec, seed: int, eye_seed: Optional[int], scene: Scene, opti
     from iriscompile.textures import generate_texture, write_opacity_png
     from iriscompile.textures.identity import seeded_spec
 
-    painted = seeded_spec(spec, seed, seed if eye_seed is None else eye_seed)
+    painted = seeded_spec(spec, seed, eye_seed)
     size = spec.size if not options.match_textures else min(spec.size, needed_size(scene.iris_radius, scene))
     traits = hashlib.sha256(json.dumps(painted.params, sort_keys=True).encode()).hexdigest()[:8]
     name = f"{spec.name}-seed{seed}-{traits}-{size}px.png"
