@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import math
 import random
+from concurrent.futures import ThreadPoolExecutor
 from itertools import combinations
 
 import numpy as np
@@ -174,22 +175,37 @@ CASES = [
 ]
 
 
+GREY_CARD_PIXEL = f"{(GREY_CARD[1].start + GREY_CARD[1].stop) / 2:g},{(GREY_CARD[0].start + GREY_CARD[0].stop) / 2:g}"
+
+
+@pytest.fixture(scope="module")
+def matched_cases(tmp_path_factory):
+    """Every case's photo made, then the three `match` runs side by side: a fit spends much of
+    its time waiting on POV-Ray's start-up, so together they take far less than one after
+    another. {case: (folder, clean image, pupil, iris, finished match process)}."""
+    made = {}
+    for seed, family, style, beyond in CASES:
+        folder = tmp_path_factory.mktemp(f"photo-{seed}")
+        recipe = folder / "original.yaml"
+        recipe.write_text(unseen_recipe(seed, family, style, beyond))
+        clean_png = render(recipe, folder / "clean.png")
+        pupil, iris = truth(recipe, folder)
+        clean = photograph.read_photo(str(clean_png))
+        write_jpeg(folder / "photo.jpg", degrade(clean, iris, seed))
+        made[seed] = (folder, clean, pupil, iris)
+    with ThreadPoolExecutor(len(made)) as pool:
+        runs = {seed: pool.submit(run_cli, "match", folder / "photo.jpg", "-o", folder / "fitted.yaml",
+                                  "--white", GREY_CARD_PIXEL, "--json", folder / "match.json", timeout=600)
+                for seed, (folder, *_) in made.items()}
+        return {seed: (*made[seed], run.result()) for seed, run in runs.items()}
+
+
 @pytest.fixture(scope="module", params=CASES, ids=lambda c: f"{c[1]}-{c[2]}{'-beyond' if c[3] else ''}")
-def photo_case(request, tmp_path_factory):
+def photo_case(request, matched_cases):
     seed, family, style, beyond = request.param
-    folder = tmp_path_factory.mktemp(f"photo-{seed}")
-    recipe = folder / "original.yaml"
-    recipe.write_text(unseen_recipe(seed, family, style, beyond))
-    clean_png = render(recipe, folder / "clean.png")
-    pupil, iris = truth(recipe, folder)
-    clean = photograph.read_photo(str(clean_png))
-    photo_file = folder / "photo.jpg"
-    write_jpeg(photo_file, degrade(clean, iris, seed))
-    fitted = folder / "fitted.yaml"
-    card = f"{(GREY_CARD[1].start + GREY_CARD[1].stop) / 2:g},{(GREY_CARD[0].start + GREY_CARD[0].stop) / 2:g}"
-    done = run_cli("match", photo_file, "-o", fitted, "--white", card, "--json", folder / "match.json",
-                   timeout=300)
+    folder, clean, pupil, iris, done = matched_cases[seed]
     assert done.returncode == 0, done.stderr
+    fitted = folder / "fitted.yaml"
     fitted_png = render(fitted, folder / "fitted.png")
     fitted_circles = truth(fitted, folder)
     return dict(folder=folder, family=family, clean=clean, pupil=pupil, iris=iris, report=json.loads((folder / "match.json").read_text()),
