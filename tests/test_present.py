@@ -7,6 +7,7 @@ change moves the living eye's frame only (the prosthesis's pupil is painted), a 
 import re
 import shutil
 import subprocess
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import replace
 
 import numpy as np
@@ -29,9 +30,19 @@ def _present(out, *extra, recipe=WORKED):
 
 
 @pytest.fixture(scope="module")
-def worked(tmp_path_factory):
-    out = tmp_path_factory.mktemp("present") / "page"
-    return out, _present(out)
+def presented(tmp_path_factory):
+    """The worked example presented as it is and as the other (left) eye, side by side: each run
+    waits much of its time on POV-Ray's start-up. {"right"/"left": (folder, process)}."""
+    folder = tmp_path_factory.mktemp("present")
+    runs = {"right": (folder / "page", ()), "left": (folder / "left", ("--eye", "left"))}
+    with ThreadPoolExecutor(len(runs)) as pool:
+        done = {k: pool.submit(_present, out, *extra) for k, (out, extra) in runs.items()}
+        return {k: (runs[k][0], d.result()) for k, d in done.items()}
+
+
+@pytest.fixture(scope="module")
+def worked(presented):
+    return presented["right"]
 
 
 def _chromium(tmp_path, *args):
@@ -103,10 +114,9 @@ def test_the_sliders_follow_the_hash_and_change_the_frames(worked, tmp_path):
     assert pupil_cols.size > 50 and pupil_cols[-1] < middle, (pupil_cols[0], pupil_cols[-1], middle)
 
 
-def test_a_photo_of_the_other_eye_mirrors_the_renders_and_the_gaze(worked, tmp_path):
-    plain, _ = worked
-    out = tmp_path / "left"
-    r = _present(out, "--eye", "left")          # the worked example's recipe is a right eye
+def test_a_photo_of_the_other_eye_mirrors_the_renders_and_the_gaze(presented):
+    plain, _ = presented["right"]
+    out, r = presented["left"]                  # the worked example's recipe is a right eye
     assert "mirrored" in r.stderr and "mirrored left-right" in (out / "index.html").read_text()
     read = lambda folder, name: images.read_image(folder / name)[0][..., :3]
     assert np.array_equal(read(out, "photo.png"), read(plain, "photo.png"))          # the photo is as taken
