@@ -71,15 +71,20 @@ def run(argv: Sequence[str], *, cwd: str, timeout: float) -> subprocess.Complete
         try:
             _, err = proc.communicate(timeout=timeout)
         except BaseException:
-            proc.terminate()
-            try:
-                proc.wait(5)
-            except subprocess.TimeoutExpired:
-                proc.kill()
+            _stop(proc)
             raise
     finally:
         unregister(proc)
     return subprocess.CompletedProcess(proc.args, proc.returncode, None, err)
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    """A child stopped: asked to end, then killed if it has not within 5 s."""
+    proc.terminate()
+    try:
+        proc.wait(5)
+    except subprocess.TimeoutExpired:
+        proc.kill()
 
 
 def run_lines(argv: Sequence[str], *, cwd: str, timeout: float,
@@ -109,11 +114,7 @@ def run_lines(argv: Sequence[str], *, cwd: str, timeout: float,
                     line(text)
                 proc.wait()
             except BaseException:
-                proc.terminate()
-                try:
-                    proc.wait(5)
-                except subprocess.TimeoutExpired:
-                    proc.kill()
+                _stop(proc)
                 raise
             finally:
                 timer.cancel()

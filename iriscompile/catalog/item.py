@@ -144,22 +144,24 @@ def build_items(jobs: Sequence[Job], done: Done, *, timeout: float = 3600) -> Li
             return []
         logs = []
         for it in ready:        # each alone: the povray runs of one item, as build_item makes them
-            try:
-                logs += _render([it], it.job.threads, timeout)
-                _finish(it)
-            except (UserError, RecipeError, OSError) as e:
-                done(it.job, e)
-            else:
-                done(it.job, None)
+            _finish_reported(it, done, lambda it=it: logs.extend(_render([it], it.job.threads, timeout)))
         return logs
     for it in ready:
-        try:
-            _finish(it)
-        except (UserError, RecipeError, OSError) as e:
-            done(it.job, e)
-        else:
-            done(it.job, None)
+        _finish_reported(it, done)
     return logs
+
+
+def _finish_reported(it, done, render=None) -> None:
+    """An item's povray runs (`render`, when they are still to come) and its finishing, reported
+    to `done` with the error that stopped it, or None."""
+    try:
+        if render is not None:
+            render()
+        _finish(it)
+    except (UserError, RecipeError, OSError) as e:
+        done(it.job, e)
+    else:
+        done(it.job, None)
 
 
 def error_text(job: Job, e: BaseException) -> str:
