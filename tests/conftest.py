@@ -40,6 +40,25 @@ def pytest_runtest_makereport(item, call):
         report.longrepr = f"skipped in CI, where nothing may be skipped: {report.longrepr}"
 
 
+@pytest.fixture(scope="module")
+def textures(tmp_path_factory):
+    """A private copy of the texture library, used through IRISCOMPILE_TEXTURES: nothing a module
+    does to it disturbs another build."""
+    from iriscompile.catalog.runner import ensure_library
+    from iriscompile.files.places import library_dir
+
+    ensure_library()
+    copy = tmp_path_factory.mktemp("textures") / "lib"
+    shutil.copytree(library_dir(), copy)          # copy2: keeps the times, so nothing regenerates
+    old = os.environ.get("IRISCOMPILE_TEXTURES")
+    os.environ["IRISCOMPILE_TEXTURES"] = str(copy)
+    yield copy
+    if old is None:
+        os.environ.pop("IRISCOMPILE_TEXTURES", None)
+    else:
+        os.environ["IRISCOMPILE_TEXTURES"] = old
+
+
 def run_cli(*args, cwd=None, env=None, timeout=600):
     """Run `python -m iriscompile ARGS` as a user would, from any folder (this checkout's package
     first on the path); returns the CompletedProcess, its output as text (undecodable bytes

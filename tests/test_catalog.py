@@ -61,24 +61,6 @@ def _tiny_catalog(folder: Path, width: int = 96) -> Path:
 
 
 @pytest.fixture(scope="module")
-def textures(tmp_path_factory):
-    """A private copy of the texture library, used through IRISCOMPILE_TEXTURES."""
-    from iriscompile.catalog.runner import ensure_library
-    from iriscompile.files.places import library_dir
-
-    ensure_library()
-    copy = tmp_path_factory.mktemp("textures") / "lib"
-    shutil.copytree(library_dir(), copy)          # copy2: keeps the times, so nothing regenerates
-    old = os.environ.get("IRISCOMPILE_TEXTURES")
-    os.environ["IRISCOMPILE_TEXTURES"] = str(copy)
-    yield copy
-    if old is None:
-        os.environ.pop("IRISCOMPILE_TEXTURES", None)
-    else:
-        os.environ["IRISCOMPILE_TEXTURES"] = old
-
-
-@pytest.fixture(scope="module")
 def built(tmp_path_factory, textures):
     """The tiny catalog expanded and built with make -j2 (64-96 px draft, 3 items)."""
     work = tmp_path_factory.mktemp("catalog")

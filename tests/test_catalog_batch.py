@@ -9,13 +9,11 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import subprocess
 import sys
 import textwrap
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from iriscompile.catalog import catalogdir as cat
@@ -24,23 +22,6 @@ from iriscompile.catalog import runner
 ROOT = Path(__file__).resolve().parent.parent
 PY = sys.executable
 NAMES = ["b-0001", "b-0002", "b-0003"]
-
-
-@pytest.fixture(scope="module")
-def textures(tmp_path_factory):
-    """A private copy of the texture library (IRISCOMPILE_TEXTURES): nothing here disturbs another build."""
-    from iriscompile.files.places import library_dir
-
-    runner.ensure_library()
-    copy = tmp_path_factory.mktemp("textures") / "lib"
-    shutil.copytree(library_dir(), copy)
-    old = os.environ.get("IRISCOMPILE_TEXTURES")
-    os.environ["IRISCOMPILE_TEXTURES"] = str(copy)
-    yield copy
-    if old is None:
-        os.environ.pop("IRISCOMPILE_TEXTURES", None)
-    else:
-        os.environ["IRISCOMPILE_TEXTURES"] = old
 
 
 def _catalog(folder: Path, quality: str) -> Path:
