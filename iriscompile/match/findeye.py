@@ -1248,15 +1248,19 @@ def _refine(c: _Crop, iris: Ellipse, pupil: Optional[Ellipse]):
         ax, ay, ar, _, _, _ = _daugman(m.luma, x, y, r, 0.08 * r, 0.9 * r, 1.1 * r,
                                        _lateral_thetas(dn, 15, up), +1, 0.75, prior_xy=pxy, prior=REFINE_PRIOR)
         spread = max(spread, math.hypot(ax - x, ay - y) / r, abs(ar - r) / r)
-    pc = None
-    if pxy is not None:
-        th = (np.arange(72) + 0.5) * 2 * math.pi / 72
-        pr = pupil.radius
-        px, py, prr, ps, _, _ = _daugman(m.logv, pupil.x, pupil.y, pr, 0.12 * pr,
-                                         max(0.8 * pr, 0.1 * r), min(1.25 * pr, 0.85 * r), th, +1, 0.6,
-                                         blur=0.03)
-        pc = Ellipse(px, py, prr, prr, 0.0)
+    pc = _refine_pupil(m, pupil, r) if pxy is not None else None
     return irc, pc, spread
+
+
+def _refine_pupil(m: _Maps, pupil: Ellipse, iris_r: float) -> Ellipse:
+    """Daugman's operator on the log of max(R, G, B) about a rough pupil inside an iris of radius
+    iris_r (crop pixels): the pupil's circle."""
+    th = (np.arange(72) + 0.5) * 2 * math.pi / 72
+    pr = pupil.radius
+    px, py, prr, _, _, _ = _daugman(m.logv, pupil.x, pupil.y, pr, 0.12 * pr,
+                                    max(0.8 * pr, 0.1 * iris_r), min(1.25 * pr, 0.85 * iris_r), th, +1, 0.6,
+                                    blur=0.03)
+    return Ellipse(px, py, prr, prr, 0.0)
 
 
 def _ring(img2d, e: Ellipse, s0, s1, thetas, n=6):
@@ -1533,7 +1537,7 @@ def pupil_in(image_linear: np.ndarray, iris: Tuple[float, float, float]) -> Tupl
         return None, {"pupil found": (0.0, False)}
     checks: Dict[str, Tuple[float, bool]] = {}
     _pupil_checks(c.m, t, pup, checks, {})
-    _, pc, _ = _refine(c, t, pup.ell)
+    pc = _refine_pupil(c.m, pup.ell, t.radius)
     checks.update({"final: " + k: v for k, v in _gate(c, t, pc).items() if "pupil" in k})
     if not all(ok for _, ok in checks.values()):
         return None, checks
