@@ -51,6 +51,7 @@ from iriscompile.catalog import groundtruth               # noqa: E402
 from iriscompile.match import detect, measure, photograph  # noqa: E402
 
 TOLERANCE = 0.05
+SEEN_WHOLE = 0.75   # an iris with this share of its disc seen is "the whole iris, lids over its edge"
 EXTENSIONS = (".jpg", ".jpeg", ".png", ".tif", ".tiff", ".bmp")
 
 
@@ -149,6 +150,22 @@ def truth_of(json_path):
         fitted = _limbus_ellipse_circle(whole, read("sclera")) if "sclera" in m else None
         return "mask fit", pupil, fitted or _circle_of_region(whole)
     return ("circles" if iris is not None else None), pupil, iris
+
+
+def visible_share(json_path, iris):
+    """The share of the true iris disc that the truth's masks mark as iris or pupil (lids, lashes
+    and catch-lights over it are not), or nan when the truth has no mask: how much of the iris a
+    person sees in the photo."""
+    with open(json_path, encoding="utf-8") as f:
+        m = json.load(f).get("masks", {})
+    keys = [k for k in ("iris_with_pupil", "iris", "pupil") if k in m]
+    if iris is None or not keys:
+        return float("nan")
+    folder = os.path.dirname(json_path)
+    region = np.logical_or.reduce([_mask(os.path.join(folder, m[k])) for k in keys])
+    ys, xs = np.mgrid[0:region.shape[0], 0:region.shape[1]]
+    disc = np.hypot(xs + 0.5 - iris.x, ys + 0.5 - iris.y) <= iris.r
+    return float(region[disc].sum() / max(1, math.pi * iris.r ** 2))
 
 
 def errors(found, true_pupil, true_iris):
@@ -262,7 +279,7 @@ def main() -> int:
     rows, hints, fits = [], [], []
     fixes = json.load(open(args.fixes)) if args.fixes else {}
     print(f"{'photo':36s} {'size':>10s} {'truth':7s} {'result':30s} {'iris c%':>7s} {'iris r%':>7s} "
-          f"{'pup c%':>7s} {'pup r%':>7s} {'conf':>5s} {'s':>5s} verdict")
+          f"{'pup c%':>7s} {'pup r%':>7s} {'conf':>5s} {'s':>5s} {'seen%':>5s} verdict")
     for d in args.dirs:
         for name in sorted(os.listdir(d)):
             stem, ext = os.path.splitext(name)
@@ -300,8 +317,10 @@ def main() -> int:
                 verdict = "OK" if all(e <= 100 * TOLERANCE for e in errs if e == e) else "WRONG"
             conf = found.confidence if found is not None and found.confidence is not None else float("nan")
             fmt = lambda v: f"{v:7.1f}" if v == v else f"{'-':>7s}"  # noqa: E731
+            seen = visible_share(json_path, ti) if kind != "no_eye" else float("nan")
+            seen_text = f"{100 * seen:5.0f}" if seen == seen else f"{'-':>5s}"
             print(f"{name[:36]:36s} {f'{w}x{h}':>10s} {kind or '-':7s} {result[:30]:30s} "
-                  f"{''.join(fmt(e) + ' ' for e in errs)}{conf:5.2f} {seconds:5.1f} {verdict}", flush=True)
+                  f"{''.join(fmt(e) + ' ' for e in errs)}{conf:5.2f} {seconds:5.1f} {seen_text} {verdict}", flush=True)
             if verdict in ("MISSED", "WRONG") and result == "refused":
                 print(f"    why: {why[:160]}")
             pasted = re.search(r"--iris (\d+),(\d+),(\d+)", hint) if result == "refused" else None
@@ -316,7 +335,7 @@ def main() -> int:
                       + ("assumed" if assumed else f"found, c% {e[2]:.1f} r% {e[3]:.1f}")
                       + f" ({'within' if ok else 'not within'} {TOLERANCE:.0%})")
                 hints.append((ok, assumed))
-            rows.append((kind, verdict))
+            rows.append((kind, verdict, seen))
             if args.fit and kind not in ("no_eye", None) and (found is not None or args.given):
                 with tempfile.TemporaryDirectory() as folder:
                     start = time.monotonic()
@@ -331,11 +350,14 @@ def main() -> int:
                               f"aligned photo {fibre[7]:.2f} render {fibre[8]:.2f}; sclera dE00 {fibre[6]:.1f}; "
                               f"{time.monotonic() - start:.0f} s", flush=True)
                         fits.append((max(des) <= 3, fibre))
-    eyes = [v for k, v in rows if k not in ("no_eye", None)]
-    none = [v for k, v in rows if k == "no_eye"]
+    eyes = [v for k, v, _ in rows if k not in ("no_eye", None)]
+    none = [v for k, v, _ in rows if k == "no_eye"]
     print(f"\neyes: {eyes.count('OK')} found within {TOLERANCE:.0%} of the iris radius, {eyes.count('MISSED')} refused, "
           f"{eyes.count('WRONG')} wrong, of {len(eyes)}; photos without an eye: {none.count('OK')} refused, "
           f"{none.count('WRONG')} not, of {len(none)}")
+    seen = sorted(round(100 * sh) for k, v, sh in rows if k not in ("no_eye", None) and v == "MISSED" and sh == sh)
+    print(f"refused eyes whose truth has a mask, the share of the iris disc seen (%): {seen or 'none'}; "
+          f"{sum(s >= 100 * SEEN_WHOLE for s in seen)} of {len(seen)} show at least {SEEN_WHOLE:.0%}")
     print(f"refused eyes whose message gives an --iris to paste: {len(hints)}; pasted, within {TOLERANCE:.0%}: "
           f"{sum(ok for ok, _ in hints)} (the pupil then found in {sum(ok and not a for ok, a in hints)}, "
           f"assumed in {sum(ok and a for ok, a in hints)})")
