@@ -796,6 +796,28 @@ def test_match_circles_are_numbers(tmp_path, option, value, message):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.parametrize("value,message", [
+    ("1,2,3", "'1,2,3' is not 3 to 24 points X1,Y1,X2,Y2,..."),
+    ("10,10,20,20,30,30", "the points lie on a line"),
+    ("100,100,101,100,100,101", "the points lie within 0.7 px of each other"),
+    ("10,10,20,20,30,30.01", "the points lie nearly on a line"),
+    ("60,100,140,100,100,140,100,60,100,80", "the points are not on one circle"),
+    ("1,2,3,nan,5,6", "is not points X1,Y1,X2,Y2,...: 'nan' is not a number"),
+])
+def test_match_limbus_points_are_points_on_a_circle(tmp_path, value, message):
+    proc = cli("match", ROOT / "docs" / "match-photo.jpg", "-o", tmp_path / "r.yaml", "--limbus", value)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
+    assert message in proc.stderr and len(proc.stderr.splitlines()[-1]) < 250, proc.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_match_takes_iris_or_limbus_not_both(tmp_path):
+    proc = cli("match", ROOT / "docs" / "match-photo.jpg", "-o", tmp_path / "r.yaml",
+               "--iris", "100,100,40", "--limbus", "60,100,140,100,100,140")
+    assert proc.returncode == 2 and "not allowed with argument" in proc.stderr, proc.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
 @pytest.mark.parametrize("value", ["nan,5", "5,inf", "1e300,5"])
 def test_match_white_reference_must_be_a_pixel(tmp_path, value):
     proc = cli("match", ROOT / "docs" / "match-photo.jpg", "-o", tmp_path / "r.yaml", "--white", value)

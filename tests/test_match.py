@@ -607,6 +607,19 @@ def test_an_iris_under_the_usable_minimum(tmp_path):
     assert done.returncode == 1 and "can be measured" in done.stderr, done.stderr
 
 
+def test_limbus_points_give_the_circle_through_them():
+    """--limbus: points read off the photo on the iris's edge; three give the circle exactly, more
+    (a hand's few pixels off) its least-squares circle."""
+    from iriscompile import numbers
+
+    assert tuple(round(v, 6) for v in numbers.circle_through("60,100,140,100,100,140")) == (100.0, 100.0, 40.0)
+    rng = np.random.default_rng(3)
+    a = np.radians([-30, 0, 30, 60, 90, 120, 150, 180, 210])      # no points under the upper lid
+    x, y = 812.5 + 131 * np.cos(a) + rng.normal(0, 1.5, a.size), 604 + 131 * np.sin(a) + rng.normal(0, 1.5, a.size)
+    cx, cy, r = numbers.circle_through(",".join(f"{v:.1f}" for p in zip(x, y) for v in p))
+    assert abs(cx - 812.5) < 1.5 and abs(cy - 604) < 1.5 and abs(r - 131) < 1.5, (cx, cy, r)
+
+
 def test_usage_errors_exit_2(tmp_path):
     assert run_cli("match", "x.png").returncode == 2
     assert run_cli("match", "x.png", "-o", "r.yaml", "--pupil", "1,2").returncode == 2

@@ -63,6 +63,7 @@ def _argparse_type(parse):
 
 point = _argparse_type(numbers.pixel)      # X,Y in pixels (--white)
 circle = _argparse_type(numbers.circle)    # X,Y,R in pixels (--pupil, --iris)
+limbus = _argparse_type(numbers.circle_through)   # X1,Y1,X2,Y2,X3,Y3: points on the limbus -> X,Y,R (--limbus)
 
 
 MIN_PX, MAX_PX = 16, 8192           # image sizes in pixels, for every command

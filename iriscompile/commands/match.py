@@ -1,4 +1,5 @@
-"""`iriscompile match PHOTO -o RECIPE.yaml [--pupil X,Y,R --iris X,Y,R] [--white X,Y] [--sheet SHEET.png]`:
+"""`iriscompile match PHOTO -o RECIPE.yaml [--pupil X,Y,R] [--iris X,Y,R | --limbus X1,Y1,X2,Y2,X3,Y3]
+[--white X,Y] [--sheet SHEET.png]`:
 a commented recipe that renders like the photographed eye (the fellow eye of a prosthesis).
 
 It says what it found (circles, the share of the iris it could use), what it measured (zone and
@@ -13,7 +14,7 @@ import argparse
 import os
 import sys
 
-from iriscompile.commands.common import point
+from iriscompile.commands.common import limbus, point
 from iriscompile.diagnostics import UserError
 from iriscompile.match import photograph
 from iriscompile.match.session import match_photo
@@ -31,10 +32,15 @@ def configure(p) -> None:
     p.add_argument("photo", metavar="PHOTO", help="a photograph of the eye (JPEG, PNG, TIFF, 8 or 16 bit)")
     p.add_argument("-o", "--output", metavar="RECIPE.yaml", required=True)
     p.add_argument("--pupil", type=_circle, metavar="X,Y,R", help="the pupil's circle in pixels (default: found)")
-    p.add_argument("--iris", type=_circle, metavar="X,Y,R",
-                   help="the limbus circle in pixels (default: found); alone, the pupil is looked for inside it, "
-                        f"or assumed (concentric, {GeometrySpec().pupil_diameter:g} mm) where none can be seen, "
-                        "and the report says so")
+    circles = p.add_mutually_exclusive_group()
+    circles.add_argument("--iris", type=_circle, metavar="X,Y,R",
+                        help="the limbus circle in pixels (default: found); alone, the pupil is looked for inside it, "
+                             f"or assumed (concentric, {GeometrySpec().pupil_diameter:g} mm) where none can be seen, "
+                             "and the report says so")
+    circles.add_argument("--limbus", type=limbus, metavar="X1,Y1,X2,Y2,X3,Y3",
+                        help="instead of --iris: three or more points on the limbus (the iris's edge against the "
+                             "white, where no lid covers it), in pixels as an image viewer shows them; the circle "
+                             "through them is the iris")
     p.add_argument("--white", type=point, metavar="X,Y",
                    help="a pixel of a white or grey card to balance by (default: trust the photo's balance)")
     p.add_argument("--sheet", metavar="SHEET.png", help="photo, render, unwrapped annuli and zone colours side by side")
@@ -55,6 +61,6 @@ def run(args) -> int:
     progress = (lambda text: print(text, file=sys.stderr)) if sys.stderr.isatty() else None
     # the report goes to stdout as it is made
     match_photo(args.photo, args.output, sheet_path=args.sheet, json_path=args.json, palette_path=args.palette,
-                pupil=args.pupil, iris=args.iris, white=args.white, rounds=args.rounds,
+                pupil=args.pupil, iris=args.iris or (args.limbus and photograph.Circle(*args.limbus)), white=args.white, rounds=args.rounds,
                 say=lambda text: print(text, flush=True), progress=progress)
     return 0

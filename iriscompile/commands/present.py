@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import sys
 
-from iriscompile.commands.common import (add_recipe_options, check_selection, circle, options_from, point, ranged,
-                                         recipe_inputs)
+from iriscompile.commands.common import (add_recipe_options, check_selection, circle, limbus, options_from, point,
+                                         ranged, recipe_inputs)
 from iriscompile.model import QUALITIES
 
 
@@ -14,7 +14,11 @@ def configure(p) -> None:
     p.add_argument("-o", "--output", metavar="DIR", required=True,
                    help="folder for index.html, photo.png, eye.png, prosthesis.png and frames/ (created if missing)")
     p.add_argument("--pupil", type=circle, metavar="X,Y,R", help="the photo's pupil in pixels (default: found)")
-    p.add_argument("--iris", type=circle, metavar="X,Y,R", help="the photo's limbus circle in pixels (default: found)")
+    circles = p.add_mutually_exclusive_group()
+    circles.add_argument("--iris", type=circle, metavar="X,Y,R", help="the photo's limbus circle in pixels (default: found)")
+    circles.add_argument("--limbus", type=limbus, metavar="X1,Y1,X2,Y2,X3,Y3",
+                         help="instead of --iris: three or more points on the photo's limbus, in pixels; the circle "
+                              "through them is the iris")
     p.add_argument("--white", type=point, metavar="X,Y",
                    help="a pixel of a white or grey card in the photo to balance by (default: trust its balance)")
     p.add_argument("--eye", choices=("left", "right"),
@@ -46,7 +50,7 @@ def run(args) -> int:
 
     flip = mirrored(recipe, args.eye, args.mirror)
     files = write_presentation(args.photo, recipe, options, args.output, inputs=recipe_inputs(recipe),
-                               pupil=args.pupil and Circle(*args.pupil), iris=args.iris and Circle(*args.iris), white=args.white, flip=flip,
+                               pupil=args.pupil and Circle(*args.pupil), iris=(args.iris or args.limbus) and Circle(*(args.iris or args.limbus)), white=args.white, flip=flip,
                                frame_size=args.frame_size, quality=args.quality, jobs=args.jobs,
                                timeout=args.timeout, progress=show, report=print)
     print(f"wrote {args.output}/index.html ({len(files)} files{', renders mirrored' if flip else ''})",

@@ -297,8 +297,9 @@ def detect_legacy(image_linear: np.ndarray, pupil: Optional[Circle] = None, iris
 AGREE = 0.05      # two finders agree when centres and radii are within this share of the iris radius
 PUPIL_AGREE = 0.10        # the pupil's edge is softer (its painted margin, a dark iris): twice that
 AGREE_CONFIDENCE = 0.5    # ... and the real-photo finder's own confidence in those circles is at least this
-NO_EYE_HINT = ("pass the circles with --pupil X,Y,R --iris X,Y,R (pixels; read them off the photo in an "
-               "image viewer) if the photo does show an eye")
+NO_EYE_HINT = ("if the photo does show an eye, give its limbus: --limbus X1,Y1,X2,Y2,X3,Y3 with three points "
+               "on the iris's edge against the white (pixels, as an image viewer shows them), or --iris X,Y,R; "
+               "--pupil X,Y,R gives the pupil too")
 
 
 def _refusal_hint(guess) -> str:

@@ -67,6 +67,7 @@ def parse_circle(text: str) -> Circle:
     return Circle(*numbers.circle(text))
 
 
+
 # ---------------------------------------------------------------------------------------------
 # 1-2. The photograph in linear light, white-balanced
 #
