@@ -23,6 +23,7 @@ from iriscompile.colour import srgb
 from iriscompile.colour import mixing, paint
 from iriscompile.match import measure
 from iriscompile.match import photograph
+from iriscompile.match import sheet
 
 SIZE = 192              # test photographs, px
 
@@ -660,6 +661,27 @@ def test_a_picture_without_an_eye_is_refused(tmp_path, make):
     assert done.returncode == 1, done.stderr
     assert "found no eye" in done.stderr and "--pupil" in done.stderr and "Traceback" not in done.stderr, done.stderr
     assert not (tmp_path / "r.yaml").exists()
+
+
+def test_a_refusal_with_sheet_draws_the_pixel_grid_to_point_at_the_limbus(tmp_path):
+    """No eye found and --sheet asked: the sheet is the photo with a labelled grid, so the
+    --limbus points can be read off it; the refusal says so and no recipe is written."""
+    rng = np.random.default_rng(3)
+    photo_file = tmp_path / "brow.png"
+    store.write_png(photo_file, srgb.linear_to_srgb(_brow(rng, 200, 300)))
+    done = run_cli("match", photo_file, "-o", tmp_path / "r.yaml", "--sheet", tmp_path / "s.png", timeout=120)
+    assert done.returncode == 1 and "found no eye" in done.stderr and "--limbus" in done.stderr, done.stderr
+    assert f"{tmp_path / 's.png'} shows the photo with a pixel grid" in done.stderr, done.stderr
+    assert not (tmp_path / "r.yaml").exists()
+    grid, _ = images.read_image(tmp_path / "s.png")
+    # 300 px across: a line every 25 px of the photo, the photo enlarged 4 times
+    assert grid.shape[:2] == (800, 1200), grid.shape
+    black = np.zeros((200, 300, 3), np.float32)
+    drawn = sheet.grid_sheet(black)
+    assert drawn.shape == (800, 1200, 3)
+    assert drawn[410, 100].min() > 0.2 and drawn[410, 102].max() == 0.0     # x = 25 is a line, x = 25.5 is not
+    assert drawn[100, 610].min() > 0.2 and drawn[102, 610].max() == 0.0     # y = 25
+    assert drawn[:20, 100:160].max() > 0.5 and drawn[40:60, 100:160].max() < 0.5   # its label along the top
 
 
 def test_match_claims_its_outputs_before_it_fits(tmp_path):

@@ -171,6 +171,21 @@ def contact_sheet(frames: Sequence[np.ndarray], labels: Sequence[str], *, column
     return np.asarray(out, np.float32).reshape(height, width, 3)
 
 
+def with_text(pixels: np.ndarray, items: Sequence[Tuple[int, int, str]], fontsize: int,
+              colour: Tuple[float, float, float] = (1.0, 1.0, 0.6)) -> np.ndarray:
+    """pixels (HxWx3, encoded 0..1) with each (x, y, text) written at x, y (the text's baseline,
+    left end), as the contact sheet writes its labels; returns a new HxWx3 float32 array."""
+    import OpenImageIO as oiio
+
+    h, w = pixels.shape[:2]
+    buf = oiio.ImageBuf(oiio.ImageSpec(w, h, 3, oiio.FLOAT))
+    buf.set_pixels(oiio.ROI(0, w, 0, h, 0, 1, 0, 3), np.ascontiguousarray(pixels[..., :3], np.float32))
+    font = find_font()
+    for x, y, text in items:
+        oiio.ImageBufAlgo.render_text(buf, int(x), int(y), text, fontsize, font, colour)
+    return np.asarray(buf.get_pixels(oiio.FLOAT), np.float32).reshape(h, w, 3)
+
+
 def _fit(label: str, width_px: int, fontsize: int) -> str:
     """Shorten a label to about what fits under a frame (DejaVu Sans averages ~0.55 em)."""
     most = max(4, int(width_px / (fontsize * 0.56)))

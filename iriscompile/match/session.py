@@ -71,7 +71,15 @@ def match_photo(photo: str, output: str, *, sheet_path: Optional[str] = None, js
              f"(gains R {gains[0]:.3f}, G {gains[1]:.3f}, B {gains[2]:.3f})")
     else:
         line("white balance: the photo's own (no --white reference given)")
-    reading = measure.read_iris(image, pupil, iris)
+    try:
+        reading = measure.read_iris(image, pupil, iris)
+    except UserError as e:
+        if not sheet_path:
+            raise
+        # what the user needs next is the limbus's pixels: the sheet becomes the photo with a grid
+        sheet.write_grid_sheet(sheet_path, image)
+        raise UserError(e.message, (e.hint + "; " if e.hint else "") +
+                        f"{sheet_path} shows the photo with a pixel grid to read them off") from None
     d, mask, m = reading.detection, reading.mask, reading.measurement
     for which, c in (("pupil", d.pupil), ("iris", d.iris)):
         how = d.source(which)

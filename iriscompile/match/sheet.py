@@ -2,7 +2,10 @@
 each cut to the iris with the circles found drawn on it and labelled with its pattern's alignment;
 the two unwrapped annuli (photo above, render below, what was masked shown grey) labelled with each
 one's radial energy share (both figures from measure.orientation_energy); and one swatch per zone
-and dominant colour, the photo's on the left, the render's on the right, with their CIEDE2000."""
+and dominant colour, the photo's on the left, the render's on the right, with their CIEDE2000.
+
+When no eye is found, the sheet is instead the photo with a labelled pixel grid (`grid_sheet`): the
+points that --limbus takes are read off it, in an image viewer that shows no coordinates too."""
 from __future__ import annotations
 
 from typing import List, Tuple
@@ -89,5 +92,46 @@ def write_sheet(path: str, photo_image, photo: measure.Reading, best, title: str
                                  title=title + ": swatches photo | render, with their CIEDE2000")
     try:
         store.write_png(path, sheet, metadata={"Software": "iriscompile match"})
+    except OSError as e:
+        raise UserError(str(e)) from None
+
+
+GRID_WIDTH = 1400                 # px: the grid sheet's longer side (a photo under 350 px: 4 times its own)
+GRID_STEPS = (10, 20, 25, 50, 100, 200, 250, 500, 1000)   # photo px between grid lines
+GRID_LINES = 12                   # about this many lines across the longer side
+
+
+def grid_sheet(image: np.ndarray) -> np.ndarray:
+    """The photo (linear light, as read) with a grid of lines every GRID_STEPS px of the photo,
+    each labelled with its x or y along the top and left edges (sRGB, HxWx3)."""
+    h, w = image.shape[:2]
+    scale = min(4.0, GRID_WIDTH / max(h, w))     # a small photo enlarged, to point at its pixels
+    sw, sh = max(1, int(round(w * scale))), max(1, int(round(h * scale)))
+    xs = (np.arange(sw) + 0.5) / scale
+    ys = (np.arange(sh) + 0.5) / scale
+    px, _ = detect.sample(image, np.broadcast_to(xs[None, :], (sh, sw)), np.broadcast_to(ys[:, None], (sh, sw)))
+    if px.ndim == 2:
+        px = np.repeat(px[..., None], 3, axis=2)
+    out = srgb.linear_to_srgb(np.clip(px[..., :3], 0, None)).astype(np.float32)
+    step = next((s for s in GRID_STEPS if max(h, w) / s <= GRID_LINES), GRID_STEPS[-1])
+    fontsize = max(11, min(18, int(step * scale * 0.3)))
+    labels = []
+    line = np.array([1.0, 1.0, 0.6], np.float32)
+    for v in range(step, w, step):
+        c = int(v * scale)
+        out[:, c] = 0.55 * out[:, c] + 0.45 * line
+        labels.append((c + 3, fontsize + 2, str(v)))
+    for v in range(step, h, step):
+        r = int(v * scale)
+        out[r, :] = 0.55 * out[r, :] + 0.45 * line
+        labels.append((3, r - 3, str(v)))
+    return images.with_text(out, labels, fontsize)
+
+
+def write_grid_sheet(path: str, photo_image: np.ndarray) -> None:
+    from iriscompile.diagnostics import UserError
+
+    try:
+        store.write_png(path, grid_sheet(photo_image), metadata={"Software": "iriscompile match"})
     except OSError as e:
         raise UserError(str(e)) from None
