@@ -1,5 +1,5 @@
 """Numbers typed by a user (the command line's --white X,Y, --pupil/--iris X,Y,R, match's --limbus
-X1,Y1,X2,Y2,..., mix's PHOTO@X,Y
+X1,Y1,X2,Y2,... (and the circle through them), mix's PHOTO@X,Y
 and rgb(R, G, B), every ranged option): the one parser. A number is plain decimal text (an
 optional sign, digits, a point, an exponent) of at most MAX_CHARS characters, finite, and within
 the bounds the caller gives; anything else is a NumberError whose message quotes at most
@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 import re
-from typing import Tuple
+from typing import Optional, Tuple
 
 import numpy as np
 
@@ -95,6 +95,17 @@ LIMBUS_MIN_SPAN = 8.0       # px: the points' spread at least this, or the circl
 LIMBUS_OFF_CIRCLE = 0.08    # the points' RMS distance from their circle at most this share of its radius
 
 
+def circle_fit(x: np.ndarray, y: np.ndarray, w: Optional[np.ndarray] = None) -> Tuple[float, float, float]:
+    """The circle (cx, cy, r) through points x, y (weights w) in the least-squares sense of Kasa's
+    algebraic fit: --limbus's points, and the real-photo finder's edge points."""
+    if w is None:
+        w = np.ones_like(x)
+    a = np.stack([x, y, np.ones_like(x)], axis=1) * w[:, None]
+    sol, *_ = np.linalg.lstsq(a, (x * x + y * y) * w, rcond=None)
+    cx, cy = sol[0] / 2, sol[1] / 2
+    return float(cx), float(cy), float(math.sqrt(max(sol[2] + cx * cx + cy * cy, 1e-9)))
+
+
 def circle_through(text: str) -> Tuple[float, float, float]:
     """'X1,Y1,X2,Y2,X3,Y3[,...]': points on the limbus, read off the photo (the command line's
     --limbus), and the circle X, Y, R through them (least squares, Kasa's algebraic fit). Points on a
@@ -110,9 +121,7 @@ def circle_through(text: str) -> Tuple[float, float, float]:
     a = np.stack([x, y, np.ones_like(x)], axis=1)
     if np.linalg.matrix_rank(a, tol=1e-6 * span) < 3:
         raise NumberError(f"the points lie on a line: {around}")
-    (a1, a2, a3), *_ = np.linalg.lstsq(a, x * x + y * y, rcond=None)
-    cx, cy = a1 / 2, a2 / 2
-    r = float(np.sqrt(max(a3 + cx * cx + cy * cy, 0.0)))
+    cx, cy, r = circle_fit(x, y)
     # nearly straight points make a huge circle: no iris is wider than the largest photo
     if not 1.0 <= r <= PIXEL_LIMIT / 100:
         raise NumberError(f"the points lie nearly on a line (a circle of radius {r:.0f} px): {around}")

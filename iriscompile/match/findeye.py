@@ -38,6 +38,8 @@ from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
+from iriscompile import numbers
+
 COARSE_SIZE = 400       # candidates are searched on a copy at most this many px across
 FINE_RADIUS = 130       # the limbus and pupil are fitted where the iris is about this many px
 PER_BAND = 3            # candidates kept per band of three scales
@@ -508,16 +510,6 @@ def _conic_to_ellipse(A, B, C, D, E, F, mx, my, s) -> Optional[Ellipse]:
     return Ellipse(x0 * s + mx, y0 * s + my, a * s, b * s, float(ang))
 
 
-def _fit_circle(x: np.ndarray, y: np.ndarray, w: Optional[np.ndarray] = None) -> Tuple[float, float, float]:
-    if w is None:
-        w = np.ones_like(x)
-    a = np.stack([x, y, np.ones_like(x)], axis=1) * w[:, None]
-    b = (x * x + y * y) * w
-    sol, *_ = np.linalg.lstsq(a, b, rcond=None)
-    cx, cy = sol[0] / 2, sol[1] / 2
-    return float(cx), float(cy), float(math.sqrt(max(sol[2] + cx * cx + cy * cy, 1e-9)))
-
-
 def _ellipse_residual(e: Ellipse, x, y) -> np.ndarray:
     th = np.arctan2(y - e.y, x - e.x)
     return np.hypot(x - e.x, y - e.y) - e.radius_at(th)
@@ -526,13 +518,13 @@ def _ellipse_residual(e: Ellipse, x, y) -> np.ndarray:
 def _robust_shape(x, y, w, thetas_of_points, allow_ellipse: bool, tol: float) -> Tuple[Ellipse, np.ndarray]:
     """A circle, or an ellipse where the points go round enough, fitted with outliers dropped."""
     keep = np.ones(len(x), bool)
-    cx, cy, r = _fit_circle(x, y, w)
+    cx, cy, r = numbers.circle_fit(x, y, w)
     for _ in range(3):
         res = np.hypot(x - cx, y - cy) - r
         keep = np.abs(res) < tol * r
         if keep.sum() < 5:
             break
-        cx, cy, r = _fit_circle(x[keep], y[keep], w[keep])
+        cx, cy, r = numbers.circle_fit(x[keep], y[keep], w[keep])
     circle = Ellipse(cx, cy, r, r, 0.0)
     if not allow_ellipse or keep.sum() < 12:
         return circle, keep
