@@ -273,3 +273,19 @@ def test_a_grey_photo_is_matched_with_a_note(tmp_path):
     done = run_cli("match", photo, "-o", tmp_path / "r.yaml", "--rounds", "1", timeout=300)
     assert done.returncode == 0, done.stderr
     assert "the iris shows no colour" in done.stdout, done.stdout
+
+
+def test_running_min_and_max_are_their_definition():
+    """findeye._rank1d (short windows by shifted copies, long ones by van Herk / Gil-Werman):
+    every output is the min or max of its centred window of k samples, the edges replicated."""
+    rng = np.random.default_rng(0)
+    for shape in [(37, 53), (50, 60, 3), (5, 7), (1, 9)]:
+        a = rng.random(shape).astype(np.float32)
+        for k in (2, 3, findeye.RANK_DIRECT_K, findeye.RANK_DIRECT_K + 1, 11, 40):
+            for axis in (0, 1):
+                moved = np.moveaxis(a, axis, -1)
+                n, p0 = moved.shape[-1], (k - 1) // 2
+                window = np.clip(np.arange(n)[:, None] + np.arange(-p0, k - p0)[None, :], 0, n - 1)
+                for fn in (np.minimum, np.maximum):
+                    want = np.moveaxis(fn.reduce(moved[..., window], axis=-1), -1, axis)
+                    assert np.array_equal(findeye._rank1d(a, k, axis, fn), want), (shape, k, axis, fn)
