@@ -143,7 +143,8 @@ def test_present_refuses_bad_input_with_one_line(tmp_path):
     assert photo.read_bytes() == before and sorted(p.name for p in folder.iterdir()) == ["photo.png"]
     r = run_cli("present", PHOTO, minimal, "-o", minimal)
     assert r.returncode == 1 and "is a file" in r.stderr, r.stderr
-    for bad in (["--pupil", "1,2"], ["--iris", "1,2,0"], ["--eye", "middle"], ["--frame-size", "8"], ["--white", "x"]):
+    for bad in (["--pupil", "1,2"], ["--iris", "1,2,0"], ["--eye", "middle"], ["--frame-size", "8"], ["--white", "x"],
+                ["--limbus", "10,10,20,20,30,30"], ["--iris", "100,100,40", "--limbus", "60,100,140,100,100,140"]):
         r = run_cli("present", PHOTO, minimal, "-o", tmp_path / "x", *bad)
         assert r.returncode == 2 and "Traceback" not in r.stderr, (bad, r.stderr)
     r = run_cli("render", minimal, "-o", tmp_path / "x.png", "--gaze", "40")
