@@ -84,16 +84,19 @@ def frames_and_labels(photo_image, photo: measure.Reading, best) -> Tuple[List[n
     return frames, labels
 
 
-def write_sheet(path: str, photo_image, photo: measure.Reading, best, title: str = "") -> None:
+def _write(path: str, pixels: np.ndarray) -> None:
     from iriscompile.diagnostics import UserError
 
-    frames, labels = frames_and_labels(photo_image, photo, best)
-    sheet = images.contact_sheet(frames, labels, columns=5,
-                                 title=title + ": swatches photo | render, with their CIEDE2000")
     try:
-        store.write_png(path, sheet, metadata={"Software": "iriscompile match"})
+        store.write_png(path, pixels, metadata={"Software": "iriscompile match"})
     except OSError as e:
         raise UserError(str(e)) from None
+
+
+def write_sheet(path: str, photo_image, photo: measure.Reading, best, title: str = "") -> None:
+    frames, labels = frames_and_labels(photo_image, photo, best)
+    _write(path, images.contact_sheet(frames, labels, columns=5,
+                                      title=title + ": swatches photo | render, with their CIEDE2000"))
 
 
 GRID_WIDTH = 1400                 # px: the grid sheet's longer side (a photo under 350 px: 4 times its own)
@@ -129,9 +132,4 @@ def grid_sheet(image: np.ndarray) -> np.ndarray:
 
 
 def write_grid_sheet(path: str, photo_image: np.ndarray) -> None:
-    from iriscompile.diagnostics import UserError
-
-    try:
-        store.write_png(path, grid_sheet(photo_image), metadata={"Software": "iriscompile match"})
-    except OSError as e:
-        raise UserError(str(e)) from None
+    _write(path, grid_sheet(photo_image))
