@@ -427,6 +427,65 @@ def test_the_index_scales_each_picture_once_and_draws_what_each_part_draws_alone
         assert (tmp_path / "mask.png").read_bytes() == (folder / "thumbs" / f"{it['name']}-mask.png").read_bytes()
 
 
+def _oiio_resize(pixels: np.ndarray, tw: int, th: int) -> np.ndarray:
+    """OpenImageIO's own resize of 8-bit pixels (its default filter), as bytes."""
+    import OpenImageIO as oiio
+
+    h, w, c = pixels.shape
+    buf = oiio.ImageBuf(oiio.ImageSpec(w, h, c, oiio.UINT8))
+    buf.set_pixels(oiio.ROI(0, w, 0, h, 0, 1, 0, c), np.ascontiguousarray(pixels))
+    small = oiio.ImageBufAlgo.resize(buf, roi=oiio.ROI(0, tw, 0, th, 0, 1, 0, c))
+    assert small.spec().format == oiio.UINT8
+    return np.asarray(small.get_pixels(oiio.UINT8)).reshape(th, tw, c)
+
+
+@pytest.mark.parametrize("shape, size", [((256, 256, 3), (160, 160)), ((256, 256, 1), (160, 160)),
+                                         ((480, 640, 3), (160, 120)), ((97, 131, 4), (37, 23)),
+                                         ((192, 192, 3), (192, 100)), ((64, 64, 1), (1, 1))])
+def test_the_kernel_scales_a_thumbnail_to_openimageios_bytes(shape, size):
+    """eye/kernel.py resize_u8 (kernel.c's ic_resize_u8) gives OpenImageIO's resize byte for byte:
+    noise (every rounding), and a picture with hard edges and flat areas (negative lobes, clamping
+    at 0 and 255). Built with fused multiply-adds it would not (thousands of values differ)."""
+    from iriscompile.eye.kernel import load, resize_u8
+
+    if load() is None:
+        pytest.skip("the kernel is not built")
+    rng = np.random.default_rng(sum(shape) + sum(size))
+    noise = rng.integers(0, 256, shape, dtype=np.uint8)
+    yy, xx = np.mgrid[0:shape[0], 0:shape[1]]
+    edges = np.where(((xx // 9 + yy // 13) % 2)[..., None] == 1, 255, 0).astype(np.uint8) * np.ones(shape[2], np.uint8)
+    edges[: shape[0] // 3] = np.uint8(200)
+    for pixels in (noise, edges):
+        tw, th = size
+        assert np.array_equal(resize_u8(pixels, tw, th), _oiio_resize(pixels, tw, th))
+    assert resize_u8(noise, shape[1] + 1, shape[0]) is None, "an enlargement is OpenImageIO's (another filter)"
+
+
+def test_an_index_thumbnail_is_the_same_with_the_kernel_and_with_openimageio(tmp_path, monkeypatch):
+    """gallery._thumb's picture, grey or RGB, 8-bit or 16-bit, square or not, is the same float
+    values whether the kernel or OpenImageIO scales it (IRISCOMPILE_ENGINE=numpy: no kernel)."""
+    from iriscompile.catalog import gallery
+    from iriscompile.eye import kernel
+    from iriscompile.files.store import write_png
+
+    rng = np.random.default_rng(26)
+    paths = []
+    for name, shape, bits in (("rgb", (256, 256, 3), 8), ("grey", (256, 256, 1), 8), ("wide", (120, 200, 3), 8),
+                              ("deep", (200, 200, 3), 16), ("small", (100, 100, 3), 8)):
+        paths.append(tmp_path / f"{name}.png")
+        write_png(paths[-1], rng.random(shape, dtype=np.float32), bits=bits)
+    with_kernel = [gallery._thumb(str(p), gallery.THUMB) for p in paths]
+    monkeypatch.setenv("IRISCOMPILE_ENGINE", "numpy")
+    kernel.load.cache_clear()
+    try:
+        assert kernel.load() is None
+        for p, got in zip(paths, with_kernel):
+            assert np.array_equal(got, gallery._thumb(str(p), gallery.THUMB)), p.name
+    finally:
+        monkeypatch.undo()
+        kernel.load.cache_clear()
+
+
 @pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed (make test installs it)")
 def test_gallery_loads_in_headless_chromium_and_shows_every_item(built, tmp_path):
     from iriscompile.catalog.gallery import write_index

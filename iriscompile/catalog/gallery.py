@@ -133,15 +133,38 @@ def _thumb(path: str, size: int) -> np.ndarray:
     if buf.has_error or not os.path.isfile(path):
         buf.geterror()
         return np.full((size, size, 3), 0.3, np.float32)
-    rgb = oiio.ImageBufAlgo.channels(buf, (0, 0, 0) if buf.spec().nchannels < 3 else (0, 1, 2))
     # its aspect kept (a 640 x 480 iris camera's picture is not squeezed): fitted, centred on grey
-    w, h = buf.spec().width, buf.spec().height
+    spec = buf.spec()
+    w, h = spec.width, spec.height
     tw, th = (size, max(1, round(size * h / w))) if w >= h else (max(1, round(size * w / h)), size)
-    small = oiio.ImageBufAlgo.resize(rgb, roi=oiio.ROI(0, tw, 0, th, 0, 1, 0, 3))
     out = np.full((size, size, 3), 0.3, np.float32)
     y0, x0 = (size - th) // 2, (size - tw) // 2
-    out[y0:y0 + th, x0:x0 + tw] = np.asarray(small.get_pixels(oiio.FLOAT), np.float32).reshape(th, tw, 3)
+    out[y0:y0 + th, x0:x0 + tw] = _scaled(buf, tw, th)
     return out
+
+
+def _scaled(buf, tw: int, th: int) -> np.ndarray:
+    """buf's first three channels (a grey image's one, thrice) scaled to tw x th, float as
+    OpenImageIO gives an 8-bit image's values (v * (1/255)). An 8-bit picture made smaller is
+    scaled by the kernel (eye/kernel.py resize_u8: the same bytes as OpenImageIO's resize, ~4x
+    cheaper: ~0.1 CPU-s an item's four thumbnails were); anything else by OpenImageIO."""
+    import OpenImageIO as oiio
+    from iriscompile.eye.kernel import resize_u8
+
+    spec = buf.spec()
+    grey = spec.nchannels < 3
+    small = None
+    if spec.format == oiio.UINT8 and (spec.x, spec.y, spec.full_x, spec.full_y) == (0, 0, 0, 0) \
+            and (spec.full_width, spec.full_height, spec.depth) == (spec.width, spec.height, 1):
+        first = 1 if grey else 3       # each channel is scaled alone: a grey one once, not thrice
+        pixels = np.asarray(buf.get_pixels(oiio.UINT8)).reshape(spec.height, spec.width, spec.nchannels)
+        small = resize_u8(pixels[..., :first], tw, th)
+    if small is None:
+        rgb = oiio.ImageBufAlgo.channels(buf, (0, 0, 0) if grey else (0, 1, 2))
+        return np.asarray(oiio.ImageBufAlgo.resize(rgb, roi=oiio.ROI(0, tw, 0, th, 0, 1, 0, 3))
+                          .get_pixels(oiio.FLOAT), np.float32).reshape(th, tw, 3)
+    values = small.astype(np.float32) * np.float32(1 / 255)
+    return np.repeat(values, 3, axis=2) if grey else values
 
 
 # The mask thumbnail: each class of the sidecar's mask tinted over the item's picture (its NIR render

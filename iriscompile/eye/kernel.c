@@ -28,7 +28,7 @@
  */
 #include <math.h>
 
-#define IC_ABI 5
+#define IC_ABI 6
 
 typedef struct {
     const float *values;        /* (h + 4) x (w + 4): the map, row 0 at the top (image order),
@@ -434,3 +434,100 @@ int ic_composite_rows(const ic_scene *s, const ic_map *maps, int n_maps, const i
     }
     return 0;
 }
+
+/* ------------------------------------------------------------------------------------------------
+ * A catalog index's thumbnails (catalog/gallery.py): OpenImageIO's ImageBufAlgo::resize of an
+ * 8-bit image to a smaller one, its default filter there (lanczos3, width 6), operation for
+ * operation, so that every thumbnail keeps its bytes. OpenImageIO evaluates the filter and iterates
+ * the source pixel by pixel (~35 ms a 256 px picture); this is the same arithmetic in ~9 ms.
+ * What must agree, from OpenImageIO 3.x (imagebufalgo_xform.cpp resize_, filter.cpp lanczos3):
+ * the separable path, each axis' taps computed and normalised once, per output pixel the sum over
+ * the rows of taps (outer) and the columns (inner) of (wy * wx) * value, a zero weight skipped,
+ * the source clamped at its edges; an 8-bit value read as v * (1/255) and written as
+ * (int) clamp(v * 255 + 0.5, 0, 255). No fused multiply-adds: OpenImageIO's build rounds every
+ * product (with them, thousands of a 60-item index's values differ: tests/test_catalog.py). */
+#include <stdint.h>
+#include <stddef.h>
+#ifdef __clang__
+#pragma STDC FP_CONTRACT OFF
+#else
+#pragma GCC push_options
+#pragma GCC optimize ("fp-contract=off")
+#endif
+
+static float lanczos3(float x) {
+    const float a = 3.0f, ainv = 1.0f / 3.0f, m_pi = (float)M_PI;
+    x = fabsf(x);
+    if (x > a) return 0.0f;
+    if (x < 0.0001f) return 1.0f;
+    float s1 = sinf(x * ainv * m_pi);                  /* sin(x pi / 3) */
+    float s3 = (-4.0f * s1 * s1 + 3.0f) * s1;          /* sin(x pi), by the triple angle */
+    return a / (x * x * (m_pi * m_pi)) * s1 * s3;
+}
+
+/* One axis' taps: n_dst rows of `taps` normalised weights, and the first source index of each.
+ * Returns the taps per output pixel, or -1 when more than max_taps. */
+static int axis_taps(int n_src, int n_dst, int max_taps, float *w, int *first) {
+    float ratio = (float)n_dst / (float)n_src, pixel = 1.0f / (float)n_dst;
+    int rad = (int)ceilf(3.0f / ratio), n = 2 * rad + 1;
+    if (n > max_taps) return -1;
+    for (int x = 0; x < n_dst; x++) {
+        float at = 0.0f + (((float)x + 0.5f) * pixel) * (float)n_src;
+        int i0 = (int)floorf(at);
+        float frac = at - (float)i0, total = 0.0f;
+        for (int i = 0; i < n; i++) {
+            float v = lanczos3(ratio * ((float)(i - rad) - (frac - 0.5f)));
+            w[x * n + i] = v;
+            total += v;
+        }
+        if (total != 0.0f)
+            for (int i = 0; i < n; i++) w[x * n + i] /= total;
+        first[x] = i0 - rad;
+    }
+    return n;
+}
+
+static inline uint8_t to_u8(float v) {
+    v = v * 255.0f + 0.5f;
+    return (uint8_t)(v < 0.0f ? 0.0f : (v > 255.0f ? 255.0f : v));
+}
+
+/* src: sh x sw x nc bytes (nc 1..4); dst: dh x dw x nc, no larger than src on either axis.
+ * wx, fx, wy, fy: the caller's scratch for max_taps x dw weights and dw indices (and dh). */
+int ic_resize_u8(const uint8_t *src, int sw, int sh, int nc, uint8_t *dst, int dw, int dh,
+                 float *wx, int *fx, float *wy, int *fy, int max_taps) {
+    if (nc < 1 || nc > 4 || dw < 1 || dh < 1 || dw > sw || dh > sh)
+        return -1;
+    int tx = axis_taps(sw, dw, max_taps, wx, fx), ty = axis_taps(sh, dh, max_taps, wy, fy);
+    if (tx < 0 || ty < 0)
+        return -1;
+    for (int y = 0; y < dh; y++) {
+        const float *yw = wy + (size_t)y * ty;
+        for (int x = 0; x < dw; x++) {
+            const float *xw = wx + (size_t)x * tx;
+            float pel[4] = {0.0f, 0.0f, 0.0f, 0.0f}, total_x = 0.0f;
+            for (int i = 0; i < tx; i++) total_x += xw[i];
+            if (total_x != 0.0f)
+                for (int j = 0; j < ty; j++) {
+                    float wj = yw[j];
+                    if (wj == 0.0f) continue;
+                    int sy = fy[y] + j;
+                    sy = sy < 0 ? 0 : (sy >= sh ? sh - 1 : sy);
+                    for (int i = 0; i < tx; i++) {
+                        float w = wj * xw[i];
+                        if (w == 0.0f) continue;
+                        int sx = fx[x] + i;
+                        sx = sx < 0 ? 0 : (sx >= sw ? sw - 1 : sx);
+                        const uint8_t *p = src + ((size_t)sy * sw + sx) * nc;
+                        for (int c = 0; c < nc; c++) pel[c] += w * ((float)p[c] * (1.0f / 255.0f));
+                    }
+                }
+            for (int c = 0; c < nc; c++) dst[((size_t)y * dw + x) * nc + c] = to_u8(pel[c]);
+        }
+    }
+    return 0;
+}
+
+#ifndef __clang__
+#pragma GCC pop_options
+#endif

@@ -7,17 +7,21 @@ numpy when it is not (a plain `pip install`, or no C compiler). IRISCOMPILE_ENGI
 the fallback, IRISCOMPILE_ENGINE=kernel insists on the kernel (an error where it cannot load), and
 any other value is an error: a typo must not silently choose an engine. Tests compare both
 against `composite.composite`.
+
+It also holds a catalog index's thumbnail scaling (`resize_u8`: OpenImageIO's resize, byte for
+byte, faster), which catalog/gallery.py asks OpenImageIO for where the kernel does not load.
 """
 from __future__ import annotations
 
 import ctypes
+import math
 import os
 from functools import lru_cache
 from pathlib import Path
 from typing import Optional
 
 LIBRARY = Path(__file__).with_name("_kernel.so")
-ABI = 5                         # IC_ABI in kernel.c
+ABI = 6                         # IC_ABI in kernel.c
 ENGINES = ("kernel", "numpy")   # IRISCOMPILE_ENGINE's values; unset or empty: the kernel where it loads
 
 
@@ -96,4 +100,33 @@ def load():
         ctypes.c_int, ctypes.c_int,
         ctypes.POINTER(ctypes.c_float), ctypes.POINTER(ctypes.c_float), ctypes.POINTER(ctypes.c_float),
         ctypes.POINTER(ctypes.c_float), ctypes.POINTER(ctypes.c_float)]
+    u8, f32, i32 = (ctypes.POINTER(t) for t in (ctypes.c_uint8, ctypes.c_float, ctypes.c_int))
+    lib.ic_resize_u8.restype = ctypes.c_int
+    lib.ic_resize_u8.argtypes = [u8, ctypes.c_int, ctypes.c_int, ctypes.c_int, u8, ctypes.c_int, ctypes.c_int,
+                                 f32, i32, f32, i32, ctypes.c_int]
     return lib
+
+
+def resize_u8(pixels, width: int, height: int):
+    """8-bit pixels (H x W x C, C 1..4) made width x height as OpenImageIO's ImageBufAlgo.resize
+    makes them with its default filter for a reduction (lanczos3), byte for byte (kernel.c's
+    ic_resize_u8), in about a quarter of its time. None where the kernel does not load or the new
+    size is larger on either axis (OpenImageIO then picks another filter): the caller asks
+    OpenImageIO itself."""
+    import numpy as np
+
+    lib = load()
+    src = np.ascontiguousarray(pixels, dtype=np.uint8)
+    h, w, c = src.shape
+    if lib is None or not (1 <= width <= w and 1 <= height <= h and 1 <= c <= 4):
+        return None
+    taps = 2 * math.ceil(3 * max(w / width, h / height)) + 3      # more than the kernel's rounding can ask
+    wx, wy = np.empty(taps * width, np.float32), np.empty(taps * height, np.float32)
+    fx, fy = np.empty(width, np.intc), np.empty(height, np.intc)
+    out = np.empty((height, width, c), np.uint8)
+    ptr = lambda a, t: a.ctypes.data_as(ctypes.POINTER(t))  # noqa: E731
+    if lib.ic_resize_u8(ptr(src, ctypes.c_uint8), w, h, c, ptr(out, ctypes.c_uint8), width, height,
+                        ptr(wx, ctypes.c_float), ptr(fx, ctypes.c_int), ptr(wy, ctypes.c_float),
+                        ptr(fy, ctypes.c_int), taps) != 0:
+        raise ValueError(f"ic_resize_u8 refused {w} x {h} x {c} -> {width} x {height}")
+    return out
