@@ -6,7 +6,8 @@ each of an item's commands costs.
                                   [--dataset N [--dataset-only]] [--split N]
 
 An item is everything the build makes for it: the RGB render, the NIR render, the label render,
-mask and sidecar. The catalog is the three bundled paper recipes x N seeds, built from scratch in a
+mask and sidecar; a build is its items, then annotations.json and the index (thumbnails, sheet.png,
+index.html), as `catalog build` writes them, so its time and CPU-seconds are the whole build's. The catalog is the three bundled paper recipes x N seeds, built from scratch in a
 temporary folder, with an empty cache (`--warm`: the cache as it is), so each item's seeded
 textures are generated as in a new catalog. Every povray run is counted and its own statistics
 kept (POVRAY_WRAPPER, through IRISCOMPILE_POVRAY: a shell script that copies povray's messages to a
@@ -108,7 +109,9 @@ def measure(quality: str, size: int = 192, seeds: int = 2, jobs: int = 2, nir: b
     the three recipes x `seeds`, the first `dataset` items of recipes/catalogs/dataset-1000.yaml
     (every axis drawn at random: views, layers, pupils, lighting)."""
     import resource
+    from iriscompile.catalog.annotations import write_annotations
     from iriscompile.catalog.catalogdir import expand
+    from iriscompile.catalog.gallery import write_index
     from iriscompile.catalog.runner import ensure_library, run_jobs
     from iriscompile.files.places import library_dir
 
@@ -139,6 +142,12 @@ def measure(quality: str, size: int = 192, seeds: int = 2, jobs: int = 2, nir: b
             after = resource.getrusage(resource.RUSAGE_CHILDREN), resource.getrusage(resource.RUSAGE_SELF)
             if res.failed:
                 raise RuntimeError("; ".join(res.failed))
+            # what `catalog build` does after its items (commands/catalog.py _report): part of the build
+            t_index = time.monotonic()
+            write_annotations(out)
+            write_index(out)
+            t_index = time.monotonic() - t_index
+            indexed = resource.getrusage(resource.RUSAGE_SELF)
             logs = _povray_logs(logdir)
             steps = _alone(ex.jobs, out, seeds, logdir) if time_steps and not dataset else []
         finally:
@@ -146,12 +155,15 @@ def measure(quality: str, size: int = 192, seeds: int = 2, jobs: int = 2, nir: b
     n = len(ex.jobs)
     # the items' processes and povray's, and the build's own (it prepares what the items share)
     cpu = sum(a.ru_utime - b.ru_utime + a.ru_stime - b.ru_stime for a, b in zip(after, before))
+    index_cpu = indexed.ru_utime - after[1].ru_utime + indexed.ru_stime - after[1].ru_stime
     trace_wall, trace_cpu = _trace(logs)
-    return {"quality": quality, "size": size, "items": n, "jobs": jobs, "nir": nir, "seconds": round(res.seconds, 1),
-            "items_per_minute": round(60 * n / res.seconds, 2), "expand_s": round(t_expand, 3), "steps": steps,
-            "cold": cold, "cpu_per_item": cpu / n, "startups_per_item": len(logs) / n,
+    seconds = res.seconds + t_index
+    return {"quality": quality, "size": size, "items": n, "jobs": jobs, "nir": nir, "seconds": round(seconds, 1),
+            "items_per_minute": round(60 * n / seconds, 2), "expand_s": round(t_expand, 3), "steps": steps,
+            "cold": cold, "cpu_per_item": (cpu + index_cpu) / n, "startups_per_item": len(logs) / n,
+            "index_cpu_per_item": index_cpu / n, "index_s": round(t_index, 1),
             "trace_cpu_per_item": trace_cpu / n, "trace_wall_per_item": trace_wall / n,
-            "trace_share": trace_cpu / (res.seconds * _cores()), "dataset": dataset}
+            "trace_share": trace_cpu / (seconds * _cores()), "dataset": dataset}
 
 
 DATASET = ROOT / "recipes" / "catalogs" / "dataset-1000.yaml"
@@ -184,8 +196,10 @@ def measure_dataset(count: int, jobs: Optional[int] = None) -> Dict:
 def dataset_lines(r: Dict) -> List[str]:
     n, limit = DATASET_TARGET
     return [f"The first {r['items']} items of recipes/catalogs/dataset-1000.yaml (every axis drawn at random; "
-            f"256 px preview, NIR and truth; an empty cache; {r['jobs']} jobs) built in {r['seconds']} s: "
-            f"{r['items_per_minute']} items/minute, {r['cpu_per_item']:.2f} CPU-s per item, "
+            f"256 px preview, NIR and truth; an empty cache; {r['jobs']} jobs) built in {r['seconds']} s, "
+            f"annotations.json and the index included ({r['index_s']} s of it): "
+            f"{r['items_per_minute']} items/minute, {r['cpu_per_item']:.2f} CPU-s per item "
+            f"({r['index_cpu_per_item']:.3f} of it the index and annotations), "
             f"{r['startups_per_item']:.2f} povray start-ups per item, povray tracing "
             f"{100 * r['trace_share']:.0f} % of the cores' time. At that rate {n:,} items take "
             f"{r['extrapolated_minutes']:.0f} min (extrapolated from {r['items']} items; target <= {limit:g} min: "

@@ -72,3 +72,26 @@ def test_the_trace_level_stays_where_povray_s_render_thread_has_stack_for_it(tmp
     assert f"max_trace_level {MAX_TRACE_LEVEL}\n" in sdl
     _, scene, _ = compile_recipe(root / "recipes" / "brown-12.yaml", Options(width=64, height=48, quality="preview"))
     assert scene.max_trace_level < MAX_TRACE_LEVEL      # the paint's own count, where it is lower
+
+
+def test_the_recipe_hash_is_asdicts_json_hashed(tmp_path):
+    """compiler.scene.plain gives what dataclasses.asdict gave recipe_hash, as JSON (all that
+    recipe_hash reads of it), so the hash in every scene's header and every sidecar is unchanged:
+    every bundled recipe, the first 40 items of the data set and 20 of the iris camera's catalog
+    (gaze, lids, sensor faults)."""
+    import json
+    from dataclasses import asdict
+
+    from iriscompile import pipeline
+    from iriscompile.catalog.catalogdir import expand
+    from iriscompile.compiler.scene import plain
+
+    paths = sorted((ROOT / "recipes").glob("*.yaml"))
+    ex = expand(str(ROOT / "recipes" / "catalogs" / "dataset-1000.yaml"), str(tmp_path / "ds"), count=40)
+    paths += [tmp_path / "ds" / job.recipe for job in ex.jobs]
+    ex = expand(str(ROOT / "recipes" / "catalogs" / "iris-camera.yaml"), str(tmp_path / "cam"), count=20)
+    paths += [tmp_path / "cam" / job.recipe for job in ex.jobs]
+    assert len(paths) > 60
+    for p in paths:
+        r = pipeline.load(str(p))
+        assert json.dumps(plain(r), sort_keys=True) == json.dumps(asdict(r), sort_keys=True), p.name

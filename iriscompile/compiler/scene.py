@@ -9,7 +9,7 @@ import json
 import math
 import os
 import random
-from dataclasses import asdict, replace
+from dataclasses import fields, is_dataclass, replace
 from typing import List, Optional, Tuple
 
 from iriscompile.eye import dilation, geometry
@@ -41,9 +41,24 @@ def mix_nir(recipe: Recipe, spec: ColourSpec) -> float:
     return a + spec.ratio * (recipe.paint(spec.paints[1]).nir - a)
 
 
+def plain(o):
+    """What dataclasses.asdict gives for recipe_hash's JSON, without its deep copy of every leaf
+    (a data-set item's three scenes spent ~0.02 CPU-s in asdict): a dataclass as a dict of its
+    fields, tuples and lists as lists (JSON writes them alike), dicts by their items, the rest as
+    it is. tests/test_sdl.py checks the JSON against asdict's."""
+    if is_dataclass(o) and not isinstance(o, type):
+        return {f.name: plain(getattr(o, f.name)) for f in fields(o)}
+    if isinstance(o, (list, tuple)):
+        return [plain(v) for v in o]
+    if isinstance(o, dict):
+        return {plain(k): plain(v) for k, v in o.items()}
+    return o
+
+
 def recipe_hash(recipe: Recipe) -> str:
     """A hash of the resolved recipe (its meaning, not its formatting or file location)."""
-    data = asdict(replace(recipe, path=""))
+    data = plain(recipe)
+    data["path"] = ""
     if data["mixing"] == "hsl":
         # the default, left out so that every recipe written before `mixing:` existed keeps its
         # hash (it is in each scene's header and the catalog's records)
