@@ -427,6 +427,32 @@ def test_the_index_scales_each_picture_once_and_draws_what_each_part_draws_alone
         assert (tmp_path / "mask.png").read_bytes() == (folder / "thumbs" / f"{it['name']}-mask.png").read_bytes()
 
 
+def test_a_large_catalogs_index_has_a_contact_sheet_per_page(built, tmp_path, monkeypatch):
+    """More than SHEET_ITEMS items: sheet.png holds the first SHEET_ITEMS, sheet-2.png the next, and
+    index.html links each; the catalog back at one page has its one sheet.png as before (the same
+    bytes as a folder indexed only so), and the page sheet it no longer needs is gone."""
+    from iriscompile.catalog import gallery
+
+    ex, out = built
+    folder, once = tmp_path / "paged", tmp_path / "once"
+    shutil.copytree(out, folder)
+    shutil.copytree(out, once)
+    gallery.write_index(str(once))
+    monkeypatch.setattr(gallery, "SHEET_ITEMS", 2)
+    assert gallery.sheet_names(3) == ["sheet.png", "sheet-2.png"] and gallery.sheet_names(2) == ["sheet.png"]
+    sheet, page = gallery.write_index(str(folder))
+    assert sheet == str(folder / "sheet.png")
+    first, second = _read(folder / "sheet.png"), _read(folder / "sheet-2.png")
+    assert first.shape[1] > second.shape[1], "two thumbnails across against one"
+    text = Path(page).read_text(encoding="utf-8")
+    assert 'Contact sheets, 2 items each: <a href="sheet.png">sheet.png</a>, <a href="sheet-2.png">sheet-2.png</a>' in text
+    monkeypatch.setattr(gallery, "SHEET_ITEMS", 500)
+    gallery.write_index(str(folder))
+    assert not (folder / "sheet-2.png").exists()
+    for name in ("sheet.png", "index.html"):
+        assert (folder / name).read_bytes() == (once / name).read_bytes()
+
+
 def _oiio_resize(pixels: np.ndarray, tw: int, th: int) -> np.ndarray:
     """OpenImageIO's own resize of 8-bit pixels (its default filter), as bytes."""
     import OpenImageIO as oiio

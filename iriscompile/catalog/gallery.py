@@ -246,9 +246,15 @@ def _wrap(text: str, width_px: int, fontsize: int) -> List[str]:
     return [ln if len(ln) <= most else ln[: most - 1] + "…" for ln in lines]
 
 
-def index_html(doc: Dict, sheet_name: str = "sheet.png", annotations: bool = False) -> str:
-    """The page; `annotations`: link annotations.json (COCO), which the build writes beside it."""
+def index_html(doc: Dict, sheet_names: Sequence[str] = ("sheet.png",), annotations: bool = False) -> str:
+    """The page; `sheet_names`: its contact sheets (sheet_names()); `annotations`: link
+    annotations.json (COCO), which the build writes beside it."""
     e = html.escape
+    if len(sheet_names) == 1:
+        sheets = f'Contact sheet: <a href="{e(sheet_names[0])}">{e(sheet_names[0])}</a>'
+    else:
+        sheets = (f"Contact sheets, {SHEET_ITEMS} items each: "
+                  + ", ".join(f'<a href="{e(n)}">{e(n)}</a>' for n in sheet_names))
     cards = []
     for it in doc["items"]:
         links = [("recipe", it["recipe"]), ("image", it["image"])]
@@ -291,7 +297,7 @@ dt {{ color: #888; }} dd {{ margin: 0; overflow-wrap: anywhere; }}
 <h1>{e(title)}</h1>
 <p>{e(doc.get('description') or '')} {len(doc['items'])} items from <code>{e(doc['source'])}</code>
 (order: {e(doc['order'])}; axes: {e(', '.join(doc['axes']))}).
-Contact sheet: <a href="{e(sheet_name)}">{e(sheet_name)}</a>; the catalog as data: <a href="catalog.json">catalog.json</a>{coco}.
+{sheets}; the catalog as data: <a href="catalog.json">catalog.json</a>{coco}.
 Under each picture its ground truth over it{' (over the NIR render)' if any(it.get('nir') for it in doc['items']) else ''}:
 {', '.join(f'<span style="color: rgb({",".join(str(round(255 * c)) for c in t)})">{k}</span>' for k, t in MASK_TINTS.items())}.</p>
 <main>
@@ -313,12 +319,32 @@ window.addEventListener("load", function () {{
 """
 
 
+# Items on one contact sheet. A 10,000-item catalog's single sheet would be 21,344 x 17,023 px, a
+# 4.4 GB float canvas held two or three times over; a sheet of 500 is ~4,900 x 3,900 px (230 MB).
+# A catalog of up to this many items has its one sheet.png, as before pages.
+SHEET_ITEMS = 500
+
+
+def sheet_names(count: int) -> List[str]:
+    """The contact sheets of `count` items: sheet.png, then sheet-2.png, sheet-3.png, ..."""
+    pages = max(1, math.ceil(count / SHEET_ITEMS))
+    return ["sheet.png"] + [f"sheet-{k}.png" for k in range(2, pages + 1)]
+
+
+_PAGE_SHEET = re.compile(r"^sheet-[0-9]+\.png$")
+
+
 def write_index(folder: str, size: int = THUMB) -> Tuple[str, str]:
-    """Write DIR/thumbs/*.png, DIR/sheet.png and DIR/index.html; returns (sheet, html) paths."""
+    """Write DIR/thumbs/*.png, DIR/sheet.png (and sheet-2.png ... for more than SHEET_ITEMS items)
+    and DIR/index.html; returns the (first sheet, html) paths."""
     from iriscompile.files.store import write_png, write_text
 
     doc = load_catalog_json(folder)
     items = doc["items"]
+    names = sheet_names(len(items))
+    for stale in os.listdir(folder):     # a larger catalog's pages, written here before
+        if _PAGE_SHEET.match(stale) and stale not in names:
+            os.remove(os.path.join(folder, stale))
     os.makedirs(os.path.join(folder, "thumbs"), exist_ok=True)
 
     def thumb(it: Dict) -> np.ndarray:
@@ -329,13 +355,15 @@ def write_index(folder: str, size: int = THUMB) -> Tuple[str, str]:
         write_png(os.path.join(folder, "thumbs", it["name"] + "-mask.png"), _mask_thumb(folder, it, size, image))
         return image
 
-    sheet = os.path.join(folder, "sheet.png")
-    if size == THUMB:
-        write_png(sheet, contact_sheet(folder, items, f"catalog {doc['catalog']}: {len(items)} items", thumb=thumb))
-    else:               # the sheet's thumbnails are THUMB wide whatever the page's are
+    if size != THUMB:       # the sheet's thumbnails are THUMB wide whatever the page's are
         for it in items:
             thumb(it)
-        write_png(sheet, contact_sheet(folder, items, f"catalog {doc['catalog']}: {len(items)} items"))
+    for k, name in enumerate(names):
+        part = items[k * SHEET_ITEMS:(k + 1) * SHEET_ITEMS]
+        title = (f"catalog {doc['catalog']}: {len(items)} items" if len(names) == 1 else
+                 f"catalog {doc['catalog']}: items {k * SHEET_ITEMS + 1}-{k * SHEET_ITEMS + len(part)} of {len(items)}")
+        write_png(os.path.join(folder, name),
+                  contact_sheet(folder, part, title, thumb=thumb if size == THUMB else None))
     page = os.path.join(folder, "index.html")
-    write_text(page, index_html(doc, annotations=os.path.isfile(os.path.join(folder, "annotations.json"))))
-    return sheet, page
+    write_text(page, index_html(doc, names, annotations=os.path.isfile(os.path.join(folder, "annotations.json"))))
+    return os.path.join(folder, names[0]), page
