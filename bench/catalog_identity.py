@@ -8,7 +8,8 @@ A tiny catalog (two bundled recipes, NIR and truth; or with --dataset N the firs
 recipes/catalogs/dataset-1000.yaml, every axis drawn) is built with this checkout and with the
 checkout of REV (default: where this branch left main), each with an empty cache and `--jobs J`
 (default 1: one job, so that a checkout that builds items in batches builds them together), then
-compared. povray's own PNGs carry
+compared: the whole folder `catalog build` writes, annotations.json and the index (thumbnails,
+sheet.png, index.html) included. povray's own PNGs carry
 the render date, so they are compared by pixels; the files iriscompile writes itself by bytes.
 `run(report)` is for bench/run.py.
 """
@@ -44,7 +45,7 @@ def build(checkout: Path, folder: Path, size: int, quality: str, dataset: int = 
     out = folder / "out"
     env = dict(os.environ, PYTHONPATH=str(checkout), IRISCOMPILE_CACHE=str(folder / "cache"))
     r = subprocess.run([sys.executable, "-m", "iriscompile", "catalog", "build", str(cat), "-o", str(out),
-                        "--width", str(size), "--height", str(size), "--quality", quality, "--nir", "--no-index",
+                        "--width", str(size), "--height", str(size), "--quality", quality, "--nir",
                         "--jobs", str(jobs)],
                        cwd=folder, env=env, capture_output=True, text=True)
     if r.returncode != 0:

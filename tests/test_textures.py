@@ -454,3 +454,29 @@ def test_a_map_only_a_layer_naming_it_paints_is_never_picked_by_seed():
         named = {s.name for s in picker.variants("stroma", style, named=True)}
         assert named - seeded == {f"stroma-furrows-{style}-1", f"stroma-furrows-{style}-2"}, (style, named - seeded)
         assert all(picker.pick("stroma", style, seed) in seeded for seed in range(200))
+
+
+def test_the_kernels_generator_loops_give_numpys_bits(monkeypatch):
+    """polar_to_square and the box blur on the kernel (eye/kernel.py polar_gather, box_blur_axis)
+    give the bits generators.py's numpy gives (IRISCOMPILE_ENGINE=numpy): every generator of the
+    manifest, at the library's size scaled down and at two sizes a catalog item asks for, with a
+    seed of an item's."""
+    from iriscompile.eye import kernel
+
+    if kernel.load() is None:
+        pytest.skip("the kernel is not built")
+    specs = [s for s in load_manifest() if not s.is_scan]
+    sizes = (160, 288, 384)
+    made = {(s.name, n): generate_texture(dataclasses.replace(s, seed=s.seed + 7919), n) for s in specs for n in sizes}
+    monkeypatch.setenv("IRISCOMPILE_ENGINE", "numpy")
+    kernel.load.cache_clear()
+    try:
+        assert kernel.load() is None
+        for s in specs:
+            for n in sizes:
+                assert np.array_equal(made[s.name, n], generate_texture(dataclasses.replace(s, seed=s.seed + 7919), n)), \
+                    (s.name, n)
+    finally:
+        monkeypatch.undo()
+        kernel.load.cache_clear()
+    assert len({s.generator for s in specs}) >= 8

@@ -528,6 +528,88 @@ int ic_resize_u8(const uint8_t *src, int sw, int sh, int nc, uint8_t *dst, int d
     return 0;
 }
 
+/* ------------------------------------------------------------------------------------------------
+ * Two inner loops of the seeded textures' generators (textures/generators.py), the same float
+ * operations as its numpy, in the same order (the contraction pragma above holds here too), so a
+ * map is the same bits either way (tests/test_textures.py); a data-set item makes ~50 maps. */
+
+/* polar_to_square's bilinear gather: out[k] of n pixels from the polar canvas, flat, read at the
+ * table's indices i00[k], i10[k] (and the next column, + 1) with weights wt[k] (around), wr[k]
+ * (along the radius): near = a + (b - a) wt, far likewise, near + (far - near) wr, in float. */
+void ic_polar_gather(const float *flat, const int64_t *i00, const int64_t *i10, const float *wt,
+                     const float *wr, long n, float *out) {
+    for (long k = 0; k < n; k++) {
+        float a = flat[i00[k]], b = flat[i10[k]];
+        float near = a + (b - a) * wt[k];
+        a = flat[i00[k] + 1]; b = flat[i10[k] + 1];
+        float far = a + (b - a) * wt[k];
+        out[k] = near + (far - near) * wr[k];
+    }
+}
+
+/* _box_blur_axis: each line along `axis` (0: down the columns, 1: along the rows) padded with its
+ * edge values, r + 1 before and r after, summed in double from its start (numpy's cumsum, one
+ * element after another), and out[i] = (float)((S[i + 2r + 1] - S[i]) / (2r + 1)).
+ * sums: the caller's scratch of (the line's length + 2r + 1) doubles, times w for axis 0, whose
+ * columns are summed side by side, a row at a time (contiguous, as numpy's cumsum along axis 0). */
+int ic_box_blur_axis(const float *in, int h, int w, int r, int axis, float *out, double *sums) {
+    if (h < 1 || w < 1 || r < 1 || (axis != 0 && axis != 1))
+        return -1;
+    const int width = 2 * r + 1;
+    if (axis == 0) {
+        const int rows = h + width;
+        for (int k = 0; k < rows; k++) {
+            int i = k < r + 1 ? 0 : (k - (r + 1) < h ? k - (r + 1) : h - 1);    /* the padded row's source */
+            const float *src = in + (long)i * w;
+            double *row = sums + (long)k * w;
+            if (k == 0)
+                for (int j = 0; j < w; j++) row[j] = (double)src[j];
+            else
+                for (int j = 0; j < w; j++) row[j] = row[j - w] + (double)src[j];
+        }
+        for (int i = 0; i < h; i++) {
+            const double *hi = sums + (long)(i + width) * w, *lo = sums + (long)i * w;
+            for (int j = 0; j < w; j++) out[(long)i * w + j] = (float)((hi[j] - lo[j]) / (double)width);
+        }
+        return 0;
+    }
+    for (int l = 0; l < h; l++) {
+        const float *src = in + (long)l * w;
+        float *dst = out + (long)l * w;
+        double acc = 0.0;
+        int k = 0;
+        for (int i = 0; i < r + 1; i++) sums[k++] = acc += (double)src[0];
+        for (int i = 0; i < w; i++) sums[k++] = acc += (double)src[i];
+        for (int i = 0; i < r; i++) sums[k++] = acc += (double)src[w - 1];
+        for (int i = 0; i < w; i++) dst[i] = (float)((sums[i + width] - sums[i]) / (double)width);
+    }
+    return 0;
+}
+
+/* warp_around's gather: the canvas (n_theta x n_rho, flat) read at row f (float, per pixel: the
+ * row plus its shift), between rows floor(f) and the next (both round the circle), in numpy's
+ * types: t = f - floor(f) and the blend in double, (double)a + (double)(b - a) * t. */
+void ic_warp_gather(const float *flat, int n_theta, int n_rho, const float *f, double *out) {
+    for (int i = 0; i < n_theta; i++)
+        for (int j = 0; j < n_rho; j++) {
+            long k = (long)i * n_rho + j;
+            int i0 = (int)floorf(f[k]);
+            double t = (double)f[k] - (double)i0;
+            i0 %= n_theta;
+            if (i0 < 0) i0 += n_theta;
+            int i1 = i0 + 1 == n_theta ? 0 : i0 + 1;
+            float a = flat[(long)i0 * n_rho + j], b = flat[(long)i1 * n_rho + j];
+            out[k] = (double)a + (double)(b - a) * t;
+        }
+}
+
+/* splat_dots' max-compositing (numpy's maximum.at): image[at[k]] = max(image[at[k]], value[k]),
+ * the image's value kept on a tie, as np.maximum keeps its first argument. */
+void ic_scatter_max(float *image, const int64_t *at, const float *value, long n) {
+    for (long k = 0; k < n; k++)
+        if (value[k] > image[at[k]]) image[at[k]] = value[k];
+}
+
 #ifndef __clang__
 #pragma GCC pop_options
 #endif

@@ -9,7 +9,9 @@ any other value is an error: a typo must not silently choose an engine. Tests co
 against `composite.composite`.
 
 It also holds a catalog index's thumbnail scaling (`resize_u8`: OpenImageIO's resize, byte for
-byte, faster), which catalog/gallery.py asks OpenImageIO for where the kernel does not load.
+byte, faster), which catalog/gallery.py asks OpenImageIO for where the kernel does not load, and
+inner loops of the seeded textures' generators (`polar_gather`, `box_blur_axis`, `warp_gather`,
+`scatter_max`: the same bits as generators.py's numpy, which runs where the kernel does not load).
 """
 from __future__ import annotations
 
@@ -104,7 +106,86 @@ def load():
     lib.ic_resize_u8.restype = ctypes.c_int
     lib.ic_resize_u8.argtypes = [u8, ctypes.c_int, ctypes.c_int, ctypes.c_int, u8, ctypes.c_int, ctypes.c_int,
                                  f32, i32, f32, i32, ctypes.c_int]
+    lib.ic_polar_gather.restype = None
+    lib.ic_polar_gather.argtypes = [f32, ctypes.POINTER(ctypes.c_int64), ctypes.POINTER(ctypes.c_int64), f32, f32,
+                                    ctypes.c_long, f32]
+    lib.ic_box_blur_axis.restype = ctypes.c_int
+    lib.ic_box_blur_axis.argtypes = [f32, ctypes.c_int, ctypes.c_int, ctypes.c_int, ctypes.c_int, f32,
+                                     ctypes.POINTER(ctypes.c_double)]
+    lib.ic_warp_gather.restype = None
+    lib.ic_warp_gather.argtypes = [f32, ctypes.c_int, ctypes.c_int, f32, ctypes.POINTER(ctypes.c_double)]
+    lib.ic_scatter_max.restype = None
+    lib.ic_scatter_max.argtypes = [f32, ctypes.POINTER(ctypes.c_int64), f32, ctypes.c_long]
     return lib
+
+
+def _ptr(a, t):
+    return a.ctypes.data_as(ctypes.POINTER(t))
+
+
+def polar_gather(flat, i00, i10, wt, wr):
+    """textures/generators.py polar_to_square's bilinear gather (kernel.c ic_polar_gather: the
+    same float operations), or None where the kernel does not load (generators.py then does it
+    in numpy). flat: the float32 canvas, raveled; the rest its cached tables (int64, float32)."""
+    import numpy as np
+
+    lib = load()
+    if lib is None:
+        return None
+    out = np.empty(wt.shape, np.float32)
+    lib.ic_polar_gather(_ptr(flat, ctypes.c_float), _ptr(i00, ctypes.c_int64), _ptr(i10, ctypes.c_int64),
+                        _ptr(wt, ctypes.c_float), _ptr(wr, ctypes.c_float), wt.size, _ptr(out, ctypes.c_float))
+    return out
+
+
+def box_blur_axis(image, radius: int, axis: int):
+    """textures/generators.py _box_blur_axis of a float32 H x W image (kernel.c ic_box_blur_axis:
+    the same sums in double, in the same order), or None where the kernel does not load."""
+    import numpy as np
+
+    lib = load()
+    if lib is None:
+        return None
+    src = np.ascontiguousarray(image, dtype=np.float32)
+    h, w = src.shape
+    out = np.empty_like(src)
+    sums = np.empty((h + 2 * radius + 1) * w if axis == 0 else w + 2 * radius + 1, np.float64)
+    if lib.ic_box_blur_axis(_ptr(src, ctypes.c_float), h, w, radius, axis, _ptr(out, ctypes.c_float),
+                            _ptr(sums, ctypes.c_double)) != 0:
+        raise ValueError(f"ic_box_blur_axis refused {h} x {w}, radius {radius}, axis {axis}")
+    return out
+
+
+def warp_gather(canvas, f):
+    """textures/generators.py warp_around's gather and blend (kernel.c ic_warp_gather: numpy's
+    types, float64 out), or None where the kernel does not load. canvas: float32 n_theta x n_rho;
+    f: float32 of its shape, the row each pixel reads."""
+    import numpy as np
+
+    lib = load()
+    if lib is None:
+        return None
+    flat = np.ascontiguousarray(canvas, dtype=np.float32)
+    rows = np.ascontiguousarray(f, dtype=np.float32)
+    out = np.empty(flat.shape, np.float64)
+    lib.ic_warp_gather(_ptr(flat, ctypes.c_float), flat.shape[0], flat.shape[1], _ptr(rows, ctypes.c_float),
+                       _ptr(out, ctypes.c_double))
+    return out
+
+
+def scatter_max(image, at, values) -> bool:
+    """np.maximum.at(image, at, values) for a contiguous float32 image, `at` its flat indices
+    (int64) and float32 values (kernel.c ic_scatter_max); False where the kernel does not load
+    (nothing done: the caller does it in numpy)."""
+    import numpy as np
+
+    lib = load()
+    if lib is None:
+        return False
+    at = np.ascontiguousarray(at, dtype=np.int64)
+    values = np.ascontiguousarray(values, dtype=np.float32)
+    lib.ic_scatter_max(_ptr(image, ctypes.c_float), _ptr(at, ctypes.c_int64), _ptr(values, ctypes.c_float), at.size)
+    return True
 
 
 def resize_u8(pixels, width: int, height: int):

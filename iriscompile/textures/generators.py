@@ -28,6 +28,8 @@ from functools import lru_cache
 
 import numpy as np
 
+from iriscompile.eye import kernel
+
 PUPIL_RHO = 1.0 / 3.0  # 4 mm pupil in a 12 mm iris
 SCLERA_LIMBUS_RHO = 6.0 / 11.5  # iris radius / sclera radius
 
@@ -97,6 +99,9 @@ def polar_to_square(canvas: np.ndarray, size: int) -> np.ndarray:
     # Canvases that depend on rho only are row vectors; expand before the flat gather.
     canvas = np.broadcast_to(np.asarray(canvas, dtype=np.float32), canvas_shape(size))
     flat = np.ascontiguousarray(canvas).ravel()
+    fast = kernel.polar_gather(flat, idx00, idx10, wt, wr)     # the same bits, ~5x cheaper
+    if fast is not None:
+        return fast
     a = flat[idx00]
     b = flat[idx10]
     near = a + (b - a) * wt
@@ -155,6 +160,10 @@ def warp_around(canvas: np.ndarray, shift_turns: np.ndarray) -> np.ndarray:
     """Sample the canvas at u + shift (in turns, broadcastable): bends radial fibres a little."""
     n_theta, n_rho = canvas.shape
     f = np.arange(n_theta, dtype=np.float32)[:, np.newaxis] + shift_turns * n_theta
+    if f.dtype == np.float32:        # the kernel follows numpy's types for float32 rows (t, the blend: float64)
+        fast = kernel.warp_gather(canvas, np.broadcast_to(f, canvas.shape))
+        if fast is not None:
+            return fast
     i0 = np.floor(f).astype(np.int32)
     t = f - i0
     i0 %= n_theta
@@ -209,6 +218,9 @@ def gaussian_blur(image: np.ndarray, sigma_px: float) -> np.ndarray:
 
 
 def _box_blur_axis(image: np.ndarray, radius: int, axis: int) -> np.ndarray:
+    fast = kernel.box_blur_axis(image, radius, axis) if image.ndim == 2 else None   # the same bits
+    if fast is not None:
+        return fast
     pad = [(0, 0), (0, 0)]
     pad[axis] = (radius + 1, radius)
     padded = np.pad(image, pad, mode="edge")
@@ -263,7 +275,10 @@ def splat_dots(image, rho, theta, radius, *, elongation=1.0, sharpness=2.0, ampl
     value = amplitude[:, None, None] * np.exp(-np.power(dist2, sharpness / 2.0))
     inside = (rows >= 0) & (rows < size) & (cols >= 0) & (cols < size)
     rows, cols = np.broadcast_arrays(rows, cols)
-    np.maximum.at(image, (rows[inside], cols[inside]), value[inside])
+    if not (image.dtype == np.float32 and value.dtype == np.float32 and image.flags.c_contiguous
+            and kernel.scatter_max(image, rows[inside].astype(np.int64) * image.shape[1] + cols[inside],
+                                   value[inside])):
+        np.maximum.at(image, (rows[inside], cols[inside]), value[inside])
     return image
 
 
