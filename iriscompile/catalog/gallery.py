@@ -146,7 +146,7 @@ def _thumb(path: str, size: int) -> np.ndarray:
 def _scaled(buf, tw: int, th: int) -> np.ndarray:
     """buf's first three channels (a grey image's one, thrice) scaled to tw x th, float as
     OpenImageIO gives an 8-bit image's values (v * (1/255)). An 8-bit picture made smaller is
-    scaled by the kernel (eye/kernel.py resize_u8: the same bytes as OpenImageIO's resize, ~4x
+    scaled by the kernel (eye/kernel.py resize_u8: the same bytes as OpenImageIO's resize, ~8x
     cheaper: ~0.1 CPU-s an item's four thumbnails were); anything else by OpenImageIO."""
     import OpenImageIO as oiio
     from iriscompile.eye.kernel import resize_u8

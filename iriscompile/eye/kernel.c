@@ -439,12 +439,11 @@ int ic_composite_rows(const ic_scene *s, const ic_map *maps, int n_maps, const i
  * A catalog index's thumbnails (catalog/gallery.py): OpenImageIO's ImageBufAlgo::resize of an
  * 8-bit image to a smaller one, its default filter there (lanczos3, width 6), operation for
  * operation, so that every thumbnail keeps its bytes. OpenImageIO evaluates the filter and iterates
- * the source pixel by pixel (~35 ms a 256 px picture); this is the same arithmetic in ~9 ms.
+ * the source pixel by pixel (~35 ms a 256 px picture); this is the same arithmetic in ~4 ms.
  * What must agree, from OpenImageIO 3.x (imagebufalgo_xform.cpp resize_, filter.cpp lanczos3):
  * the separable path, each axis' taps computed and normalised once, per output pixel the sum over
- * the rows of taps (outer) and the columns (inner) of (wy * wx) * value, a zero weight skipped,
- * the source clamped at its edges; an 8-bit value read as v * (1/255) and written as
- * (int) clamp(v * 255 + 0.5, 0, 255). No fused multiply-adds: OpenImageIO's build rounds every
+ * the rows of taps (outer) and the columns (inner) of (wy * wx) * value, the source clamped at its
+ * edges; an 8-bit value read as v * (1/255) and written as (int) clamp(v * 255 + 0.5, 0, 255). No fused multiply-adds: OpenImageIO's build rounds every
  * product (with them, thousands of a 60-item index's values differ: tests/test_catalog.py). */
 #include <stdint.h>
 #include <stddef.h>
@@ -492,44 +491,57 @@ static inline uint8_t to_u8(float v) {
     return (uint8_t)(v < 0.0f ? 0.0f : (v > 255.0f ? 255.0f : v));
 }
 
+/* One output row, all its pixels at once (the source row of each tap read once for the whole row):
+ * each pixel's sum still runs over the rows of taps (outer) and the columns (inner) in order.
+ * OpenImageIO skips a zero weight; adding its +-0 products changes no sum (a sum is never -0),
+ * so nothing is skipped here. nc is a constant in each call below, so its loop unrolls. */
+static inline void resize_row(const uint8_t *src, int sw, int sh, int nc, int y, int dw, int tx, int ty,
+                              const float *wx, const int *cols, const float *wy, const int *fy, float *pel) {
+    const float *yw = wy + (size_t)y * ty;
+    for (int k = 0; k < dw * nc; k++) pel[k] = 0.0f;
+    for (int j = 0; j < ty; j++) {
+        float wj = yw[j];
+        int sy = fy[y] + j;
+        sy = sy < 0 ? 0 : (sy >= sh ? sh - 1 : sy);
+        const uint8_t *line = src + (size_t)sy * sw * nc;
+        for (int x = 0; x < dw; x++) {
+            const float *xw = wx + (size_t)x * tx;
+            const int *cx = cols + (size_t)x * tx;
+            float *p = pel + (size_t)x * nc;
+            for (int i = 0; i < tx; i++) {
+                float w = wj * xw[i];
+                const uint8_t *q = line + cx[i];
+                for (int c = 0; c < nc; c++) p[c] += w * ((float)q[c] * (1.0f / 255.0f));
+            }
+        }
+    }
+}
+
 /* src: sh x sw x nc bytes (nc 1..4); dst: dh x dw x nc, no larger than src on either axis.
- * wx, fx, wy, fy: the caller's scratch for max_taps x dw weights and dw indices (and dh). */
+ * The caller's scratch: wx, cols (max_taps x dw), fx (dw), wy (max_taps x dh), fy (dh), pel (dw x nc). */
 int ic_resize_u8(const uint8_t *src, int sw, int sh, int nc, uint8_t *dst, int dw, int dh,
-                 float *wx, int *fx, float *wy, int *fy, int max_taps) {
+                 float *wx, int *fx, int *cols, float *wy, int *fy, float *pel, int max_taps) {
     if (nc < 1 || nc > 4 || dw < 1 || dh < 1 || dw > sw || dh > sh)
         return -1;
     int tx = axis_taps(sw, dw, max_taps, wx, fx), ty = axis_taps(sh, dh, max_taps, wy, fy);
     if (tx < 0 || ty < 0)
         return -1;
-    for (int y = 0; y < dh; y++) {
-        const float *yw = wy + (size_t)y * ty;
-        for (int x = 0; x < dw; x++) {
-            const float *xw = wx + (size_t)x * tx;
-            float pel[4] = {0.0f, 0.0f, 0.0f, 0.0f}, total_x = 0.0f;
-            for (int i = 0; i < tx; i++) total_x += xw[i];
-            if (total_x != 0.0f)
-                for (int j = 0; j < ty; j++) {
-                    float wj = yw[j];
-                    if (wj == 0.0f) continue;
-                    int sy = fy[y] + j;
-                    sy = sy < 0 ? 0 : (sy >= sh ? sh - 1 : sy);
-                    for (int i = 0; i < tx; i++) {
-                        float w = wj * xw[i];
-                        if (w == 0.0f) continue;
-                        int sx = fx[x] + i;
-                        sx = sx < 0 ? 0 : (sx >= sw ? sw - 1 : sx);
-                        const uint8_t *p = src + ((size_t)sy * sw + sx) * nc;
-                        for (int c = 0; c < nc; c++) pel[c] += w * ((float)p[c] * (1.0f / 255.0f));
-                    }
-                }
-            for (int c = 0; c < nc; c++) dst[((size_t)y * dw + x) * nc + c] = to_u8(pel[c]);
+    for (int x = 0; x < dw; x++)            /* each tap's source column, clamped at the edges, in bytes */
+        for (int i = 0; i < tx; i++) {
+            int sx = fx[x] + i;
+            cols[x * tx + i] = (sx < 0 ? 0 : (sx >= sw ? sw - 1 : sx)) * nc;
         }
+    for (int y = 0; y < dh; y++) {
+        if (nc == 3) resize_row(src, sw, sh, 3, y, dw, tx, ty, wx, cols, wy, fy, pel);
+        else if (nc == 1) resize_row(src, sw, sh, 1, y, dw, tx, ty, wx, cols, wy, fy, pel);
+        else resize_row(src, sw, sh, nc, y, dw, tx, ty, wx, cols, wy, fy, pel);
+        for (int k = 0; k < dw * nc; k++) dst[(size_t)y * dw * nc + k] = to_u8(pel[k]);
     }
     return 0;
 }
 
 /* ------------------------------------------------------------------------------------------------
- * Two inner loops of the seeded textures' generators (textures/generators.py), the same float
+ * Four inner loops of the seeded textures' generators (textures/generators.py), the same float
  * operations as its numpy, in the same order (the contraction pragma above holds here too), so a
  * map is the same bits either way (tests/test_textures.py); a data-set item makes ~50 maps. */
 

@@ -105,7 +105,7 @@ def load():
     u8, f32, i32 = (ctypes.POINTER(t) for t in (ctypes.c_uint8, ctypes.c_float, ctypes.c_int))
     lib.ic_resize_u8.restype = ctypes.c_int
     lib.ic_resize_u8.argtypes = [u8, ctypes.c_int, ctypes.c_int, ctypes.c_int, u8, ctypes.c_int, ctypes.c_int,
-                                 f32, i32, f32, i32, ctypes.c_int]
+                                 f32, i32, i32, f32, i32, f32, ctypes.c_int]
     lib.ic_polar_gather.restype = None
     lib.ic_polar_gather.argtypes = [f32, ctypes.POINTER(ctypes.c_int64), ctypes.POINTER(ctypes.c_int64), f32, f32,
                                     ctypes.c_long, f32]
@@ -191,7 +191,7 @@ def scatter_max(image, at, values) -> bool:
 def resize_u8(pixels, width: int, height: int):
     """8-bit pixels (H x W x C, C 1..4) made width x height as OpenImageIO's ImageBufAlgo.resize
     makes them with its default filter for a reduction (lanczos3), byte for byte (kernel.c's
-    ic_resize_u8), in about a quarter of its time. None where the kernel does not load or the new
+    ic_resize_u8), in about an eighth of its time. None where the kernel does not load or the new
     size is larger on either axis (OpenImageIO then picks another filter): the caller asks
     OpenImageIO itself."""
     import numpy as np
@@ -203,11 +203,11 @@ def resize_u8(pixels, width: int, height: int):
         return None
     taps = 2 * math.ceil(3 * max(w / width, h / height)) + 3      # more than the kernel's rounding can ask
     wx, wy = np.empty(taps * width, np.float32), np.empty(taps * height, np.float32)
-    fx, fy = np.empty(width, np.intc), np.empty(height, np.intc)
+    fx, fy, cols = np.empty(width, np.intc), np.empty(height, np.intc), np.empty(taps * width, np.intc)
+    pel = np.empty(width * c, np.float32)
     out = np.empty((height, width, c), np.uint8)
-    ptr = lambda a, t: a.ctypes.data_as(ctypes.POINTER(t))  # noqa: E731
-    if lib.ic_resize_u8(ptr(src, ctypes.c_uint8), w, h, c, ptr(out, ctypes.c_uint8), width, height,
-                        ptr(wx, ctypes.c_float), ptr(fx, ctypes.c_int), ptr(wy, ctypes.c_float),
-                        ptr(fy, ctypes.c_int), taps) != 0:
+    if lib.ic_resize_u8(_ptr(src, ctypes.c_uint8), w, h, c, _ptr(out, ctypes.c_uint8), width, height,
+                        _ptr(wx, ctypes.c_float), _ptr(fx, ctypes.c_int), _ptr(cols, ctypes.c_int),
+                        _ptr(wy, ctypes.c_float), _ptr(fy, ctypes.c_int), _ptr(pel, ctypes.c_float), taps) != 0:
         raise ValueError(f"ic_resize_u8 refused {w} x {h} x {c} -> {width} x {height}")
     return out
