@@ -28,7 +28,7 @@
  */
 #include <math.h>
 
-#define IC_ABI 5
+#define IC_ABI 6
 
 typedef struct {
     const float *values;        /* (h + 4) x (w + 4): the map, row 0 at the top (image order),
@@ -434,3 +434,194 @@ int ic_composite_rows(const ic_scene *s, const ic_map *maps, int n_maps, const i
     }
     return 0;
 }
+
+/* ------------------------------------------------------------------------------------------------
+ * A catalog index's thumbnails (catalog/gallery.py): OpenImageIO's ImageBufAlgo::resize of an
+ * 8-bit image to a smaller one, its default filter there (lanczos3, width 6), operation for
+ * operation, so that every thumbnail keeps its bytes. OpenImageIO evaluates the filter and iterates
+ * the source pixel by pixel (~35 ms a 256 px picture); this is the same arithmetic in ~4 ms.
+ * What must agree, from OpenImageIO 3.x (imagebufalgo_xform.cpp resize_, filter.cpp lanczos3):
+ * the separable path, each axis' taps computed and normalised once, per output pixel the sum over
+ * the rows of taps (outer) and the columns (inner) of (wy * wx) * value, the source clamped at its
+ * edges; an 8-bit value read as v * (1/255) and written as (int) clamp(v * 255 + 0.5, 0, 255). No fused multiply-adds: OpenImageIO's build rounds every
+ * product (with them, thousands of a 60-item index's values differ: tests/test_catalog.py). */
+#include <stdint.h>
+#include <stddef.h>
+#ifdef __clang__
+#pragma STDC FP_CONTRACT OFF
+#else
+#pragma GCC push_options
+#pragma GCC optimize ("fp-contract=off")
+#endif
+
+static float lanczos3(float x) {
+    const float a = 3.0f, ainv = 1.0f / 3.0f, m_pi = (float)M_PI;
+    x = fabsf(x);
+    if (x > a) return 0.0f;
+    if (x < 0.0001f) return 1.0f;
+    float s1 = sinf(x * ainv * m_pi);                  /* sin(x pi / 3) */
+    float s3 = (-4.0f * s1 * s1 + 3.0f) * s1;          /* sin(x pi), by the triple angle */
+    return a / (x * x * (m_pi * m_pi)) * s1 * s3;
+}
+
+/* One axis' taps: n_dst rows of `taps` normalised weights, and the first source index of each.
+ * Returns the taps per output pixel, or -1 when more than max_taps. */
+static int axis_taps(int n_src, int n_dst, int max_taps, float *w, int *first) {
+    float ratio = (float)n_dst / (float)n_src, pixel = 1.0f / (float)n_dst;
+    int rad = (int)ceilf(3.0f / ratio), n = 2 * rad + 1;
+    if (n > max_taps) return -1;
+    for (int x = 0; x < n_dst; x++) {
+        float at = 0.0f + (((float)x + 0.5f) * pixel) * (float)n_src;
+        int i0 = (int)floorf(at);
+        float frac = at - (float)i0, total = 0.0f;
+        for (int i = 0; i < n; i++) {
+            float v = lanczos3(ratio * ((float)(i - rad) - (frac - 0.5f)));
+            w[x * n + i] = v;
+            total += v;
+        }
+        if (total != 0.0f)
+            for (int i = 0; i < n; i++) w[x * n + i] /= total;
+        first[x] = i0 - rad;
+    }
+    return n;
+}
+
+static inline uint8_t to_u8(float v) {
+    v = v * 255.0f + 0.5f;
+    return (uint8_t)(v < 0.0f ? 0.0f : (v > 255.0f ? 255.0f : v));
+}
+
+/* One output row, all its pixels at once (the source row of each tap read once for the whole row):
+ * each pixel's sum still runs over the rows of taps (outer) and the columns (inner) in order.
+ * OpenImageIO skips a zero weight; adding its +-0 products changes no sum (a sum is never -0),
+ * so nothing is skipped here. nc is a constant in each call below, so its loop unrolls. */
+static inline void resize_row(const uint8_t *src, int sw, int sh, int nc, int y, int dw, int tx, int ty,
+                              const float *wx, const int *cols, const float *wy, const int *fy, float *pel) {
+    const float *yw = wy + (size_t)y * ty;
+    for (int k = 0; k < dw * nc; k++) pel[k] = 0.0f;
+    for (int j = 0; j < ty; j++) {
+        float wj = yw[j];
+        int sy = fy[y] + j;
+        sy = sy < 0 ? 0 : (sy >= sh ? sh - 1 : sy);
+        const uint8_t *line = src + (size_t)sy * sw * nc;
+        for (int x = 0; x < dw; x++) {
+            const float *xw = wx + (size_t)x * tx;
+            const int *cx = cols + (size_t)x * tx;
+            float *p = pel + (size_t)x * nc;
+            for (int i = 0; i < tx; i++) {
+                float w = wj * xw[i];
+                const uint8_t *q = line + cx[i];
+                for (int c = 0; c < nc; c++) p[c] += w * ((float)q[c] * (1.0f / 255.0f));
+            }
+        }
+    }
+}
+
+/* src: sh x sw x nc bytes (nc 1..4); dst: dh x dw x nc, no larger than src on either axis.
+ * The caller's scratch: wx, cols (max_taps x dw), fx (dw), wy (max_taps x dh), fy (dh), pel (dw x nc). */
+int ic_resize_u8(const uint8_t *src, int sw, int sh, int nc, uint8_t *dst, int dw, int dh,
+                 float *wx, int *fx, int *cols, float *wy, int *fy, float *pel, int max_taps) {
+    if (nc < 1 || nc > 4 || dw < 1 || dh < 1 || dw > sw || dh > sh)
+        return -1;
+    int tx = axis_taps(sw, dw, max_taps, wx, fx), ty = axis_taps(sh, dh, max_taps, wy, fy);
+    if (tx < 0 || ty < 0)
+        return -1;
+    for (int x = 0; x < dw; x++)            /* each tap's source column, clamped at the edges, in bytes */
+        for (int i = 0; i < tx; i++) {
+            int sx = fx[x] + i;
+            cols[x * tx + i] = (sx < 0 ? 0 : (sx >= sw ? sw - 1 : sx)) * nc;
+        }
+    for (int y = 0; y < dh; y++) {
+        if (nc == 3) resize_row(src, sw, sh, 3, y, dw, tx, ty, wx, cols, wy, fy, pel);
+        else if (nc == 1) resize_row(src, sw, sh, 1, y, dw, tx, ty, wx, cols, wy, fy, pel);
+        else resize_row(src, sw, sh, nc, y, dw, tx, ty, wx, cols, wy, fy, pel);
+        for (int k = 0; k < dw * nc; k++) dst[(size_t)y * dw * nc + k] = to_u8(pel[k]);
+    }
+    return 0;
+}
+
+/* ------------------------------------------------------------------------------------------------
+ * Four inner loops of the seeded textures' generators (textures/generators.py), the same float
+ * operations as its numpy, in the same order (the contraction pragma above holds here too), so a
+ * map is the same bits either way (tests/test_textures.py); a data-set item makes ~50 maps. */
+
+/* polar_to_square's bilinear gather: out[k] of n pixels from the polar canvas, flat, read at the
+ * table's indices i00[k], i10[k] (and the next column, + 1) with weights wt[k] (around), wr[k]
+ * (along the radius): near = a + (b - a) wt, far likewise, near + (far - near) wr, in float. */
+void ic_polar_gather(const float *flat, const int64_t *i00, const int64_t *i10, const float *wt,
+                     const float *wr, long n, float *out) {
+    for (long k = 0; k < n; k++) {
+        float a = flat[i00[k]], b = flat[i10[k]];
+        float near = a + (b - a) * wt[k];
+        a = flat[i00[k] + 1]; b = flat[i10[k] + 1];
+        float far = a + (b - a) * wt[k];
+        out[k] = near + (far - near) * wr[k];
+    }
+}
+
+/* _box_blur_axis: each line along `axis` (0: down the columns, 1: along the rows) padded with its
+ * edge values, r + 1 before and r after, summed in double from its start (numpy's cumsum, one
+ * element after another), and out[i] = (float)((S[i + 2r + 1] - S[i]) / (2r + 1)).
+ * sums: the caller's scratch of (the line's length + 2r + 1) doubles, times w for axis 0, whose
+ * columns are summed side by side, a row at a time (contiguous, as numpy's cumsum along axis 0). */
+int ic_box_blur_axis(const float *in, int h, int w, int r, int axis, float *out, double *sums) {
+    if (h < 1 || w < 1 || r < 1 || (axis != 0 && axis != 1))
+        return -1;
+    const int width = 2 * r + 1;
+    if (axis == 0) {
+        const int rows = h + width;
+        for (int k = 0; k < rows; k++) {
+            int i = k < r + 1 ? 0 : (k - (r + 1) < h ? k - (r + 1) : h - 1);    /* the padded row's source */
+            const float *src = in + (long)i * w;
+            double *row = sums + (long)k * w;
+            if (k == 0)
+                for (int j = 0; j < w; j++) row[j] = (double)src[j];
+            else
+                for (int j = 0; j < w; j++) row[j] = row[j - w] + (double)src[j];
+        }
+        for (int i = 0; i < h; i++) {
+            const double *hi = sums + (long)(i + width) * w, *lo = sums + (long)i * w;
+            for (int j = 0; j < w; j++) out[(long)i * w + j] = (float)((hi[j] - lo[j]) / (double)width);
+        }
+        return 0;
+    }
+    for (int l = 0; l < h; l++) {
+        const float *src = in + (long)l * w;
+        float *dst = out + (long)l * w;
+        double acc = 0.0;
+        int k = 0;
+        for (int i = 0; i < r + 1; i++) sums[k++] = acc += (double)src[0];
+        for (int i = 0; i < w; i++) sums[k++] = acc += (double)src[i];
+        for (int i = 0; i < r; i++) sums[k++] = acc += (double)src[w - 1];
+        for (int i = 0; i < w; i++) dst[i] = (float)((sums[i + width] - sums[i]) / (double)width);
+    }
+    return 0;
+}
+
+/* warp_around's gather: the canvas (n_theta x n_rho, flat) read at row f (float, per pixel: the
+ * row plus its shift), between rows floor(f) and the next (both round the circle), in numpy's
+ * types: t = f - floor(f) and the blend in double, (double)a + (double)(b - a) * t. */
+void ic_warp_gather(const float *flat, int n_theta, int n_rho, const float *f, double *out) {
+    for (int i = 0; i < n_theta; i++)
+        for (int j = 0; j < n_rho; j++) {
+            long k = (long)i * n_rho + j;
+            int i0 = (int)floorf(f[k]);
+            double t = (double)f[k] - (double)i0;
+            i0 %= n_theta;
+            if (i0 < 0) i0 += n_theta;
+            int i1 = i0 + 1 == n_theta ? 0 : i0 + 1;
+            float a = flat[(long)i0 * n_rho + j], b = flat[(long)i1 * n_rho + j];
+            out[k] = (double)a + (double)(b - a) * t;
+        }
+}
+
+/* splat_dots' max-compositing (numpy's maximum.at): image[at[k]] = max(image[at[k]], value[k]),
+ * the image's value kept on a tie, as np.maximum keeps its first argument. */
+void ic_scatter_max(float *image, const int64_t *at, const float *value, long n) {
+    for (long k = 0; k < n; k++)
+        if (value[k] > image[at[k]]) image[at[k]] = value[k];
+}
+
+#ifndef __clang__
+#pragma GCC pop_options
+#endif

@@ -7,17 +7,23 @@ numpy when it is not (a plain `pip install`, or no C compiler). IRISCOMPILE_ENGI
 the fallback, IRISCOMPILE_ENGINE=kernel insists on the kernel (an error where it cannot load), and
 any other value is an error: a typo must not silently choose an engine. Tests compare both
 against `composite.composite`.
+
+It also holds a catalog index's thumbnail scaling (`resize_u8`: OpenImageIO's resize, byte for
+byte, faster), which catalog/gallery.py asks OpenImageIO for where the kernel does not load, and
+inner loops of the seeded textures' generators (`polar_gather`, `box_blur_axis`, `warp_gather`,
+`scatter_max`: the same bits as generators.py's numpy, which runs where the kernel does not load).
 """
 from __future__ import annotations
 
 import ctypes
+import math
 import os
 from functools import lru_cache
 from pathlib import Path
 from typing import Optional
 
 LIBRARY = Path(__file__).with_name("_kernel.so")
-ABI = 5                         # IC_ABI in kernel.c
+ABI = 6                         # IC_ABI in kernel.c
 ENGINES = ("kernel", "numpy")   # IRISCOMPILE_ENGINE's values; unset or empty: the kernel where it loads
 
 
@@ -96,4 +102,112 @@ def load():
         ctypes.c_int, ctypes.c_int,
         ctypes.POINTER(ctypes.c_float), ctypes.POINTER(ctypes.c_float), ctypes.POINTER(ctypes.c_float),
         ctypes.POINTER(ctypes.c_float), ctypes.POINTER(ctypes.c_float)]
+    u8, f32, i32 = (ctypes.POINTER(t) for t in (ctypes.c_uint8, ctypes.c_float, ctypes.c_int))
+    lib.ic_resize_u8.restype = ctypes.c_int
+    lib.ic_resize_u8.argtypes = [u8, ctypes.c_int, ctypes.c_int, ctypes.c_int, u8, ctypes.c_int, ctypes.c_int,
+                                 f32, i32, i32, f32, i32, f32, ctypes.c_int]
+    lib.ic_polar_gather.restype = None
+    lib.ic_polar_gather.argtypes = [f32, ctypes.POINTER(ctypes.c_int64), ctypes.POINTER(ctypes.c_int64), f32, f32,
+                                    ctypes.c_long, f32]
+    lib.ic_box_blur_axis.restype = ctypes.c_int
+    lib.ic_box_blur_axis.argtypes = [f32, ctypes.c_int, ctypes.c_int, ctypes.c_int, ctypes.c_int, f32,
+                                     ctypes.POINTER(ctypes.c_double)]
+    lib.ic_warp_gather.restype = None
+    lib.ic_warp_gather.argtypes = [f32, ctypes.c_int, ctypes.c_int, f32, ctypes.POINTER(ctypes.c_double)]
+    lib.ic_scatter_max.restype = None
+    lib.ic_scatter_max.argtypes = [f32, ctypes.POINTER(ctypes.c_int64), f32, ctypes.c_long]
     return lib
+
+
+def _ptr(a, t):
+    return a.ctypes.data_as(ctypes.POINTER(t))
+
+
+def polar_gather(flat, i00, i10, wt, wr):
+    """textures/generators.py polar_to_square's bilinear gather (kernel.c ic_polar_gather: the
+    same float operations), or None where the kernel does not load (generators.py then does it
+    in numpy). flat: the float32 canvas, raveled; the rest its cached tables (int64, float32)."""
+    import numpy as np
+
+    lib = load()
+    if lib is None:
+        return None
+    out = np.empty(wt.shape, np.float32)
+    lib.ic_polar_gather(_ptr(flat, ctypes.c_float), _ptr(i00, ctypes.c_int64), _ptr(i10, ctypes.c_int64),
+                        _ptr(wt, ctypes.c_float), _ptr(wr, ctypes.c_float), wt.size, _ptr(out, ctypes.c_float))
+    return out
+
+
+def box_blur_axis(image, radius: int, axis: int):
+    """textures/generators.py _box_blur_axis of a float32 H x W image (kernel.c ic_box_blur_axis:
+    the same sums in double, in the same order), or None where the kernel does not load."""
+    import numpy as np
+
+    lib = load()
+    if lib is None:
+        return None
+    src = np.ascontiguousarray(image, dtype=np.float32)
+    h, w = src.shape
+    out = np.empty_like(src)
+    sums = np.empty((h + 2 * radius + 1) * w if axis == 0 else w + 2 * radius + 1, np.float64)
+    if lib.ic_box_blur_axis(_ptr(src, ctypes.c_float), h, w, radius, axis, _ptr(out, ctypes.c_float),
+                            _ptr(sums, ctypes.c_double)) != 0:
+        raise ValueError(f"ic_box_blur_axis refused {h} x {w}, radius {radius}, axis {axis}")
+    return out
+
+
+def warp_gather(canvas, f):
+    """textures/generators.py warp_around's gather and blend (kernel.c ic_warp_gather: numpy's
+    types, float64 out), or None where the kernel does not load. canvas: float32 n_theta x n_rho;
+    f: float32 of its shape, the row each pixel reads."""
+    import numpy as np
+
+    lib = load()
+    if lib is None:
+        return None
+    flat = np.ascontiguousarray(canvas, dtype=np.float32)
+    rows = np.ascontiguousarray(f, dtype=np.float32)
+    out = np.empty(flat.shape, np.float64)
+    lib.ic_warp_gather(_ptr(flat, ctypes.c_float), flat.shape[0], flat.shape[1], _ptr(rows, ctypes.c_float),
+                       _ptr(out, ctypes.c_double))
+    return out
+
+
+def scatter_max(image, at, values) -> bool:
+    """np.maximum.at(image, at, values) for a contiguous float32 image, `at` its flat indices
+    (int64) and float32 values (kernel.c ic_scatter_max); False where the kernel does not load
+    (nothing done: the caller does it in numpy)."""
+    import numpy as np
+
+    lib = load()
+    if lib is None:
+        return False
+    at = np.ascontiguousarray(at, dtype=np.int64)
+    values = np.ascontiguousarray(values, dtype=np.float32)
+    lib.ic_scatter_max(_ptr(image, ctypes.c_float), _ptr(at, ctypes.c_int64), _ptr(values, ctypes.c_float), at.size)
+    return True
+
+
+def resize_u8(pixels, width: int, height: int):
+    """8-bit pixels (H x W x C, C 1..4) made width x height as OpenImageIO's ImageBufAlgo.resize
+    makes them with its default filter for a reduction (lanczos3), byte for byte (kernel.c's
+    ic_resize_u8), in about an eighth of its time. None where the kernel does not load or the new
+    size is larger on either axis (OpenImageIO then picks another filter): the caller asks
+    OpenImageIO itself."""
+    import numpy as np
+
+    lib = load()
+    src = np.ascontiguousarray(pixels, dtype=np.uint8)
+    h, w, c = src.shape
+    if lib is None or not (1 <= width <= w and 1 <= height <= h and 1 <= c <= 4):
+        return None
+    taps = 2 * math.ceil(3 * max(w / width, h / height)) + 3      # more than the kernel's rounding can ask
+    wx, wy = np.empty(taps * width, np.float32), np.empty(taps * height, np.float32)
+    fx, fy, cols = np.empty(width, np.intc), np.empty(height, np.intc), np.empty(taps * width, np.intc)
+    pel = np.empty(width * c, np.float32)
+    out = np.empty((height, width, c), np.uint8)
+    if lib.ic_resize_u8(_ptr(src, ctypes.c_uint8), w, h, c, _ptr(out, ctypes.c_uint8), width, height,
+                        _ptr(wx, ctypes.c_float), _ptr(fx, ctypes.c_int), _ptr(cols, ctypes.c_int),
+                        _ptr(wy, ctypes.c_float), _ptr(fy, ctypes.c_int), _ptr(pel, ctypes.c_float), taps) != 0:
+        raise ValueError(f"ic_resize_u8 refused {w} x {h} x {c} -> {width} x {height}")
+    return out
