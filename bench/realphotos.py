@@ -1,7 +1,7 @@
 """`match` on real photographs: is the eye found (or honestly refused), and does the fitted recipe
 render like the photo?
 
-    python bench/realphotos.py DIR [DIR ...] [--fit] [--given] [--rounds N] [--out FOLDER]
+    python bench/realphotos.py DIR [DIR ...] [--fit] [--given] [--rounds N] [--mirror] [--out FOLDER]
 
 Every image in DIR with a NAME.json beside it is a case. The json gives the truth, as in the
 project's shared folder of real eyes: {"pupil": {"center": [x, y], "radius": r}, "iris": {...}},
@@ -24,6 +24,9 @@ correlation length, and the radial energy share and frequency centroid of the un
 power spectrum); and the CIEDE2000 of the sclera
 beside the limbus (measure.sclera_colour) in photo and render. --given passes the true circles
 to `match`, so the colour fit is measured apart from the detection.
+
+--mirror runs the detection on every photo flipped left-right, its truth with it: the same eyes
+as a selfie camera shows them, where a finder without a bias gives the mirrored answer.
 
 The photos are never copied into the project: their licences allow research use only.
 """
@@ -152,7 +155,7 @@ def truth_of(json_path):
     return ("circles" if iris is not None else None), pupil, iris
 
 
-def visible_share(json_path, iris):
+def visible_share(json_path, iris, mirror=False):
     """The share of the true iris disc that the truth's masks mark as iris or pupil (lids, lashes
     and catch-lights over it are not), or nan when the truth has no mask: how much of the iris a
     person sees in the photo."""
@@ -163,6 +166,7 @@ def visible_share(json_path, iris):
         return float("nan")
     folder = os.path.dirname(json_path)
     region = np.logical_or.reduce([_mask(os.path.join(folder, m[k])) for k in keys])
+    region = region[:, ::-1] if mirror else region
     ys, xs = np.mgrid[0:region.shape[0], 0:region.shape[1]]
     disc = np.hypot(xs + 0.5 - iris.x, ys + 0.5 - iris.y) <= iris.r
     return float(region[disc].sum() / max(1, math.pi * iris.r ** 2))
@@ -273,9 +277,14 @@ def main() -> int:
     ap.add_argument("--rounds", type=int, default=6, help="match's povray renders per fit (default 6)")
     ap.add_argument("--legacy", action="store_true",
                     help="the baseline: the integro-differential search alone, unverified (match before the real-photo finder)")
+    ap.add_argument("--mirror", action="store_true",
+                    help="every photo flipped left-right, its truth with it (a selfie camera's picture; the "
+                         "finder should give the mirrored answer); detection only")
     ap.add_argument("--fixes", metavar="FILE.json",
                     help="corrections to truth files ({NAME: {\"pupil\"/\"iris\": circle, \"reason\": ...}}), each shown")
     args = ap.parse_args()
+    if args.mirror and (args.fit or args.legacy):
+        ap.error("--mirror measures the detection only (not with --fit or --legacy)")
     rows, hints, fits = [], [], []
     fixes = json.load(open(args.fixes)) if args.fixes else {}
     print(f"{'photo':36s} {'size':>10s} {'truth':7s} {'result':30s} {'iris c%':>7s} {'iris r%':>7s} "
@@ -297,6 +306,10 @@ def main() -> int:
             found, result, hint = None, "", ""
             try:
                 image = photograph.read_photo(path)
+                if args.mirror:
+                    image = np.ascontiguousarray(image[:, ::-1])
+                    flip = lambda c: c and photograph.Circle(image.shape[1] - c.x, c.y, c.r)  # noqa: E731
+                    tp, ti = flip(tp), flip(ti)
                 found = detect.detect_legacy(image) if args.legacy else detect.detect(image)
                 result = "found, unverified" if args.legacy else found.how
             except UserError as e:
@@ -317,7 +330,7 @@ def main() -> int:
                 verdict = "OK" if all(e <= 100 * TOLERANCE for e in errs if e == e) else "WRONG"
             conf = found.confidence if found is not None and found.confidence is not None else float("nan")
             fmt = lambda v: f"{v:7.1f}" if v == v else f"{'-':>7s}"  # noqa: E731
-            seen = visible_share(json_path, ti) if kind != "no_eye" else float("nan")
+            seen = visible_share(json_path, ti, args.mirror) if kind != "no_eye" else float("nan")
             seen_text = f"{100 * seen:5.0f}" if seen == seen else f"{'-':>5s}"
             print(f"{name[:36]:36s} {f'{w}x{h}':>10s} {kind or '-':7s} {result[:30]:30s} "
                   f"{''.join(fmt(e) + ' ' for e in errs)}{conf:5.2f} {seconds:5.1f} {seen_text} {verdict}", flush=True)
