@@ -210,6 +210,7 @@ class Recipe:
     patterns: str = "library"     # "seeded": every library texture generated afresh from its layer's seed
     mixing: str = "hsl"           # how a layer's `mix:` of two paints becomes its colour (colour/paint.MIXING_MODELS)
     sensor: Optional[SensorSpec] = None   # `sensor:` faults after the render (catalog builds apply them)
+    identity: Optional[str] = None   # whose eye, with patterns: seeded: the eye is this name and the seed (textures/identity.py)
 
     def paint(self, name: str) -> Paint:
         for p in self.palette:

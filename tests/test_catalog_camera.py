@@ -248,6 +248,54 @@ def test_iris_camera_catalog_has_several_pictures_per_eye_and_a_small_draw_is_it
     assert r.returncode == 1 and "has 100 items" in r.stderr and "Traceback" not in r.stderr
 
 
+def test_two_recipes_drawing_one_seed_are_two_eyes_that_share_no_map():
+    """The catalog's seed axis gives brown-12, green-30 and blue-50 the same seeds, and the fifth layer
+    of brown-12 and of green-30 paints the same library map (stroma-radial-detail-3). The eye is the
+    base recipe and the seed (`identity:`, textures/identity.py), so with one seed the two recipes'
+    maps differ in pattern and traits, while every picture of one eye paints the very same map."""
+    from iriscompile.compiler import scene as scenelib
+    from iriscompile.textures import generate_texture, load_manifest
+    from iriscompile.textures.identity import eye_traits, seeded_spec
+
+    specs = load_manifest()
+    fibres = next(s for s in specs if s.name == "stroma-radial-detail-3")
+    cat = catalogspec.load_catalog(str(ROOT / "recipes" / "catalogs" / "iris-camera.yaml"))
+    bases = expansion.BaseRecipes(cat)
+    where = str(ROOT / "recipes" / "catalogs" / "item.yaml")
+
+    def first_fibres(item):
+        data = expansion.item_recipe(cat, item, bases)
+        assert data["identity"] == Path(item.recipe).name and data["patterns"] == "seeded"
+        scene = scenelib.resolve(load_recipe_text(json.dumps(data), where), Options(), specs)
+        return next(m for layer in scene.layers for m in layer.masks if m.file == "stroma-radial-detail-3.png")
+
+    def painted(mask):
+        return generate_texture(seeded_spec(fibres, mask.pattern_seed, mask.eye_seed), 128)
+
+    by_eye = {}
+    for it in expansion.expand_items(cat):
+        by_eye.setdefault((Path(it.recipe).name, dict(it.axes)["seed"]), []).append(it)
+    seed = next(s for (r, s), its in by_eye.items() if r == "brown-12.yaml" and len(its) >= 2
+                and ("green-30.yaml", s) in by_eye)
+    one, again = (first_fibres(it) for it in by_eye[("brown-12.yaml", seed)][:2])
+    other = first_fibres(by_eye[("green-30.yaml", seed)][0])
+    # one eye in two pictures (other pupils, gaze, lids): the same map, painted alike
+    assert (one.pattern_seed, one.eye_seed, one.rotate) == (again.pattern_seed, again.eye_seed, again.rotate)
+    assert np.array_equal(painted(one), painted(again))
+    # another recipe with the same seed: another eye, other traits, fibres that do not line up
+    assert one.pattern_seed != other.pattern_seed and eye_traits(one.eye_seed) != eye_traits(other.eye_seed)
+    a, b = painted(one), painted(other)
+    assert abs(np.corrcoef(a.ravel(), b.ravel())[0, 1]) < 0.2
+    # a recipe that names no identity paints from its seed as before (its maps do not move)
+    plain = load_recipe_text(BROWN.replace("seed: 12\n", "seed: 12\npatterns: seeded\n"), where)
+    first = scenelib.resolve(plain, Options(), specs).layers[0].masks[0]
+    assert first.eye_seed == 12 and first.pattern_seed == (plain.layers[0].seed * 4 * 2654435761 + 97) % 2 ** 31
+    for value, message in (("5", "identity must be text"), ('"a\\tb"', "identity 'a\tb' is not a valid name")):
+        with pytest.raises(RecipeError) as e:
+            load_recipe_text(BROWN.replace("seed: 12\n", f"seed: 12\nidentity: {value}\n"), where)
+        assert message in str(e.value), str(e.value)
+
+
 # ---------------------------------------------------------------------------------------------
 # A built catalog
 

@@ -148,6 +148,9 @@ def item_recipe(cat: Catalog, item: Item, bases: BaseRecipes) -> dict:
         # A new seed paints every layer afresh (same generators and parameters, other seed), not
         # only turned: two items differ in the pattern itself, whatever textures the recipe names.
         data["patterns"] = "seeded"
+        # ... and the eye is the base recipe and the seed (`identity:`), as for the per-eye axes (eye_value): two
+        # base recipes drawing one seed are two people, who share no map (textures/identity.py)
+        data["identity"] = Path(item.recipe).name
     else:
         data["seed"] = base_recipe.seed
     if "style" in axes:

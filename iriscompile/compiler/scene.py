@@ -16,6 +16,7 @@ from iriscompile.eye import dilation, geometry
 from iriscompile.colour import kubelka_munk, paint
 from iriscompile.files import places
 from iriscompile.diagnostics import Diagnostic, RecipeError, UserError
+from iriscompile.textures.identity import eye_seed, layer_pattern_seed
 from iriscompile.model import FRAME_MM, LID_WIDTH_MM, LOWER_LID_RANGE_MM, MAX_GAZE_DEG, UPPER_LID_RANGE_MM, Lids, LidsSpec, PMMA_IOR, RGB, SUBJECTS, BaseLayer, Camera, ColourSpec, GeometrySpec, Light, Mask, Options, PaintedLayer, PupilShape, Recipe, Scene
 
 CAMERA_DISTANCE_MM = 70.0
@@ -106,13 +107,14 @@ def pattern_seed(recipe: Recipe, picker: "TexturePicker", file: str, seed: int) 
     spec = picker.by_name.get(file[:-4]) if file.endswith(".png") else None
     if recipe.patterns != "seeded" or spec is None or spec.is_scan:
         return None
-    return (seed * 2654435761 + 97) % (2 ** 31)
+    return layer_pattern_seed(seed, recipe.identity, recipe.seed)
 
 
 def _mask(recipe: Recipe, picker: "TexturePicker", file: str, rotate: float, seed: int) -> Mask:
-    """A layer's map; a seeded one also carries the eye (the recipe's seed) whose traits it takes."""
+    """A layer's map; a seeded one also carries the eye (textures/identity.eye_seed: the recipe's
+    seed, with its `identity:` when it names one) whose traits it takes."""
     ps = pattern_seed(recipe, picker, file, seed)
-    return Mask(file, rotate, pattern_seed=ps, eye_seed=None if ps is None else recipe.seed)
+    return Mask(file, rotate, pattern_seed=ps, eye_seed=None if ps is None else eye_seed(recipe.identity, recipe.seed))
 
 
 def resolve(recipe: Recipe, options: Options = Options(), texture_specs=None) -> Scene:

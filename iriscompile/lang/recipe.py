@@ -27,9 +27,10 @@ MAX_PIXELS = 8192
 MAX_TEXT = 500
 PAINT_NAME = re.compile(r"^[a-z][a-z0-9_]{0,39}$")
 TEXTURE_NAME = re.compile(r"^[a-z0-9][a-z0-9._-]{0,79}$")
+IDENTITY_NAME = re.compile(r"^[^\x00-\x1f\x7f]{1,200}$")   # any one line: a catalog writes its base recipe's file name
 FILE_NAME = re.compile(r"^[A-Za-z0-9._-]+(/[A-Za-z0-9._-]+)*$")
 
-TOP_KEYS = ("iriscompile", "name", "description", "seed", "style", "patterns", "mixing", "palette", "base",
+TOP_KEYS = ("iriscompile", "name", "description", "seed", "identity", "style", "patterns", "mixing", "palette", "base",
             "sclera", "layers", "geometry", "render", "sensor")
 PATTERNS = ("library", "seeded")
 BASE_KEYS = ("family", "texture", "colour", "under")
@@ -190,6 +191,7 @@ def validate(root: Node, path: str, *, texture_names: Optional[Sequence[str]] = 
     seed = int(c.number(top.get("seed"), "seed", 1, 0, 2**31 - 1, integer=True))
     style = c.choice(top.get("style"), "style", "dit-dot", STYLES)
     patterns = c.choice(top.get("patterns"), "patterns", "library", PATTERNS)
+    identity = c.text(top.get("identity"), "identity", None, IDENTITY_NAME, "one line of at most 200 characters, e.g. a recipe's file name") or None
     mixing = c.choice(top.get("mixing"), "mixing", "hsl", paintlib.MIXING_MODELS)
     palette = _palette(c, top.get("palette"))
     paint_names = [p.name for p in palette]
@@ -227,7 +229,7 @@ def validate(root: Node, path: str, *, texture_names: Optional[Sequence[str]] = 
         raise RecipeError(c.diagnostics)
     return Recipe(path=path, name=name, description=description, seed=seed, style=style,
                   palette=palette, base=base, layers=layers, geometry=geometry, render=render,
-                  sclera_colour=sclera_colour, patterns=patterns, mixing=mixing, sensor=sensor)
+                  sclera_colour=sclera_colour, patterns=patterns, mixing=mixing, sensor=sensor, identity=identity)
 
 
 def _palette(c: Checker, node: Optional[Node]) -> Tuple[Paint, ...]:

@@ -8,6 +8,14 @@ drawn once per eye (from the recipe's seed) and every seeded texture of that eye
 collarette layers share one radius, its stroma layers one fibre density. A recipe that is not
 seeded never comes here (its library textures are the manifest's, unchanged).
 
+Whose eye: a seed alone named the eye, so two recipes painted with one seed (a catalog's seed axis
+gives brown-12, green-30 and blue-50 the same seeds 101-110) were two people with the same traits,
+and every layer of theirs that paints the same library map at the same place in the recipe (brown-12's
+and green-30's fifth layer, stroma-radial-detail-3) had the same fibres at the same angle: a shared
+piece of iris between two identities. A recipe's `identity:` (a catalog writes its base recipe's file name)
+makes the eye that name and the seed (eye_seed), from which its traits and every layer's pattern are
+drawn; a recipe without one draws them from its seed as before.
+
 Each trait scales (or, for the collarette's radius, shifts) the generator parameters it names,
 starting from the manifest entry's value or the generator's default, within a range that keeps the
 texture a texture of its kind (the collarette inside COLLARETTE_LIMIT, a few fibres more or fewer).
@@ -15,6 +23,7 @@ texture a texture of its kind (the collarette inside COLLARETTE_LIMIT, a few fib
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import inspect
 import math
 import random
@@ -42,6 +51,23 @@ TRAITS = {
     "margin raggedness": (0.6, 1.6, "scale", {"limbus_ring": ("raggedness",), "pupil_disc": ("raggedness",)}),
 }
 INTEGER_MINIMUM = 2     # a count or a number of cells never drops below this
+
+
+def eye_seed(identity, seed: int) -> int:
+    """The number an eye's traits and patterns are drawn from: the seed itself for a recipe that
+    names no identity (its maps as before), else a digest of the eye's name and the seed, so that two
+    eyes of one seed and two names share nothing, and one eye's pictures share everything."""
+    if identity is None:
+        return seed
+    return int(hashlib.sha256(f"eye:{identity}#{seed}".encode()).hexdigest()[:8], 16) & 0x7FFFFFFF
+
+
+def layer_pattern_seed(layer_seed: int, identity, recipe_seed: int) -> int:
+    """The seed a layer's map is painted from (patterns: seeded): its layer seed, spread over 31
+    bits, and for a recipe that names its identity mixed with that eye (eye_seed), so that two eyes'
+    layers at the same place in their recipes never share a pattern."""
+    spread = (layer_seed * 2654435761 + 97) % (2 ** 31)
+    return spread if identity is None else spread ^ eye_seed(identity, recipe_seed)
 
 
 def eye_traits(eye_seed: int) -> dict:
