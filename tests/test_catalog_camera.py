@@ -263,10 +263,13 @@ def test_two_recipes_drawing_one_seed_are_two_eyes_that_share_no_map():
     bases = expansion.BaseRecipes(cat)
     where = str(ROOT / "recipes" / "catalogs" / "item.yaml")
 
+    lids = {}
+
     def first_fibres(item):
         data = expansion.item_recipe(cat, item, bases)
         assert data["identity"] == Path(item.recipe).name and data["patterns"] == "seeded"
         scene = scenelib.resolve(load_recipe_text(json.dumps(data), where), Options(), specs)
+        lids[item.name] = scene.lids.seed           # the skin's mottling and where the lashes grow
         return next(m for layer in scene.layers for m in layer.masks if m.file == "stroma-radial-detail-3.png")
 
     def painted(mask):
@@ -277,8 +280,10 @@ def test_two_recipes_drawing_one_seed_are_two_eyes_that_share_no_map():
         by_eye.setdefault((Path(it.recipe).name, dict(it.axes)["seed"]), []).append(it)
     seed = next(s for (r, s), its in by_eye.items() if r == "brown-12.yaml" and len(its) >= 2
                 and ("green-30.yaml", s) in by_eye)
-    one, again = (first_fibres(it) for it in by_eye[("brown-12.yaml", seed)][:2])
-    other = first_fibres(by_eye[("green-30.yaml", seed)][0])
+    pictures, theirs = by_eye[("brown-12.yaml", seed)][:2], by_eye[("green-30.yaml", seed)][0]
+    one, again = (first_fibres(it) for it in pictures)
+    other = first_fibres(theirs)
+    assert lids[pictures[0].name] == lids[pictures[1].name] != lids[theirs.name]
     # one eye in two pictures (other pupils, gaze, lids): the same map, painted alike
     assert (one.pattern_seed, one.eye_seed, one.rotate) == (again.pattern_seed, again.eye_seed, again.rotate)
     assert np.array_equal(painted(one), painted(again))

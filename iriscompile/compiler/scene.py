@@ -345,7 +345,7 @@ def _lids(recipe: Recipe, lids: LidsSpec, gaze: Tuple[float, float], centre_z: f
     outer = inner + LID_THICKNESS_MM
     colour = (SKIN_NIR,) * 3 if nir else paint.to_linear(SKIN_SRGB)
     lash_colour = (LASH_NIR,) * 3 if nir else paint.to_linear(LASH_SRGB)
-    seed = recipe.seed % 100_000
+    seed = eye_seed(recipe.identity, recipe.seed) % 100_000     # the person's lashes and skin, as their iris
     lashes = (_lashes(lids, seed, centre_z, outer, (uc, ur), +1)
               + _lashes(lids, seed, centre_z, outer, (lc, lr), -1))
     nasal = 1.0 if recipe.geometry.eye == "right" else -1.0      # seen from the front (as pupil_offset)
