@@ -219,6 +219,25 @@ def distances(entries, reference=None, max_shift=ROTATION_SEARCH, radial=None, m
     return {k: np.array(v) if isinstance(v, list) else v for k, v in out.items()}
 
 
+# The impostors' degrees of freedom per band of the bits each pair compared (of the code's 16,384): a
+# pair that compares few bits (a lid over much of one iris) agrees by chance over a wider spread, so a
+# set's single figure depends on how much of its irises lids hide as well as on the patterns (README
+# "Data sets like an iris camera's", "What limits the impostor minimum").
+BIT_BANDS = ((0, 6000), (6000, 9000), (9000, 12000), (12000, 16385))
+
+
+def by_bits(i, bits) -> list:
+    """[(low, high, pairs, mean, dof, min)] of the impostor distances i in each band of BIT_BANDS of
+    the bits their pairs compared (mean, dof and min None where the band has too few pairs)."""
+    i, bits = np.asarray(i, dtype=np.float64), np.asarray(bits)
+    out = []
+    for low, high in BIT_BANDS:
+        v = i[(bits >= low) & (bits < high)]
+        dof = v.mean() * (1 - v.mean()) / v.var() if len(v) > 1 and v.var() > 0 else None
+        out.append((low, high, len(v), v.mean() if len(v) else None, dof, v.min() if len(v) else None))
+    return out
+
+
 # Issue 27's identity targets: genuine pairs whose two images have at least GENUINE_USABLE % usable
 # iris within GENUINE_HD for at least 95% of them; impostors no closer than IMPOSTOR_MIN.
 GENUINE_USABLE, GENUINE_HD, IMPOSTOR_MIN = 50.0, 0.32, 0.40
@@ -379,14 +398,21 @@ def report(real, synth, skipped, real_dirs, folder, reference=None, max_shift=RO
           + "):", "",
           "| set | distances | genuine | impostor | d′ | degrees of freedom | bits compared |",
           "|---|---|---|---|---|---|---|"]
-    lines = []
+    lines, bands = [], []
     for label, es in (("real NIR", real), ("synthetic NIR", synth)):
         d = distances(es, ref, max_shift, radial, 0, ratio)
         for kind in ("raw", "norm"):
             name = {"raw": "raw", "norm": "normalised"}[kind]
             L.append(f"| {label} | {name} | " + " | ".join(_stats(d["g_" + kind], d["i_" + kind])) + f" | {_bits(d)} |")
             lines.append(f"{label}, {name}: {targets(d['g_' + kind], d['i_' + kind], d['g_usable'], d['i_usable'])}.")
+        for low, high, n, mean, dof, least in by_bits(d["i_raw"], d["i_bits"]):
+            show = lambda v, f: "—" if v is None else f.format(v)  # noqa: E731
+            bands.append(f"| {label} | {low}–{min(high, 4 * recogniser.RINGS * recogniser.ANGLES + 1) - 1} | {n} | "
+                         f"{show(mean, '{:.3f}')} | {show(dof, '{:.0f}')} | {show(least, '{:.3f}')} |")
     L += [""] + lines
+    L += ["", "The impostors (raw) by the bits each pair compared: pairs, mean, degrees of freedom and minimum "
+          "(a pair comparing few bits, a lid over much of one iris, spreads wider):", "",
+          "| set | bits compared | impostor pairs | mean | degrees of freedom | minimum |", "|---|---|---|---|---|---|"] + bands
     sides = (("real NIR", levers(real, radial, ratio)), ("synthetic NIR", levers(synth, radial, ratio)))
     L += ["", f"The comparison's levers, the same on both sides (raw distances, the {radial} rubber sheet): the share of each code's bits "
           f"masked as fragile (the smallest |response| in each plane, Hollingsworth, Bowyer and Flynn 2009) and the "
