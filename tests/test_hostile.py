@@ -822,7 +822,8 @@ def test_match_takes_iris_or_limbus_not_both(tmp_path):
 def test_match_white_reference_must_be_a_pixel(tmp_path, value):
     proc = cli("match", ROOT / "docs" / "match-photo.jpg", "-o", tmp_path / "r.yaml", "--white", value)
     assert proc.returncode in (1, 2) and "Traceback" not in proc.stderr, proc.stderr
-    assert len(proc.stderr) < 400 and ("not a pixel" in proc.stderr or "out of range" in proc.stderr
+    # argparse's usage lines (about 300 characters with --limbus) and the one-line error
+    assert len(proc.stderr) < 500 and ("not a pixel" in proc.stderr or "out of range" in proc.stderr
                                        or "outside the" in proc.stderr or "is not X,Y in pixels" in proc.stderr), proc.stderr
     assert list(tmp_path.iterdir()) == []
 
