@@ -211,6 +211,24 @@ def test_a_large_iris_whose_pupil_cannot_be_seen_is_found_by_its_limbus_alone():
     assert "--iris " in refused.value.hint, refused.value.hint
 
 
+def test_the_limbus_alone_must_be_sure_of_itself():
+    """No pupil confirms a circle found by its limbus alone: one whose limbus confidence is under
+    IRIS_ALONE_CONFIDENCE is not taken, whatever else it passed (mirrored, a portrait's brow and its
+    shadow had passed everything at 0.90)."""
+    img = _window_over_the_pupil(draw_eye(w=960, h=630, cx=480.0, cy=320.0, r=120.0), 480, 320, 120)
+    rgb, grey = findeye._as_rgb(img)
+    iris = findeye.Ellipse(480.0, 320.0, 120.0, 120.0, 0.0)
+    unseen = findeye.Ellipse(480.0, 320.0, 30.0, 30.0, 0.0)
+
+    def candidate(sure):
+        checks = {"pupil darker than iris (log)": (0.0, False), findeye.IRIS_CONFIDENCE: (sure, True)}
+        return (0.3, findeye.Found(unseen, iris, 0.3, checks))
+
+    assert findeye._iris_alone(rgb, grey, [candidate(findeye.IRIS_ALONE_CONFIDENCE - 0.05)]) is None
+    taken = findeye._iris_alone(rgb, grey, [candidate(1.0)])
+    assert taken is not None and abs(taken.iris.radius - 120) <= 0.03 * 120, taken
+
+
 def test_the_iris_alone_given_finds_the_pupil_inside_it_or_says_it_is_assumed():
     """--iris without --pupil: a pupil that shows is found inside that iris; one that cannot be
     told from a dark iris is assumed (concentric, the model's 4 mm) and the detection says so."""

@@ -49,7 +49,8 @@ FINE_TRIES = 3          # distinct rough answers refined at full size
 MIN_CONFIDENCE = 0.5
 MIN_IRIS_FRACTION = 0.06   # iris radius at least this share of the frame's shorter side
 IRIS_ALONE_MIN_RADIUS = 80.0   # px: an iris found without its pupil is taken from this radius...
-IRIS_ALONE_FRAME = 0.1         # ...and only whole, within this share of its radius of the frame
+IRIS_ALONE_FRAME = 0.1         # ...and only whole, within this share of its radius of the frame...
+IRIS_ALONE_CONFIDENCE = 0.95   # ...with its limbus this sure of itself (no pupil confirms it)
 IRIS_CONFIDENCE = "iris confidence, the pupil left out"   # the check that carries what the limbus alone says
 PUPIL_RATIO = (0.15, 0.75)
 PUPIL_PRIOR = 3.0         # score lost per iris radius of offset from the pupil centre (final limbus fit)
@@ -1094,7 +1095,7 @@ def _iris_alone(img, grey, fines: List[Tuple[float, Found]]) -> Optional[Found]:
         reach = e.radius * (1 - IRIS_ALONE_FRAME)      # how far the centre must be from every edge
         inside = reach <= e.x <= w - reach and reach <= e.y <= h - reach
         if (failed and all("pupil" in k for k in failed) and inside and e.radius >= IRIS_ALONE_MIN_RADIUS
-                and f.checks.get(IRIS_CONFIDENCE, (0.0, True))[0] >= MIN_CONFIDENCE):
+                and f.checks.get(IRIS_CONFIDENCE, (0.0, True))[0] >= IRIS_ALONE_CONFIDENCE):
             eligible.append(f)
     for f in sorted(eligible, key=lambda f: -f.checks[IRIS_CONFIDENCE][0]):
         unseen = Ellipse(f.iris.x, f.iris.y, 0.0, 0.0, 0.0)
