@@ -60,7 +60,8 @@ def run(args) -> int:
         raise UserError(f"{args.output} already exists", "pass --force to overwrite it, or choose another -o")
     progress = (lambda text: print(text, file=sys.stderr)) if sys.stderr.isatty() else None
     # the report goes to stdout as it is made
+    iris = args.iris or (args.limbus and photograph.Circle(*args.limbus))
     match_photo(args.photo, args.output, sheet_path=args.sheet, json_path=args.json, palette_path=args.palette,
-                pupil=args.pupil, iris=args.iris or (args.limbus and photograph.Circle(*args.limbus)), white=args.white, rounds=args.rounds,
+                pupil=args.pupil, iris=iris, white=args.white, rounds=args.rounds,
                 say=lambda text: print(text, flush=True), progress=progress)
     return 0
