@@ -168,17 +168,18 @@ def test_a_dark_iris_with_little_pupil_contrast_is_found():
 
 
 def test_a_pupil_that_cannot_be_seen_is_refused_with_the_iris_to_pass():
-    """Darker still, the pupil cannot be told from the iris: refused, and the message gives the iris
-    circle that passed its checks, ready to pass with --pupil."""
+    """Darker still, the pupil cannot be told from the iris: in an iris too small to be taken by
+    its limbus alone, refused, and the message gives the iris circle that passed its checks,
+    ready to pass with --pupil."""
     from iriscompile.diagnostics import UserError
     from iriscompile.match import detect
 
     with pytest.raises(UserError) as refused:
-        detect.detect(draw_eye(iris=(0.016, 0.012, 0.010)))
+        detect.detect(draw_eye(w=320, h=210, cx=160.0, cy=105.0, r=40.0, iris=(0.016, 0.012, 0.010)))
     hint = refused.value.hint
     assert "--iris " in hint and "--pupil X,Y,R" in hint, hint
     x, y, r = (float(v) for v in hint.split("--iris ")[1].split()[0].split(","))
-    assert math.hypot(x - 320, y - 215) <= 4 and abs(r - 80) <= 4, hint
+    assert math.hypot(x - 160, y - 105) <= 2 and abs(r - 40) <= 2, hint
 
 
 def _window_over_the_pupil(img, cx, cy, r, pupil=0.3):
@@ -194,20 +195,24 @@ def _window_over_the_pupil(img, cx, cy, r, pupil=0.3):
 def test_a_large_iris_whose_pupil_cannot_be_seen_is_found_by_its_limbus_alone():
     """A window's reflection over the pupil, or a pupil lost in a dark iris: in an iris of 120 px
     the limbus alone is taken (every check of the final gate), and the pupil is assumed and said
-    so; in one of 60 px, whose centre no pupil holds, it is refused with the iris to pass."""
+    so, and from IRIS_ALONE_MIN_RADIUS (60 px); in one of 40 px, whose centre no pupil holds, it
+    is refused with the iris to pass."""
     from iriscompile.diagnostics import UserError
     from iriscompile.match import detect
 
     big = dict(w=960, h=630, cx=480.0, cy=320.0, r=120.0)
-    for img in (_window_over_the_pupil(draw_eye(**big), 480, 320, 120),
-                draw_eye(**big, iris=(0.016, 0.012, 0.010))):
+    middle = dict(w=480, h=315, cx=240.0, cy=160.0, r=60.0)
+    for img, (cx, cy, r) in ((_window_over_the_pupil(draw_eye(**big), 480, 320, 120), (480, 320, 120)),
+                             (draw_eye(**big, iris=(0.016, 0.012, 0.010)), (480, 320, 120)),
+                             (_window_over_the_pupil(draw_eye(**middle), 240, 160, 60), (240, 160, 60))):
         d = detect.detect(img)
         assert d.how == "found by the limbus alone, the pupil not seen" and d.pupil_assumed, d
-        assert math.hypot(d.iris.x - 480, d.iris.y - 320) <= 0.03 * 120 and abs(d.iris.r - 120) <= 0.03 * 120, d
+        assert math.hypot(d.iris.x - cx, d.iris.y - cy) <= 0.03 * r and abs(d.iris.r - r) <= 0.03 * r, d
         assert (d.pupil.x, d.pupil.y) == (d.iris.x, d.iris.y), d
-    small = dict(w=480, h=315, cx=240.0, cy=160.0, r=60.0)
+    small = dict(w=320, h=210, cx=160.0, cy=105.0, r=40.0)
+    assert small["r"] < findeye.IRIS_ALONE_MIN_RADIUS
     with pytest.raises(UserError) as refused:
-        detect.detect(_window_over_the_pupil(draw_eye(**small), 240, 160, 60))
+        detect.detect(_window_over_the_pupil(draw_eye(**small), 160, 105, 40))
     assert "--iris " in refused.value.hint, refused.value.hint
 
 
@@ -307,3 +312,23 @@ def test_running_min_and_max_are_their_definition():
                 for fn in (np.minimum, np.maximum):
                     want = np.moveaxis(fn.reduce(moved[..., window], axis=-1), -1, axis)
                     assert np.array_equal(findeye._rank1d(a, k, axis, fn), want), (shape, k, axis, fn)
+
+
+@pytest.mark.parametrize("r, cx, cy", [(50, 200.3, 150.6), (60, 241.7, 170.2), (130, 330.4, 230.9)])
+def test_the_circles_are_where_the_eye_is_not_moved_by_the_cleaning(r, cx, cy):
+    """The maps' openings and closings with an even window move them a pixel up and left per
+    pair; the answers are moved back. Before, a small iris came out 2 px up and left (4% of the
+    radius at r 50) and its pupil 1-2 px."""
+    found = findeye.find_eye(draw_eye(w=int(8 * r), h=int(5.5 * r), cx=cx, cy=cy, r=r))
+    for e in (found.iris, found.pupil):
+        assert abs(e.x - cx) <= 0.5 and abs(e.y - cy) <= 0.5, (r, e)
+
+
+def test_the_cleaning_s_shift_is_one_pixel_per_even_window():
+    a = np.zeros((21, 23), np.float32)
+    a[6:13, 8:15] = 1.0                                  # a 7 x 7 bright square, centre (9, 11)
+    for k in (2, 3, 4, 5, 6):
+        moved = np.argwhere(findeye._opening(a, k) > 0).mean(axis=0)
+        assert np.allclose([9, 11] - moved, findeye._pair_shift(k)), k
+        moved = np.argwhere(findeye._closing(1 - a, k) < 1).mean(axis=0)
+        assert np.allclose([9, 11] - moved, findeye._pair_shift(k)), k

@@ -48,7 +48,7 @@ AS_PUPIL = (1.5, 3.2)          # ...and as the pupil of a larger iris
 FINE_TRIES = 3          # distinct rough answers refined at full size
 MIN_CONFIDENCE = 0.5
 MIN_IRIS_FRACTION = 0.06   # iris radius at least this share of the frame's shorter side
-IRIS_ALONE_MIN_RADIUS = 80.0   # px: an iris found without its pupil is taken from this radius...
+IRIS_ALONE_MIN_RADIUS = 50.0   # px: an iris found without its pupil is taken from this radius...
 IRIS_ALONE_FRAME = 0.1         # ...and only whole, within this share of its radius of the frame...
 IRIS_ALONE_CONFIDENCE = 0.95   # ...with its limbus this sure of itself (no pupil confirms it)
 IRIS_CONFIDENCE = "iris confidence, the pupil left out"   # the check that carries what the limbus alone says
@@ -97,6 +97,17 @@ class Found:
     confidence: float
     checks: Dict[str, Tuple[float, bool]] = field(default_factory=dict)
     off_axis: bool = False
+    # photo px the maps' cleaning moved the iris and the pupil up and left, not yet moved back
+    # (an answer of the search stages; the final gate's answers are moved back already)
+    moved: Tuple[float, float] = (0.0, 0.0)
+
+    def placed(self) -> "Found":
+        """The same answer where the photo shows it."""
+        (si, sp), e = self.moved, self
+        if si == 0.0 and sp == 0.0:
+            return self
+        return Found(e.pupil.scaled(1.0, sp, sp) if e.pupil.a > 0 else e.pupil.scaled(1.0, si, si),
+                     e.iris.scaled(1.0, si, si), e.confidence, e.checks, e.off_axis)
 
 
 class NoEye(Exception):
@@ -164,6 +175,13 @@ def _rank(a: np.ndarray, k: int, fn) -> np.ndarray:
         return a
     u = np.minimum if fn is np.min else np.maximum
     return _rank1d(_rank1d(a, k, 0, u), k, 1, u)
+
+
+def _pair_shift(*windows: int) -> float:
+    """How far (px, towards the top left) a chain of openings and closings with these windows
+    moves a map: _rank1d takes an even window one sample short of centred, and a min and a max
+    with the same even window move what survives them by one pixel up and one left."""
+    return float(sum(1 for k in windows if k >= 2 and k % 2 == 0))
 
 
 def _opening(a, k):   # removes bright things narrower than k
@@ -916,6 +934,14 @@ def _confidence(terms: np.ndarray) -> float:
     return min(conf, float(terms.min()) + 0.35)
 
 
+def _other_side_white(sides: Dict[str, tuple], name: str) -> bool:
+    """The sclera on the other side of the iris passes the strict test (near white, or no more
+    saturated than the iris). One side may then be warmer: light from one side (a window, a
+    warm lamp) tints the sclera that faces it like skin, and a dark iris is little saturated."""
+    other = sides.get("right" if name == "left" else "left")
+    return other is not None and other[-1]
+
+
 def _verify(m: _Maps, lim: _Limbus, pup: Optional[_Pupil], frame_min: float, frame_scale: float) -> Tuple[float, Dict[str, Tuple[float, bool]]]:
     iris = lim.ell
     checks: Dict[str, Tuple[float, bool]] = {}
@@ -929,19 +955,23 @@ def _verify(m: _Maps, lim: _Limbus, pup: Optional[_Pupil], frame_min: float, fra
     si, _ = _ellipse_samples(m.sat, iris, lo, 0.88, th[side_r])
     y_iris, s_iris = float(np.median(li)), float(np.median(si))
     verdicts = []
+    sides = {}
     for name, sel in (("left", np.cos(th) < -0.8), ("right", np.cos(th) > 0.8)):
         ls, ok_in = _ellipse_samples(m.luma, iris, 1.12, 1.45, th[sel])
         ss, _ = _ellipse_samples(m.sat, iris, 1.12, 1.45, th[sel])
-        if ok_in.mean() < 0.5:
+        if ok_in.mean() >= 0.5:
+            sb = float(np.median(ss[ok_in]))
+            # the sclera is near white: low saturation, and no more saturated than the iris
+            sides[name] = (float(np.quantile(ls[ok_in], 0.6)), sb, m.grey or sb <= 0.2 or sb <= s_iris + 0.05)
+    for name in ("left", "right"):
+        if name not in sides:
             checks[f"sclera {name}"] = (float("nan"), False)
             verdicts.append("outside")
             continue
-        yb = float(np.quantile(ls[ok_in], 0.6))
-        sb = float(np.median(ss[ok_in]))
+        yb, sb, white = sides[name]
         contrast = yb - y_iris
         bright = contrast >= 0.05
-        # the sclera is near white: low saturation, and no more saturated than the iris
-        neutral = m.grey or sb <= 0.2 or (sb <= SCLERA_MAX_SAT and sb <= s_iris + 0.05)
+        neutral = sb <= SCLERA_MAX_SAT and (white or _other_side_white(sides, name))
         checks[f"sclera {name} contrast"] = (round(contrast, 3), bright)
         if not m.grey:
             checks[f"sclera {name} saturation"] = (round(sb, 3), neutral)
@@ -1055,7 +1085,9 @@ def find_eye(image_linear: np.ndarray, hints: Tuple[Tuple[float, float, float], 
                 if inner is not None:
                     fines.append(inner)
     if not fines:
-        raise NoEye("no candidate kept a limbus and a pupil at full size", rough[0][1])
+        r0 = rough[0][1].placed()     # on the coarse copy
+        raise NoEye("no candidate kept a limbus and a pupil at full size",
+                    Found(r0.pupil.scaled(fc), r0.iris.scaled(fc), r0.confidence, r0.checks, r0.off_axis))
     fines.sort(key=lambda t: -t[0])
     # 4. refinement (Daugman's operator at full resolution) and the final gate
     tried = []
@@ -1077,15 +1109,16 @@ def find_eye(image_linear: np.ndarray, hints: Tuple[Tuple[float, float, float], 
         raise NoEye(_reason(f2, conf, failed), f2)
     conf, found = fines[0]
     failed = [k for k, (v, ok) in found.checks.items() if not ok]
-    raise NoEye(_reason(found, conf, failed), found)
+    raise NoEye(_reason(found.placed(), conf, failed), found.placed())
 
 
 def _iris_alone(img, grey, fines: List[Tuple[float, Found]]) -> Optional[Found]:
     """An eye whose pupil cannot be seen: a window's reflection over it, or a dark iris in visible
     light. Of the candidates that failed the pupil's checks and nothing else, the one whose limbus
     alone is most confident, refined without a pupil and held to every check of the final gate.
-    Without a pupil to hold the centre, only a whole, large iris is taken (IRIS_ALONE_*: a
-    centre good to a few pixels is within 5% of the radius from about 80 px). The answer's
+    Without a pupil to hold the centre, only a whole iris of some size is taken (IRIS_ALONE_*:
+    the centre is good to a pixel or two once the maps' shift is moved back, which is within 5%
+    of the radius from about 50 px; before it, 3-4 px and 80 px). The answer's
     pupil has no size (a = b = 0): it was not seen, and the caller assumes one."""
     h, w = img.shape[:2]
     eligible = []
@@ -1176,7 +1209,8 @@ def _try(img, grey, X, Y, R, frame_min, rlo, rhi, shift, fine: bool, near: Optio
         checks["outer ring took over"] = (1.0, True)
     iris = lim.ell.scaled(f, x0, y0)
     pupil = pup.ell.scaled(f, x0, y0) if pup is not None else Ellipse(iris.x, iris.y, 0.0, 0.0, 0.0)
-    return conf, Found(pupil, iris, round(conf, 3), checks, iris.ratio < 0.9)
+    moved = (_pair_shift(clean, clean) * f, _pair_shift(glint, clean) * f)   # as _maps cleans
+    return conf, Found(pupil, iris, round(conf, 3), checks, iris.ratio < 0.9, moved)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -1199,6 +1233,16 @@ class _Crop:
     x0: int
     y0: int
     rgb: Optional[np.ndarray]   # sRGB-encoded colour of the crop (None in grey images)
+    # how far the maps' morphology moved the limbus (luma) and the pupil (logv) up and left, in
+    # crop px: the fits and checks work where the maps show them, the answers are moved back
+    luma_shift: float = 0.0
+    logv_shift: float = 0.0
+
+    def limbus_back(self, e: "Ellipse") -> "Ellipse":
+        return e.scaled(self.f, self.x0 + self.luma_shift * self.f, self.y0 + self.luma_shift * self.f)
+
+    def pupil_back(self, e: "Ellipse") -> "Ellipse":
+        return e.scaled(self.f, self.x0 + self.logv_shift * self.f, self.y0 + self.logv_shift * self.f)
 
 
 def _crop_maps(img, grey, X, Y, R, span=2.4) -> Optional[_Crop]:
@@ -1213,9 +1257,11 @@ def _crop_maps(img, grey, X, Y, R, span=2.4) -> Optional[_Crop]:
         return None
     crop = _reduce(img[y0:y1, x0:x1], f)
     rf = R / f
-    m = _maps(crop, grey, max(2, int(round(0.015 * rf))), max(2, int(round(0.06 * rf))))
+    clean, glint = max(2, int(round(0.015 * rf))), max(2, int(round(0.06 * rf)))
+    m = _maps(crop, grey, clean, glint)
     rgb = None if grey else _srgb_encode(np.clip(crop, 0, 1))
-    return _Crop(m, f, x0, y0, rgb)
+    # _maps: luma closed then opened with `clean`; logv opened with `glint`, closed with `clean`
+    return _Crop(m, f, x0, y0, rgb, _pair_shift(clean, clean), _pair_shift(glint, clean))
 
 
 def _lateral_thetas(half_deg: float, n: int, up: Optional[float] = None) -> np.ndarray:
@@ -1351,6 +1397,7 @@ def _gate(c: _Crop, iris: Ellipse, pupil: Optional[Ellipse]) -> Dict[str, Tuple[
     ch["brightest neutral"] = (round(y_ref, 3), True)
     ch["iris level"] = (round(y_iris, 3), True)
     steps, rels = [], []
+    sat_sides: Dict[str, Tuple[float, float, bool]] = {}
     for name, sel in (("left", slice(nl, None)), ("right", slice(0, nl))):
         t = lat[sel]
         vin = _ring(m.luma, iris, 0.84, 0.95, t)
@@ -1367,7 +1414,10 @@ def _gate(c: _Crop, iris: Ellipse, pupil: Optional[Ellipse]) -> Dict[str, Tuple[
         if not m.grey:
             ss = float(np.median(_ring(m.sat, iris, 1.06, 1.45, t)))
             si = float(np.median(_ring(m.sat, iris, lo, 0.85, t)))
-            ch[f"sclera {name} sat - iris sat"] = (round(ss - si, 3), ss - si <= 0.05 or ss <= 0.2)
+            sat_sides[name] = (ss - si, ss, ss - si <= 0.05 or ss <= 0.2)
+    for name, (excess, ss, white) in sat_sides.items():
+        ch[f"sclera {name} sat - iris sat"] = (round(excess, 3),
+                                               ss <= SCLERA_MAX_SAT and (white or _other_side_white(sat_sides, name)))
     # the sclera near the brightest neutral level on one side at least; the other side may be
     # shaded (a lid's shadow, the nose's side, light from one side), but not dark
     best = max((r for _, r in rels), default=0.0)
@@ -1565,8 +1615,7 @@ def _final(img, grey, found: Found) -> Tuple[Optional[Found], Dict[str, Tuple[fl
         if pe.ratio < OFF_AXIS_RATIO:
             # a measure, not a gate: below OFF_AXIS_GAIN the circle is kept
             checks["limbus ellipse / circle edge"] = (checks_off[0], True)
-    back = lambda e: e.scaled(c.f, c.x0, c.y0)
-    f2 = Found(back(pc) if pc is not None else found.pupil, back(ir), found.confidence,
+    f2 = Found(c.pupil_back(pc) if pc is not None else found.pupil, c.limbus_back(ir), found.confidence,
                {**found.checks, **{"final: " + k: v for k, v in checks.items()}}, off_axis)
     return f2, checks
 
@@ -1592,4 +1641,4 @@ def pupil_in(image_linear: np.ndarray, iris: Tuple[float, float, float]) -> Tupl
     checks.update({"final: " + k: v for k, v in _gate(c, t, pc).items() if "pupil" in k})
     if not all(ok for _, ok in checks.values()):
         return None, checks
-    return pc.scaled(c.f, c.x0, c.y0), checks
+    return c.pupil_back(pc), checks
