@@ -362,10 +362,11 @@ def detect(image_linear: np.ndarray, pupil: Optional[Circle] = None, iris: Optio
     Both given: used as they are. Otherwise two finders of different kinds run: the real-photo
     finder (findeye.py), which verifies what it finds (sclera on both sides, a pupil darker than
     the iris, a consistent ring, a plausible size) and gives a confidence, and the
-    integro-differential search (detect_legacy), which refines circles to a fraction of a pixel
-    but checks little. When they land on the same circles within AGREE, the finer ones are kept;
-    when they do not, the real-photo finder's are kept if it accepted them; otherwise the photo is
-    refused with what was found, never fitted wrongly."""
+    integro-differential search (detect_legacy), which checks little. The search's circles are
+    also a hint the finder tries when its own candidates fail. What the finder accepts is kept;
+    what it refuses counts only when the search landed on the same circles within AGREE, and is
+    refused with what was found otherwise. When the two agree, the search's circles are kept
+    (finer on a clean picture)."""
     from iriscompile.match import findeye
 
     h, w = image_linear.shape[:2]
@@ -384,24 +385,27 @@ def detect(image_linear: np.ndarray, pupil: Optional[Circle] = None, iris: Optio
         except findeye.NoEye as e:
             guess, reason, how = e.found, e.reason, ""
         legacy = searched.result()
-    checks = tuple((k, float(v[0]) if isinstance(v[0], (int, float)) else float("nan"), bool(v[1]))
-                   for k, v in (guess.checks.items() if guess is not None else ()))
+
     def agrees(f) -> bool:
         return (f is not None and legacy is not None and f.confidence >= AGREE_CONFIDENCE
                 and _agree(_circle_of(f.iris), legacy.iris, legacy.iris.r)
                 and _agree(_circle_of(f.pupil), legacy.pupil, legacy.iris.r, PUPIL_AGREE))
 
     agree = agrees(guess)
-    if not agree and not how and legacy is not None:
-        # the search's circles as a hint: they count when the finder, starting there, lands where
-        # the search put them, with at least AGREE_CONFIDENCE (its checks may still doubt it)
+    if not how and not agree and legacy is not None:
+        # the search's circles as a hint: the finder, starting there and trying nothing else, may
+        # find what its own candidates missed (held to the same checks), or land where the search
+        # put them, with at least AGREE_CONFIDENCE (its checks may still doubt it: a light iris
+        # has parts as bright as the sclera)
         try:
-            hinted = findeye.find_eye(image_linear, hints=((legacy.iris.x, legacy.iris.y, legacy.iris.r),),
-                                      only_hints=True)
+            guess, reason, how = findeye.find_eye(
+                image_linear, hints=((legacy.iris.x, legacy.iris.y, legacy.iris.r),), only_hints=True), "", "found"
+            agree = agrees(guess)
         except findeye.NoEye as e:
-            hinted = e.found
-        if agrees(hinted):
-            guess, agree = hinted, True
+            if agrees(e.found):
+                guess, agree = e.found, True
+    checks = tuple((k, float(v[0]) if isinstance(v[0], (int, float)) else float("nan"), bool(v[1]))
+                   for k, v in (guess.checks.items() if guess is not None else ()))
     unseen = False
     if agree:
         how, p, i = "two finders agree", legacy.pupil, legacy.iris
