@@ -95,7 +95,9 @@ def _group_key(scene: Scene, layers: Sequence[PaintedLayer], with_base: bool, si
 # zlib level 0 (stored, not compressed) for a composite of held maps, which one povray run reads
 # and nothing keeps (held.transient_folder): deflating its 16-bit samples at level 1 was ~0.08
 # CPU-s of a 256 px data-set item (bench/item_split.py), storing them ~0.01. povray decodes the
-# same samples either way. A composite in the cache keeps level 1 (it stays on the disk).
+# same samples either way. A composite in the cache keeps level 1 (it stays on the disk). Nor is
+# it flushed to the disk (fsync) before its rename: the folder goes when the batch ends, and a
+# crash loses it anyway; a 256 px item wrote four, each an fsync on a shared disk.
 TRANSIENT_COMPRESSION = 0
 
 
@@ -104,7 +106,7 @@ def _write_png(path: Path, pixels: np.ndarray, transient: bool = False) -> None:
 
     # 4 channels are written as given (straight_alpha), though they hold premultiplied colour.
     if transient:
-        store.write_png(path, pixels, bits=16, colourspace=None, compression=TRANSIENT_COMPRESSION)
+        store.write_png(path, pixels, bits=16, colourspace=None, compression=TRANSIENT_COMPRESSION, durable=False)
     else:
         store.write_png(path, pixels, bits=16, colourspace=None, seal=True)
 

@@ -457,7 +457,8 @@ def copy_file(src: PathLike, dst: PathLike) -> str:
 
 def write_png(path: PathLike, pixels, *, bits: int = 8, metadata: Optional[Dict[str, object]] = None,
               dpi: Optional[float] = None, straight_alpha: bool = True, colourspace: Optional[str] = "sRGB",
-              channel_names: Optional[Sequence[str]] = None, seal: bool = False, compression: int = 1) -> str:
+              channel_names: Optional[Sequence[str]] = None, seal: bool = False, compression: int = 1,
+              durable: Optional[bool] = None) -> str:
     """Write HxWxC (C = 1..4) values in 0..1, already encoded, to a PNG of 8 or 16 bits: whole,
     verified and renamed into place, or not at all. Options as PngWriter's."""
     import numpy as np
@@ -468,7 +469,7 @@ def write_png(path: PathLike, pixels, *, bits: int = 8, metadata: Optional[Dict[
     h, w, c = px.shape
     with PngWriter(path, w, h, c, bits=bits, metadata=metadata, dpi=dpi, straight_alpha=straight_alpha,
                    colourspace=colourspace, channel_names=channel_names, seal=seal,
-                   compression=compression) as png:
+                   compression=compression, durable=durable) as png:
         png.write_rows(0, px)
     return os.fspath(path)
 
@@ -493,19 +494,21 @@ class PngWriter:
     straight alpha, as PNG defines it (OIIO is told so and writes the colours as given).
     colourspace "sRGB", "linear" (gAMA 1.0: opacity maps) or None (no colour chunk). dpi: PNG's pHYs.
     metadata: extra attributes as PNG text chunks (OIIO drops numeric ones, so numbers as text).
-    seal: a cache entry (publish). compression: the zlib level (flatten's disc uses 0)."""
+    seal: a cache entry (publish). compression: the zlib level (flatten's disc uses 0).
+    durable: flushed to the disk before the rename (publish's default: unless a cache entry)."""
 
     def __init__(self, path: PathLike, width: int, height: int, channels: int, *, bits: int = 8,
                  metadata: Optional[Dict[str, object]] = None, dpi: Optional[float] = None,
                  straight_alpha: bool = True, colourspace: Optional[str] = "sRGB",
-                 channel_names: Optional[Sequence[str]] = None, seal: bool = False, compression: int = 1):
+                 channel_names: Optional[Sequence[str]] = None, seal: bool = False, compression: int = 1,
+                 durable: Optional[bool] = None):
         import OpenImageIO as oiio
 
         if bits not in (8, 16):
             raise ValueError("bits must be 8 or 16")
         self.path = os.fspath(path)
         self.width, self.height, self.channels = width, height, channels
-        self.bits, self.rows_written, self.seal = bits, 0, seal
+        self.bits, self.rows_written, self.seal, self.durable = bits, 0, seal, durable
         spec = oiio.ImageSpec(width, height, channels, oiio.UINT16 if bits == 16 else oiio.UINT8)
         # Fast zlib, no row filters: 4x faster to write a 16-bit RGBA disc, and hardly larger.
         spec.attribute("png:compressionLevel", compression)
@@ -560,7 +563,8 @@ class PngWriter:
         if not ok:
             self._discard()
             raise _cannot(self.path, err.strip() or "the PNG writer failed", os.path.dirname(self.tmp))
-        publish(self.tmp, self.path, lambda t: verify_png(t, self.width, self.height, self.channels), self.seal)
+        publish(self.tmp, self.path, lambda t: verify_png(t, self.width, self.height, self.channels), self.seal,
+                self.durable)
 
     def _discard(self) -> None:
         if self.out is not None:
