@@ -42,9 +42,10 @@ def _find(name: str, search_path: Sequence[str]) -> Optional[Path]:
     return held.find(name, search_path)       # a seeded map held in memory is where it would be
 
 
-def _derived(path: Path) -> bool:
-    """A file the build made itself (in the cache's seeded/masks/composites), not an input."""
-    root = os.path.realpath(cache_root())
+def _derived(path: Path, root: Optional[str] = None) -> bool:
+    """A file the build made itself (in the cache's seeded/masks/composites), not an input.
+    `root`: the cache's real path, when the caller has it."""
+    root = os.path.realpath(cache_root()) if root is None else root
     real = os.path.realpath(path)
     return any(real.startswith(os.path.join(root, kind) + os.sep) for kind in ("seeded", "masks", "composites"))
 
@@ -73,9 +74,10 @@ def record(recipe, scene) -> Record:
     if scene.sclera_vessels:
         originals.append(SCLERA_VESSELS)
     sources = {os.path.abspath(recipe.path), str(manifest_path())} | set(templates)
+    root = os.path.realpath(cache_root())
     for name in dict.fromkeys(originals):
         p = _find(name, search)
-        if p is not None and not _derived(p):
+        if p is not None and not _derived(p, root):
             sources.add(str(p.resolve()))
     sources |= set(code_sources())
     return Record(files, templates, sorted(sources))

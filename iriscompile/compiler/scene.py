@@ -56,8 +56,24 @@ def plain(o):
     return o
 
 
+# The last recipe hashed and its hash: a catalog item's three scenes (image, NIR, label) each hash
+# the one Recipe they are resolved from (frozen, all the way down: tuples, not lists).
+# One tuple, replaced whole, so that a thread reads a recipe with its own hash.
+_last_hash: tuple = (None, "")
+
+
 def recipe_hash(recipe: Recipe) -> str:
     """A hash of the resolved recipe (its meaning, not its formatting or file location)."""
+    global _last_hash
+    last = _last_hash
+    if last[0] is recipe:
+        return last[1]
+    h = _recipe_hash(recipe)
+    _last_hash = (recipe, h)
+    return h
+
+
+def _recipe_hash(recipe: Recipe) -> str:
     data = plain(recipe)
     data["path"] = ""
     if data["mixing"] == "hsl":

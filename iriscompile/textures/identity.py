@@ -23,6 +23,7 @@ texture a texture of its kind (the collarette inside COLLARETTE_LIMIT, a few fib
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import inspect
 import math
@@ -82,11 +83,18 @@ def eye_traits(eye_seed: int) -> dict:
     return traits
 
 
+@functools.lru_cache(maxsize=None)
+def _defaults(generator: str) -> dict:
+    """A generator's keyword defaults (its signature: read once, not for each of the ~50 maps an
+    item's three scenes look up). Read-only for the callers."""
+    return {k: p.default for k, p in inspect.signature(generators.GENERATORS[generator]).parameters.items()
+            if p.default is not inspect.Parameter.empty}
+
+
 def eye_params(generator: str, params: dict, eye_seed: int) -> dict:
     """A manifest entry's params with the eye's traits applied (a parameter the entry leaves out
     starts from the generator's default; one that is 0, such as no dots, stays 0)."""
-    defaults = {k: p.default for k, p in inspect.signature(generators.GENERATORS[generator]).parameters.items()
-                if p.default is not inspect.Parameter.empty}
+    defaults = _defaults(generator)
     out = dict(params)
     for name, value in eye_traits(eye_seed).items():
         low, high, how, targets = TRAITS[name]
