@@ -282,6 +282,28 @@ def splat_dots(image, rho, theta, radius, *, elongation=1.0, sharpness=2.0, ampl
     return image
 
 
+# finish's two radial weights depend on the map's size and the band alone, not on the map: made
+# once, not for each of a data-set item's ~16 maps (at 384 px they were ~2 ms of finish's 2.3).
+# The same arrays, so the same products. Keyed by each limit's type too: a float64 limit would
+# make the band float64 (numpy's promotion), a Python float leaves it float32.
+@lru_cache(maxsize=64)
+def _radial_band(size: int, limits: tuple) -> np.ndarray:
+    rho, _ = polar_grid(size)
+    out = band(rho, *(v for _, v in limits))
+    out.setflags(write=False)
+    return out
+
+
+@lru_cache(maxsize=4)
+def _disc_edge(size: int) -> np.ndarray:
+    """One pixel's soft edge at rho = 1, so the disc boundary is anti-aliased, not stair-stepped."""
+    rho, _ = polar_grid(size)
+    pixel = 2.0 / size
+    out = 1.0 - smoothstep(1.0 - pixel, 1.0, rho)
+    out.setflags(write=False)
+    return out
+
+
 def finish(image, blur_rho=0.0, keep_outside=False, limits=None):
     """Blur (sigma in rho units), clamp to [0, 1], and clear everything outside the iris disc.
 
@@ -289,15 +311,12 @@ def finish(image, blur_rho=0.0, keep_outside=False, limits=None):
     blurring never carries paint out of it (e.g. the collarette past rho = 0.5).
     """
     size = image.shape[0]
-    rho, _ = polar_grid(size)
     if blur_rho:
         image = gaussian_blur(image, blur_rho * size / 2)
     if limits is not None:
-        image = image * band(rho, *limits)
+        image = image * _radial_band(size, tuple((type(v), v) for v in limits))
     if not keep_outside:
-        # One-pixel soft edge at rho = 1 so the disc boundary is anti-aliased, not stair-stepped.
-        pixel = 2.0 / size
-        image = image * (1.0 - smoothstep(1.0 - pixel, 1.0, rho))
+        image = image * _disc_edge(size)
     return np.clip(image, 0.0, 1.0).astype(np.float32)
 
 
