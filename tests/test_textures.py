@@ -480,3 +480,37 @@ def test_the_kernels_generator_loops_give_numpys_bits(monkeypatch):
         monkeypatch.undo()
         kernel.load.cache_clear()
     assert len({s.generator for s in specs}) >= 8
+
+
+def test_the_kernels_warp_gather_wraps_any_row_as_numpy_does():
+    """warp_around's gather on the kernel (kernel.c ic_warp_gather) rounds the circle by a step
+    either way for the few rows a warp moves, and by the modulo beyond: rows far outside either
+    way, and at exact multiples of the row count, give numpy's bits (warp_around's own path)."""
+    from iriscompile.eye import kernel
+    from iriscompile.textures.generators import warp_around
+
+    if kernel.load() is None:
+        pytest.skip("the kernel is not built")
+    rng = np.random.default_rng(5)
+    n_theta, n_rho = 48, 7
+    canvas = rng.random((n_theta, n_rho), dtype=np.float32)
+    rows = np.arange(n_theta, dtype=np.float32)[:, None]
+    for shift in (0.0, 0.3, -0.3, 1.0, -1.0, 2.0, -2.0, 3.7, -3.7):
+        turns = np.full((n_theta, n_rho), shift, np.float32) + (rng.random((n_theta, n_rho), dtype=np.float32) - 0.5) * 0.1
+        f = rows + turns * n_theta
+        assert f.dtype == np.float32
+        fast = kernel.warp_gather(canvas, f)
+        i0 = np.floor(f).astype(np.int32)
+        t = f - i0
+        i0 %= n_theta
+        i1 = i0 + 1
+        i1[i1 == n_theta] = 0
+        cols = np.arange(n_rho, dtype=np.int32)[None, :]
+        flat = canvas.ravel()
+        a = flat[i0 * n_rho + cols]
+        want = a + (flat[i1 * n_rho + cols] - a) * t
+        assert fast.dtype == want.dtype and np.array_equal(fast, want), shift
+    for k in (-3, -2, -1, 1, 2, 3):        # a whole number of turns: row 0, t = 0
+        exact = np.full((n_theta, n_rho), k * n_theta, np.float32)
+        assert np.array_equal(kernel.warp_gather(canvas, exact), np.broadcast_to(canvas[0], (n_theta, n_rho))), k
+    assert np.array_equal(warp_around(canvas, np.zeros((n_theta, n_rho), np.float32)), canvas)

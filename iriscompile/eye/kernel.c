@@ -607,8 +607,14 @@ void ic_warp_gather(const float *flat, int n_theta, int n_rho, const float *f, d
             long k = (long)i * n_rho + j;
             int i0 = (int)floorf(f[k]);
             double t = (double)f[k] - (double)i0;
-            i0 %= n_theta;
-            if (i0 < 0) i0 += n_theta;
+            /* round the circle: a warp moves a row by a few rows, so a step either way does it
+             * without the division (the modulo was most of this loop's time) */
+            if (i0 >= n_theta && i0 < 2 * n_theta) i0 -= n_theta;
+            else if (i0 < 0 && i0 >= -n_theta) i0 += n_theta;
+            else if (i0 < 0 || i0 >= n_theta) {
+                i0 %= n_theta;
+                if (i0 < 0) i0 += n_theta;
+            }
             int i1 = i0 + 1 == n_theta ? 0 : i0 + 1;
             float a = flat[(long)i0 * n_rho + j], b = flat[(long)i1 * n_rho + j];
             out[k] = (double)a + (double)(b - a) * t;
