@@ -126,3 +126,25 @@ def test_oblique_groups_with_the_parallax_baked_in_span_what_front_ones_do():
     baked = depthgroups.group_layers(oblique, spacing, "oblique", baked=parallax.applies(oblique))
     assert len(baked) == len(depthgroups.group_layers(front, spacing, "front")) == 2
     assert len(depthgroups.group_layers(oblique, spacing, "oblique")) == 11      # without it
+
+
+def test_a_kept_fields_digest_is_kept_and_a_changed_one_is_not():
+    """depthgroups._field_digest keeps the digest of read-only fields (parallax.py's kept ones) by
+    the arrays themselves: asked again it gives the same digest; other lifts, other arrays, or a
+    field that can still change are digested afresh."""
+    import numpy as np
+    from iriscompile.eye.composite import Parallax
+
+    rng = np.random.default_rng(2)
+    f = [rng.random((8, 8), dtype=np.float32) for _ in range(3)]
+    for a in f:
+        a.flags.writeable = False
+    seen = Parallax((0.1, 0.2), -0.15, *f)
+    first = depthgroups._field_digest(seen)
+    assert depthgroups._field_digest(Parallax((0.1, 0.2), -0.15, *f)) == first
+    assert depthgroups._field_digest(Parallax((0.1, 0.25), -0.15, *f)) != first
+    copy = [a.copy() for a in f]
+    assert depthgroups._field_digest(Parallax((0.1, 0.2), -0.15, *copy)) == first     # the same values
+    copy[0][0, 0] += 1.0
+    assert depthgroups._field_digest(Parallax((0.1, 0.2), -0.15, *copy)) != first     # writeable: not kept
+    assert depthgroups._field_digest(None) == ""

@@ -16,6 +16,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+from collections import OrderedDict
 from dataclasses import asdict, replace
 from pathlib import Path
 from typing import List, Sequence, Tuple
@@ -234,16 +235,36 @@ def _inward(cones: Tuple[Cone, ...], reach: float) -> Tuple[Cone, ...]:
     return (Cone(round(c.z0 - slope * (c.r0 - r0), 6), round(r0, 6), c.z0, c.r0),) + tuple(cones)
 
 
+# The last few field digests, by the lifts and the very arrays (parallax.py keeps its fields,
+# read-only): a group's digest is asked for by its RGB scene, its NIR twin and the NIR scene, and
+# each was ~3 ms of rounding and hashing 384 px fields. The arrays are held here, so an id is
+# never another array's while its entry lasts.
+_FIELD_DIGESTS = 8
+_field_digests: "OrderedDict[tuple, tuple]" = OrderedDict()
+
+
 def _field_digest(seen) -> str:
     """What the cache key needs of a baked parallax: its lifts and its field (rounded to 1e-5)."""
     if seen is None:
         return ""
+    arrays = (seen.fx, seen.fy, seen.fr, seen.gx, seen.gy, seen.gr)
+    key = (repr(seen.lifts + (seen.base_lift,)), tuple(id(a) for a in arrays))
+    kept = _field_digests.get(key)
+    if kept is not None and all(a is b for a, b in zip(kept[0], arrays)) \
+            and all(a is None or not a.flags.writeable for a in arrays):
+        _field_digests.move_to_end(key)
+        return kept[1]
     h = hashlib.sha256(json.dumps([round(v, 9) for v in seen.lifts + (seen.base_lift,)]).encode())
-    for a in (seen.fx, seen.fy, seen.fr, seen.gx, seen.gy, seen.gr):
+    for a in arrays:
         if a is None:
             continue
         h.update(np.round(a.astype(np.float64), 5).tobytes())
-    return h.hexdigest()[:20]
+    digest = h.hexdigest()[:20]
+    if all(a is None or not a.flags.writeable for a in arrays):     # a field that cannot change
+        _field_digests[key] = (arrays, digest)
+        while len(_field_digests) > _FIELD_DIGESTS:
+            _field_digests.popitem(last=False)
+    return digest
 
 
 def base_group(scene: Scene) -> Scene:
