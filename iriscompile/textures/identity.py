@@ -73,6 +73,13 @@ def layer_pattern_seed(layer_seed: int, identity, recipe_seed: int) -> int:
 
 def eye_traits(eye_seed: int) -> dict:
     """The eye's traits, {trait: factor or offset}: the same for one seed, drawn afresh for another."""
+    return dict(_drawn_traits(eye_seed))
+
+
+@functools.lru_cache(maxsize=64)
+def _drawn_traits(eye_seed: int) -> dict:
+    """eye_traits' draw, kept: an item's three scenes ask it for each of their ~16 seeded maps
+    (a string-seeded random.Random each time). Callers get a copy."""
     rng = random.Random(f"eye-traits:{eye_seed}")
     traits = {}
     for name, (low, high, how, _) in TRAITS.items():
