@@ -608,7 +608,7 @@ void ic_warp_gather(const float *flat, int n_theta, int n_rho, const float *f, d
             int i0 = (int)floorf(f[k]);
             double t = (double)f[k] - (double)i0;
             /* round the circle: a warp moves a row by a few rows, so a step either way does it
-             * without the division (the modulo was most of this loop's time) */
+             * without the division (the modulo was a quarter of this loop's time) */
             if (i0 >= n_theta && i0 < 2 * n_theta) i0 -= n_theta;
             else if (i0 < 0 && i0 >= -n_theta) i0 += n_theta;
             else if (i0 < 0 || i0 >= n_theta) {
