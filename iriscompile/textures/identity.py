@@ -23,6 +23,7 @@ texture a texture of its kind (the collarette inside COLLARETTE_LIMIT, a few fib
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import inspect
 import math
@@ -72,6 +73,13 @@ def layer_pattern_seed(layer_seed: int, identity, recipe_seed: int) -> int:
 
 def eye_traits(eye_seed: int) -> dict:
     """The eye's traits, {trait: factor or offset}: the same for one seed, drawn afresh for another."""
+    return dict(_drawn_traits(eye_seed))
+
+
+@functools.lru_cache(maxsize=64)
+def _drawn_traits(eye_seed: int) -> dict:
+    """eye_traits' draw, kept: an item's three scenes ask it for each of their ~16 seeded maps
+    (a string-seeded random.Random each time). Callers get a copy."""
     rng = random.Random(f"eye-traits:{eye_seed}")
     traits = {}
     for name, (low, high, how, _) in TRAITS.items():
@@ -82,11 +90,18 @@ def eye_traits(eye_seed: int) -> dict:
     return traits
 
 
+@functools.lru_cache(maxsize=None)
+def _defaults(generator: str) -> dict:
+    """A generator's keyword defaults (its signature: read once, not for each of the ~50 maps an
+    item's three scenes look up). Read-only for the callers."""
+    return {k: p.default for k, p in inspect.signature(generators.GENERATORS[generator]).parameters.items()
+            if p.default is not inspect.Parameter.empty}
+
+
 def eye_params(generator: str, params: dict, eye_seed: int) -> dict:
     """A manifest entry's params with the eye's traits applied (a parameter the entry leaves out
     starts from the generator's default; one that is 0, such as no dots, stays 0)."""
-    defaults = {k: p.default for k, p in inspect.signature(generators.GENERATORS[generator]).parameters.items()
-                if p.default is not inspect.Parameter.empty}
+    defaults = _defaults(generator)
     out = dict(params)
     for name, value in eye_traits(eye_seed).items():
         low, high, how, targets = TRAITS[name]
