@@ -287,7 +287,7 @@ def main() -> int:
         ap.error("--mirror measures the detection only (not with --fit or --legacy)")
     rows, hints, fits = [], [], []
     fixes = json.load(open(args.fixes)) if args.fixes else {}
-    print(f"{'photo':36s} {'size':>10s} {'truth':7s} {'result':30s} {'iris c%':>7s} {'iris r%':>7s} "
+    print(f"{'photo':36s} {'size':>10s} {'truth':7s} {'result':66s} {'iris c%':>7s} {'iris r%':>7s} "
           f"{'pup c%':>7s} {'pup r%':>7s} {'conf':>5s} {'s':>5s} {'seen%':>5s} verdict")
     for d in args.dirs:
         for name in sorted(os.listdir(d)):
@@ -332,7 +332,7 @@ def main() -> int:
             fmt = lambda v: f"{v:7.1f}" if v == v else f"{'-':>7s}"  # noqa: E731
             seen = visible_share(json_path, ti, args.mirror) if kind != "no_eye" else float("nan")
             seen_text = f"{100 * seen:5.0f}" if seen == seen else f"{'-':>5s}"
-            print(f"{name[:36]:36s} {f'{w}x{h}':>10s} {kind or '-':7s} {result[:30]:30s} "
+            print(f"{name[:36]:36s} {f'{w}x{h}':>10s} {kind or '-':7s} {result[:66]:66s} "
                   f"{''.join(fmt(e) + ' ' for e in errs)}{conf:5.2f} {seconds:5.1f} {seen_text} {verdict}", flush=True)
             if verdict in ("MISSED", "WRONG") and result == "refused":
                 print(f"    why: {why[:160]}")

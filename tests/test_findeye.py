@@ -332,3 +332,79 @@ def test_the_cleaning_s_shift_is_one_pixel_per_even_window():
         assert np.allclose([9, 11] - moved, findeye._pair_shift(k)), k
         moved = np.argwhere(findeye._closing(1 - a, k) < 1).mean(axis=0)
         assert np.allclose([9, 11] - moved, findeye._pair_shift(k)), k
+
+
+def test_the_eye_found_does_not_depend_on_which_way_the_photo_is_saved():
+    """detect finds the eye in the photo and in its mirror image and answers their mean, so a
+    selfie camera's flipped picture gets the mirror image of the same circles."""
+    from iriscompile.match import detect
+
+    img = draw_eye(cx=300, shade_right=0.75, seed=3)       # neither the eye nor its light is symmetric
+    w = img.shape[1]
+    d = detect.detect(img)
+    m = detect.detect(np.ascontiguousarray(img[:, ::-1]))
+    for a, b in ((d.iris, m.iris), (d.pupil, m.pupil)):
+        assert abs(a.x - (w - b.x)) < 1e-6 and abs(a.y - b.y) < 1e-6 and abs(a.r - b.r) < 1e-6, (a, b)
+    assert _error_circle(d.iris, 300, 215, 80) <= 0.05, d
+    moved = dict((k, v) for k, v, _ in d.checks)["mirror image: iris moved (share of R)"]
+    assert moved <= detect.MIRROR_AGREE
+
+
+def _error_circle(c, x, y, r):
+    return max(math.hypot(c.x - x, c.y - y), abs(c.r - r)) / r
+
+
+def _detection(iris, pupil, how="found", assumed=False, axes=None):
+    from iriscompile.match import detect
+    from iriscompile.match.photograph import Circle
+
+    return detect.Detection(Circle(*pupil), Circle(*iris), float("nan"), float("nan"), (), 0.9, how, axes,
+                            (("limbus edge score", 0.1, True),), pupil_assumed=assumed)
+
+
+def test_a_photo_and_its_mirror_image_that_disagree_are_refused_with_both_circles():
+    from iriscompile.diagnostics import UserError
+    from iriscompile.match import detect
+
+    this = _detection((300, 200, 80), (300, 200, 30))
+    that = _detection((300, 206, 80), (300, 206, 30))        # 7.5% of the radius lower
+    with pytest.raises(UserError) as e:
+        detect._mirror_agreed(this, that, 640, 420)
+    assert "300.0,200.0,80.0" in e.value.message and "300.0,206.0,80.0" in e.value.message, e.value.message
+    assert "--iris" in e.value.hint
+    # within MIRROR_AGREE: the mean
+    near = detect._mirror_agreed(this, _detection((302, 202, 82), (301, 201, 31)), 640, 420)
+    assert (near.iris.x, near.iris.y, near.iris.r) == (301, 201, 81) and (near.pupil.x, near.pupil.r) == (300.5, 30.5)
+    assert not near.pupil_assumed and near.how == "found"
+
+
+def test_a_pupil_only_one_pass_saw_or_that_moves_is_assumed():
+    from iriscompile.match import detect
+
+    this = _detection((300, 200, 80), (300, 200, 30))
+    unseen = _detection((301, 200, 80), (301, 200, 24), "found by the limbus alone, the pupil not seen", assumed=True)
+    moved = _detection((301, 200, 80), (312, 200, 30))       # 14% of the iris radius away
+    for that in (unseen, moved):
+        d = detect._mirror_agreed(this, that, 640, 420)
+        assert d.pupil_assumed and d.how == "found, the pupil not confirmed in the mirror image", d
+        assert (d.pupil.x, d.pupil.y) == (d.iris.x, d.iris.y)
+    # the photo's own pass saw none: said as it was
+    d = detect._mirror_agreed(unseen, this, 640, 420)
+    assert d.pupil_assumed and d.how == "found by the limbus alone, the pupil not seen", d
+
+
+def test_an_eye_found_in_one_picture_only_is_kept_and_said_so():
+    from iriscompile.diagnostics import UserError
+    from iriscompile.match import detect
+
+    found = _detection((300, 200, 80), (300, 200, 30), axes=(90.0, 72.0, 30.0))
+    refusal = UserError("found no eye that holds up: nothing like an iris", "pass --iris")
+    assert detect._mirror_agreed(found, refusal, 640, 420).how == "found"
+    mirrored = detect._mirror_agreed(refusal, found, 640, 420)
+    assert mirrored.how == "found, in the mirror image" and mirrored.iris == found.iris
+    with pytest.raises(UserError) as e:
+        detect._mirror_agreed(refusal, UserError("another", ""), 640, 420)
+    assert e.value is refusal
+    # an off-axis limbus's angle, mirrored: 30 degrees becomes 150
+    back = detect._unmirrored(found, 640)
+    assert back.iris.x == 340 and back.iris_axes == (90.0, 72.0, 150.0)

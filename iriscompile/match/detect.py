@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Optional, Tuple
 
 import numpy as np
@@ -102,7 +102,14 @@ def grey_of(image_linear: np.ndarray) -> np.ndarray:
 def value_of(image_linear: np.ndarray) -> np.ndarray:
     """sRGB-encoded max(R, G, B): the pupil is dark in every channel, a dark but coloured ring
     round it (a red-brown sphincter) is not, so its edge shows here better than in luminance."""
-    return linear_to_srgb(image_linear.max(axis=2)).astype(np.float64)
+    brightest = np.maximum(np.maximum(image_linear[..., 0], image_linear[..., 1]), image_linear[..., 2])
+    return linear_to_srgb(brightest).astype(np.float64)
+
+
+def legacy_maps(image_linear: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    """The search's per-pixel maps at full size (grey_of, value_of): a mirror image's are these
+    mirrored, so one detection makes them once for both."""
+    return grey_of(image_linear), value_of(image_linear)
 
 
 def _profiles(grey, cx, cy, radii, angles, robust=False):
@@ -260,12 +267,15 @@ MIN_PUPIL_JUMP = 0.03      # sRGB grey: the pupil's edge must be at least this c
 MIN_IRIS_JUMP = 0.03
 
 
-def detect_legacy(image_linear: np.ndarray, pupil: Optional[Circle] = None, iris: Optional[Circle] = None) -> Detection:
-    """Find the circles that were not given, on a copy at most WORK_SIZE px across."""
+def detect_legacy(image_linear: np.ndarray, pupil: Optional[Circle] = None, iris: Optional[Circle] = None,
+                  maps: Optional[Tuple[np.ndarray, np.ndarray]] = None) -> Detection:
+    """Find the circles that were not given, on a copy at most WORK_SIZE px across (`maps`: the
+    image's legacy_maps, when already made)."""
     h, w = image_linear.shape[:2]
     f = max(1, int(math.ceil(max(h, w) / WORK_SIZE)))
-    grey = _block_mean(grey_of(image_linear), f)
-    value = _block_mean(value_of(image_linear), f)
+    grey_full, value_full = maps if maps is not None else legacy_maps(image_linear)
+    grey = _block_mean(grey_full, f)
+    value = _block_mean(value_full, f)
     given = tuple(n for n, c in (("pupil", pupil), ("iris", iris)) if c is not None)
     pj = ij = float("nan")
     if pupil is None:
@@ -349,9 +359,9 @@ def _agree(a: Circle, b: Circle, iris_r: float, share: float = AGREE) -> bool:
     return math.hypot(a.x - b.x, a.y - b.y) <= share * iris_r and abs(a.r - b.r) <= share * iris_r
 
 
-def _legacy_or_none(image_linear: np.ndarray, pupil: Optional[Circle], iris: Optional[Circle]) -> Optional[Detection]:
+def _legacy_or_none(image_linear: np.ndarray, pupil: Optional[Circle], maps=None) -> Optional[Detection]:
     try:
-        return detect_legacy(image_linear, pupil, iris)
+        return detect_legacy(image_linear, pupil, None, maps)
     except UserError:
         return None
 
@@ -359,32 +369,140 @@ def _legacy_or_none(image_linear: np.ndarray, pupil: Optional[Circle], iris: Opt
 def detect(image_linear: np.ndarray, pupil: Optional[Circle] = None, iris: Optional[Circle] = None) -> Detection:
     """The pupil and the limbus, found or honestly refused.
 
-    Both given: used as they are. Otherwise two finders of different kinds run: the real-photo
-    finder (findeye.py), which verifies what it finds (sclera on both sides, a pupil darker than
-    the iris, a consistent ring, a plausible size) and gives a confidence, and the
-    integro-differential search (detect_legacy), which checks little. The search's circles are
-    also a hint the finder tries when its own candidates fail. What the finder accepts is kept;
-    what it refuses counts only when the search landed on the same circles within AGREE, and is
-    refused with what was found otherwise. When the two agree, the search's circles are kept
-    (finer on a clean picture)."""
-    from iriscompile.match import findeye
-
+    Both given: used as they are. --iris alone: the pupil looked for inside it. Otherwise the eye
+    is found in the photo and in its mirror image (_found_once each), and the two answers must be
+    one eye (_mirror_agreed): a finder's answer should not depend on which way the camera saved
+    the picture, and on real photos the answers that did were the wrong ones."""
     h, w = image_linear.shape[:2]
     if pupil is not None and iris is not None:
         check_circles(pupil, iris, w, h)
         return Detection(pupil, iris, float("nan"), float("nan"), ("pupil", "iris"))
     if iris is not None:
         return _pupil_in_given_iris(image_linear, iris)
-    # the two finders are independent and spend their time in numpy, which lets go of the GIL:
-    # the search runs in a thread beside the real-photo finder
-    with ThreadPoolExecutor(max_workers=1) as pool:
-        searched = pool.submit(_legacy_or_none, image_linear, pupil, iris)
-        try:
-            found = findeye.find_eye(image_linear)
-            guess, reason, how = found, "", "found"
-        except findeye.NoEye as e:
-            guess, reason, how = e.found, e.reason, ""
-        legacy = searched.result()
+    mirror = None if pupil is not None else np.ascontiguousarray(image_linear[:, ::-1])
+    # the finders spend their time in numpy, which lets go of the GIL: the search (on both
+    # pictures, from one set of maps) and the finder on the mirror image run in threads beside
+    # the finder on the photo
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        searched = pool.submit(_searched, image_linear, mirror is not None, pupil)
+        mirror_finder = pool.submit(_finder, mirror) if mirror is not None else None
+        found = _finder(image_linear)
+        legacy, mirror_legacy = searched.result()
+        mirror_found = mirror_finder.result() if mirror_finder is not None else None
+    this = _settled(image_linear, found, legacy, pupil)
+    if mirror is None:      # the pupil given: its circle is not mirrored
+        if isinstance(this, UserError):
+            raise this
+        return this
+    that = _settled(mirror, mirror_found, mirror_legacy, None)
+    return _mirror_agreed(this, _unmirrored(that, w), w, h)
+
+
+MIRROR_AGREE = AGREE      # the photo's iris and its mirror image's agree within this share of its radius
+
+
+def _finder(image_linear: np.ndarray):
+    """The real-photo finder's answer: (found or its best guess, reason refused or "")."""
+    from iriscompile.match import findeye
+
+    try:
+        return findeye.find_eye(image_linear), ""
+    except findeye.NoEye as e:
+        return e.found, e.reason or "nothing like an iris"
+
+
+def _searched(image_linear: np.ndarray, mirrored_too: bool, pupil: Optional[Circle]):
+    """The search on the photo and, with mirrored_too, on its mirror image (None where it found nothing)."""
+    maps = legacy_maps(image_linear)
+    legacy = _legacy_or_none(image_linear, pupil, maps)
+    if not mirrored_too:
+        return legacy, None
+    # (the search reads only the picture's size from it; its maps are these, mirrored)
+    return legacy, _legacy_or_none(image_linear[:, ::-1], None, (maps[0][:, ::-1], maps[1][:, ::-1]))
+
+
+def _mirrored_circle(c: Circle, w: int) -> Circle:
+    return Circle(w - c.x, c.y, c.r)     # pixel centres at +0.5: x and w - x are mirror images
+
+
+def _unmirrored(d, w: int):
+    """A detection made on the mirror image, in the photo's coordinates (a refusal as it is)."""
+    if isinstance(d, UserError):
+        return d
+    axes = None if d.iris_axes is None else (d.iris_axes[0], d.iris_axes[1], (180.0 - d.iris_axes[2]) % 180)
+    return replace(d, pupil=_mirrored_circle(d.pupil, w), iris=_mirrored_circle(d.iris, w), iris_axes=axes)
+
+
+def _mean_circle(a: Circle, b: Circle) -> Circle:
+    return Circle((a.x + b.x) / 2, (a.y + b.y) / 2, (a.r + b.r) / 2)
+
+
+def _mean_axes(a, b):
+    if a is None or b is None:
+        return a or b
+    # angles are axial (0-180 degrees): averaged as doubled angles
+    t = math.radians(2 * a[2]), math.radians(2 * b[2])
+    ang = math.degrees(math.atan2(math.sin(t[0]) + math.sin(t[1]), math.cos(t[0]) + math.cos(t[1]))) / 2
+    return ((a[0] + b[0]) / 2, (a[1] + b[1]) / 2, ang % 180)
+
+
+def _mirror_agreed(this, that, w: int, h: int) -> Detection:
+    """One eye from the photo's detection and its mirror image's (in the photo's coordinates),
+    each a Detection or the refusal. Both refused: refused. One found: that one (the mirror
+    image's finder is the same finder, it saw the same eye). Both found: the iris circles must
+    agree within MIRROR_AGREE, and the answer is their mean, so that the photo and its mirror
+    image get the same eye; pupils that do not agree within PUPIL_AGREE, or that only one pass
+    saw, are not trusted and one is assumed, as when none could be seen."""
+    if isinstance(this, UserError) and isinstance(that, UserError):
+        raise this
+    if isinstance(that, UserError):
+        return replace(this, checks=this.checks + (("mirror image: found", 0.0, False),))
+    if isinstance(this, UserError):
+        return replace(that, how=f"{that.how}, in the mirror image", checks=that.checks + (("mirror image: found", 1.0, True),))
+    r = (this.iris.r + that.iris.r) / 2
+    moved = max(math.hypot(this.iris.x - that.iris.x, this.iris.y - that.iris.y), abs(this.iris.r - that.iris.r)) / r
+    if moved > MIRROR_AGREE:
+        raise UserError(f"found no eye that holds up: the iris found in the photo ({this.iris.text()}) and in its "
+                        f"mirror image ({that.iris.text()}) are {moved:.0%} of its radius apart, so neither is sure",
+                        f"if one of them lies on the limbus (look at them on the photo), pass it as --iris X,Y,R; "
+                        f"{NO_EYE_HINT}")
+    iris = _mean_circle(this.iris, that.iris)
+    checks = this.checks + (("mirror image: iris moved (share of R)", round(moved, 4), True),)
+    both_seen = not (this.pupil_assumed or that.pupil_assumed)
+    if both_seen and _agree(this.pupil, that.pupil, r, PUPIL_AGREE):
+        pupil, assumed, how = _mean_circle(this.pupil, that.pupil), False, this.how
+    else:
+        pupil, assumed = _assumed_pupil(iris), True
+        how = this.how if this.pupil_assumed else f"{this.how}, the pupil not confirmed in the mirror image"
+        checks += (("mirror image: pupil agrees", 0.0, False),)
+    check_circles(pupil, iris, w, h)
+    confidence = min(c for c in (this.confidence, that.confidence) if c is not None)
+    return replace(this, pupil=pupil, iris=iris, confidence=confidence, how=how, checks=checks,
+                   iris_axes=_mean_axes(this.iris_axes, that.iris_axes), pupil_assumed=assumed)
+
+
+def _settled(image_linear: np.ndarray, finder, legacy: Optional[Detection], pupil: Optional[Circle]):
+    """The eye in one picture from the two finders, a Detection or the UserError refusing it.
+    The real-photo finder (findeye.py) verifies what it finds (sclera on both sides, a pupil
+    darker than the iris, a consistent ring, a plausible size) and gives a confidence; the
+    integro-differential search (detect_legacy) checks little. The search's circles are also a
+    hint the finder tries when its own candidates failed. What the finder accepts is kept; what
+    it refuses counts only when the search landed on the same circles within AGREE, and is
+    refused with what was found otherwise. When the two agree, the search's circles are kept
+    (finer on a clean picture)."""
+    try:
+        return _settle(image_linear, finder, legacy, pupil)
+    except UserError as e:
+        return e
+
+
+def _settle(image_linear: np.ndarray, finder, legacy: Optional[Detection], pupil: Optional[Circle]) -> Detection:
+    from iriscompile.match import findeye
+
+    iris = None
+    h, w = image_linear.shape[:2]
+    guess, reason = finder
+    how = "" if reason else "found"
 
     def agrees(f) -> bool:
         return (f is not None and legacy is not None and f.confidence >= AGREE_CONFIDENCE
@@ -416,7 +534,7 @@ def detect(image_linear: np.ndarray, pupil: Optional[Circle] = None, iris: Optio
     elif how:
         p, i = _circle_of(guess.pupil), _circle_of(guess.iris)
     else:
-        raise UserError(f"found no eye that holds up: {reason or 'nothing like an iris'}", _refusal_hint(guess))
+        raise UserError(f"found no eye that holds up: {reason}", _refusal_hint(guess))
     p, i = pupil or p, iris or i
     try:
         check_circles(p, i, w, h)
