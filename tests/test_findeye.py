@@ -408,3 +408,16 @@ def test_an_eye_found_in_one_picture_only_is_kept_and_said_so():
     # an off-axis limbus's angle, mirrored: 30 degrees becomes 150
     back = detect._unmirrored(found, 640)
     assert back.iris.x == 340 and back.iris_axes == (90.0, 72.0, 150.0)
+
+
+def test_a_crop_of_the_reduced_picture_is_the_reduced_crop():
+    """The finder reduces a large photo once per factor and crops it (crops start on whole
+    blocks): that must give the very values a reduced crop has, ragged edges included."""
+    rng = np.random.default_rng(1)
+    for shape in ((283, 401, 3), (171, 300)):
+        img = rng.random(shape, dtype=np.float32)
+        for f in (2, 3, 5):
+            whole = findeye._reduce(img, f)
+            for x0, x1, y0, y1 in ((0, 40 * f, 0, 30 * f), (f * 7, shape[1], f * 3, shape[0]), (f, f * 2, 0, shape[0])):
+                a = findeye._reduce(img[y0:y1, x0:x1], f)
+                assert np.array_equal(a, whole[y0 // f:y1 // f, x0 // f:x1 // f]), (shape, f, x0, x1, y0, y1)

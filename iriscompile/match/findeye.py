@@ -1169,7 +1169,16 @@ def _try(img, grey, X, Y, R, frame_min, rlo, rhi, shift, fine: bool, near: Optio
     key = (x0, y0, x1, y1, f, clean, glint)
     mp = maps.get(key) if maps is not None else None
     if mp is None:
-        mp = _maps(_reduce(img[y0:y1, x0:x1], f), grey, clean, glint)
+        if maps is not None and f > 1:
+            # the whole picture reduced once per factor: crops start on whole blocks (x0, y0 are
+            # multiples of f), so a crop of it is the crop reduced, value for value
+            whole = maps.get(("reduced", f))
+            if whole is None:
+                whole = maps[("reduced", f)] = _reduce(img, f)
+            crop = whole[y0 // f:y1 // f, x0 // f:x1 // f]
+        else:
+            crop = _reduce(img[y0:y1, x0:x1], f)
+        mp = _maps(crop, grey, clean, glint)
         if maps is not None:
             maps[key] = mp
     cx, cy = (X - x0) / f, (Y - y0) / f
