@@ -464,8 +464,8 @@ def _mirror_agreed(this, that, w: int, h: int) -> Detection:
     if moved > MIRROR_AGREE:
         raise UserError(f"found no eye that holds up: the iris found in the photo ({this.iris.text()}) and in its "
                         f"mirror image ({that.iris.text()}) are {moved:.0%} of its radius apart, so neither is sure",
-                        f"if one of them lies on the limbus (look at them on the photo), pass it as --iris X,Y,R; "
-                        f"{NO_EYE_HINT}")
+                        "look at both on the photo: pass the one on the limbus as --iris X,Y,R, or give three "
+                        "points on the iris's edge with --limbus X1,Y1,X2,Y2,X3,Y3")
     iris = _mean_circle(this.iris, that.iris)
     checks = this.checks + (("mirror image: iris moved (share of R)", round(moved, 4), True),)
     both_seen = not (this.pupil_assumed or that.pupil_assumed)
