@@ -250,9 +250,12 @@ def test_the_iris_alone_given_finds_the_pupil_inside_it_or_says_it_is_assumed():
     assert any(not ok for _, _, ok in hidden.checks), hidden.checks
 
 
-def test_an_assumed_pupil_is_reported_and_keeps_the_model_s_size(tmp_path):
+@pytest.mark.parametrize("iris, mm, size", [((0.014, 0.014, 0.014), "4.00", "the model's size"),
+                                             ((0.016, 0.012, 0.010), "3.00", "3 mm, a pupil in visible light")])
+def test_an_assumed_pupil_is_reported_and_is_a_daylight_pupil_in_a_colour_photo(tmp_path, iris, mm, size):
     """match with only --iris on a photo whose pupil cannot be seen: exit 0, the report and --json
-    say the pupil is assumed, and the recipe keeps the model's 4 mm pupil."""
+    say the pupil is assumed; in a grey (NIR) frame the recipe keeps the model's 4 mm pupil, in a
+    colour photo, taken in visible light, it is a pupil in daylight (measure.DAYLIGHT_PUPIL_MM)."""
     import json
 
     from conftest import run_cli
@@ -260,14 +263,30 @@ def test_an_assumed_pupil_is_reported_and_keeps_the_model_s_size(tmp_path):
     from iriscompile.files import store
 
     photo, recipe, report = tmp_path / "dark.png", tmp_path / "dark.yaml", tmp_path / "dark.json"
-    dark = draw_eye(w=320, h=210, cx=160, cy=107, r=40, iris=(0.016, 0.012, 0.010))
+    dark = draw_eye(w=320, h=210, cx=160, cy=107, r=40, iris=iris)
     store.write_png(photo, srgb.linear_to_srgb(dark))
     done = run_cli("match", photo, "-o", recipe, "--iris", "160,107,40", "--rounds", "1", "--json", report,
                    timeout=300)
     assert done.returncode == 0, done.stderr
     assert "pupil: centre 160.0,107.0" in done.stdout and "(assumed: " in done.stdout, done.stdout
+    assert f"a concentric pupil of {size}," in done.stdout, done.stdout
     assert json.loads(report.read_text())["circles"]["pupil_assumed"] is True
-    assert "pupil_diameter: 4.00" in recipe.read_text()
+    assert f"pupil_diameter: {mm}" in recipe.read_text()
+
+
+def test_an_unseen_pupil_is_read_as_a_daylight_pupil_in_colour_and_the_model_s_in_grey():
+    """The photo is read (its annulus unwrapped) from the assumed pupil's edge: in a colour photo a
+    pupil in visible light, 3 mm, not the model's 4 mm, so that an iris whose real pupil is small
+    is not read from a third of the way out (p3-A020015: a 2.2 mm pupil under a window's
+    reflection, read from 4 mm out: its inner third dE00 4.3 from the photo's)."""
+    from iriscompile.match import measure, photograph
+
+    iris = photograph.Circle(320, 215, 80)
+    for colour, mm in (((0.016, 0.012, 0.010), measure.DAYLIGHT_PUPIL_MM), ((0.014, 0.014, 0.014), 4.0)):
+        reading = measure.read_iris(draw_eye(iris=colour), iris=iris)
+        d = reading.detection
+        assert d.pupil_assumed and (d.pupil.x, d.pupil.y) == (320, 215), d
+        assert photograph.pupil_mm(d.pupil.r / 80) == pytest.approx(mm), (colour, d.pupil)
 
 
 def test_the_sclera_colour_beside_the_limbus():

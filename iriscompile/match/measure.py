@@ -11,7 +11,7 @@ import numpy as np
 
 from iriscompile.diagnostics import UserError
 from iriscompile.colour.mixing import delta_e, linear_to_lab
-from iriscompile.match.photograph import Circle, MIN_USABLE, THIRDS, WORK_SIZE, ZONES
+from iriscompile.match.photograph import Circle, MIN_USABLE, THIRDS, WORK_SIZE, ZONES, pupil_ratio
 from iriscompile.match.detect import Detection, _block_mean, detect, detect_legacy, sample
 from iriscompile.match.rubbersheet import Lid, MaskReport, disc_circles, find_lids, grow, iris_mask, kmeans, rho_centres, unwrap, unwrap_coordinates
 
@@ -292,6 +292,21 @@ def _lids_on_work_copy(image_linear: np.ndarray, found: Detection) -> Tuple[Lid,
     return tuple(Lid(l.upper, l.y0 * f, l.c, l.score) for l in lids)
 
 
+# The pupil assumed where none can be seen (a dark iris, a reflection over the pupil) in a photo
+# in colour, that is in visible light: the pupil of an eye in daylight or under a studio's or a
+# flash's light is 2-4 mm (Stanley & Davies' formula, as Watson & Yellott 2012 give it, makes
+# 2.9 mm at 100 cd/m2 and 2.4 mm at 1000 for a 60 degree field). The model's 4 mm (its reference
+# pupil, detect's assumption) is a pupil in dim light; a greyscale or NIR frame, taken in the
+# dark, keeps it.
+DAYLIGHT_PUPIL_MM = 3.0
+COLOUR_CHROMA = 3.0     # CIELAB C*: above it in most of the iris, the photo is in colour (session.GREY_CHROMA)
+
+
+def _in_colour(annulus: np.ndarray, inside: np.ndarray) -> bool:
+    chroma = np.hypot(*linear_to_lab(annulus[inside])[:, 1:].T)
+    return bool(chroma.size) and float(np.median(chroma)) >= COLOUR_CHROMA
+
+
 def read_iris(image_linear: np.ndarray, pupil: Optional[Circle] = None, iris: Optional[Circle] = None,
               minimum: float = MIN_USABLE, eyelids: bool = True,
               axes: Optional[Tuple[float, float, float]] = None) -> Reading:
@@ -301,6 +316,11 @@ def read_iris(image_linear: np.ndarray, pupil: Optional[Circle] = None, iris: Op
     if axes is not None:
         found = replace(found, iris_axes=tuple(float(v) for v in axes))
     annulus, inside = unwrap(image_linear, found.pupil, found.iris, axes=found.iris_axes)
+    if found.pupil_assumed and _in_colour(annulus, inside):
+        # a pupil that could not be seen in a colour photo is a pupil in visible light
+        found = replace(found, pupil=Circle(found.iris.x, found.iris.y,
+                                            found.iris.r * pupil_ratio(DAYLIGHT_PUPIL_MM)))
+        annulus, inside = unwrap(image_linear, found.pupil, found.iris, axes=found.iris_axes)
     lab = linear_to_lab(annulus)
     lids = _lids_on_work_copy(image_linear, found) if eyelids else ()
     x, y = unwrap_coordinates(found.pupil, found.iris, axes=found.iris_axes)

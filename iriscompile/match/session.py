@@ -85,8 +85,11 @@ def match_photo(photo: str, output: str, *, sheet_path: Optional[str] = None, js
         how = d.source(which)
         if how == "assumed":
             where = "given" if "iris" in d.given else "found"
+            mm = photograph.pupil_mm(c.r / d.iris.r)
+            size = (f"{mm:.0f} mm, a pupil in visible light" if abs(mm - measure.DAYLIGHT_PUPIL_MM) < 0.05
+                    else "the model's size")
             how = (f"assumed: no pupil edge shows inside the {where} iris (a dark iris in visible light, or a "
-                   f"reflection over the pupil); a concentric pupil of the model's size, which --pupil X,Y,R replaces")
+                   f"reflection over the pupil); a concentric pupil of {size}, which --pupil X,Y,R replaces")
         line(f"{which}: centre {c.x:.1f},{c.y:.1f} radius {c.r:.1f} px ({how})")
     if d.confidence is not None:
         shape = (f"; off-axis: the limbus is an ellipse {d.iris_axes[0]:.1f} x {d.iris_axes[1]:.1f} px at "
