@@ -351,3 +351,29 @@ def test_the_cleaning_s_shift_is_one_pixel_per_even_window():
         assert np.allclose([9, 11] - moved, findeye._pair_shift(k)), k
         moved = np.argwhere(findeye._closing(1 - a, k) < 1).mean(axis=0)
         assert np.allclose([9, 11] - moved, findeye._pair_shift(k)), k
+
+
+def test_a_window_s_reflection_is_left_out_and_a_lighter_patch_of_the_iris_is_not():
+    """A window's reflection over a blue iris, L* ~72, far under a catch-light's L* 90: the light
+    it adds is near neutral, so the reading leaves it out (as a highlight) and measures the iris
+    under it; a patch as much lighter in the iris's own pigment (a crypt's edge, a collarette) is
+    iris, and stays."""
+    from iriscompile.colour import mixing
+    from iriscompile.match import measure, photograph
+
+    cx, cy, r = 320.0, 215.0, 80.0
+    pupil, iris = photograph.Circle(cx, cy, 0.3 * r), photograph.Circle(cx, cy, r)
+    yy, xx = np.mgrid[0:420, 0:640] + 0.5
+    rho, theta = np.hypot(xx - cx, yy - cy) / r, np.degrees(np.arctan2(-(yy - cy), xx - cx)) % 360
+    patch = ((rho > 0.35) & (rho < 0.6) & (theta > 200) & (theta < 250))[..., None]
+    clean = draw_eye()
+    want = mixing.linear_to_lab(np.array(measure.read_iris(clean, pupil, iris).measurement.thirds["inner third"]))
+    window = clean + 0.25 * patch                                   # the light's colour, added
+    lighter = clean * (1 + 1.5 * patch)                             # the iris's own pigment, lighter
+    read = {name: measure.read_iris(np.clip(img, 0, 1).astype(np.float32), pupil, iris)
+            for name, img in (("clean", clean), ("window", window), ("lighter", lighter))}
+    assert mixing.linear_to_lab(np.array([0.12, 0.18, 0.26]) + 0.25)[0] < 80   # no catch-light's core
+    assert read["window"].mask.highlight >= read["clean"].mask.highlight + 0.02, read["window"].mask
+    got = mixing.linear_to_lab(np.array(read["window"].measurement.thirds["inner third"]))
+    assert float(mixing.delta_e(want, got)) <= 1.0, (want, got)
+    assert read["lighter"].mask.highlight <= read["clean"].mask.highlight + 0.002, read["lighter"].mask

@@ -307,6 +307,55 @@ def _in_colour(annulus: np.ndarray, inside: np.ndarray) -> bool:
     return bool(chroma.size) and float(np.median(chroma)) >= COLOUR_CHROMA
 
 
+# A window's or the sky's reflection on the cornea is lighter than the iris round it, often far
+# under the L* 90 of a catch-light's core (rubbersheet.iris_mask): what it adds is the light's
+# colour, near neutral, where a lighter part of the iris (a collarette, a crypt's edge) is
+# lighter in the iris's own pigment. A patch (3 rows by 7 degrees) more than REFLECTION_DL
+# lighter than its ring's median whose added light has every channel at least REFLECTION_NEUTRAL
+# of its largest is a reflection where such patches make a region at least REFLECTION_WIDTH
+# samples across every way (a window's image, not the light fibres and flecks of a blue iris:
+# without that, 10% of the blue test photo's iris went); it is left out, with a sample round it,
+# and counted as highlights. Only in colour: in a grey frame every difference is neutral.
+REFLECTION_DL = 12.0
+REFLECTION_NEUTRAL = 0.5
+REFLECTION_WIDTH = 5
+
+
+def _patch_means(values: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """bins x angles x 3: the weighted mean over 3 rows by 7 columns (the columns wrap round)."""
+    def box(x):
+        padded = np.concatenate([x[:, -3:], x, x[:, :3]], axis=1)
+        s = np.lib.stride_tricks.sliding_window_view(padded, 7, axis=1).sum(axis=-1)
+        out = s.copy()
+        out[1:] += s[:-1]
+        out[:-1] += s[1:]
+        return out
+    w = weights.astype(float)
+    total = box(w)
+    return np.stack([box(values[..., c] * w) for c in range(3)], axis=-1) / np.maximum(total, 1e-9)[..., None]
+
+
+def _without_reflections(mask: MaskReport, annulus: np.ndarray) -> MaskReport:
+    """The mask with a window's reflections left out (see REFLECTION_DL)."""
+    usable = mask.usable
+    rows = [np.median(annulus[k][usable[k]], axis=0) if usable[k].sum() >= 10 else np.full(3, np.nan)
+            for k in range(usable.shape[0])]
+    ring = np.array(rows)
+    patch = _patch_means(annulus, usable)
+    added = patch - ring[:, None, :]
+    lighter = linear_to_lab(patch)[..., 0] - linear_to_lab(np.nan_to_num(ring))[:, None, 0]
+    neutral = added.min(axis=-1) / np.maximum(added.max(axis=-1), 1e-6)
+    reflection = usable & np.isfinite(ring).all(axis=1)[:, None] & (lighter > REFLECTION_DL) & \
+        (neutral >= REFLECTION_NEUTRAL)
+    # the regions REFLECTION_WIDTH samples across: what is left of them once shrunk by half that,
+    # grown back one sample further within them
+    core = ~grow(~reflection, REFLECTION_WIDTH // 2)
+    reflection = grow(core, REFLECTION_WIDTH // 2 + 1) & reflection
+    reflection = grow(reflection, 1) & usable
+    extra = float(reflection.sum() / usable.size)
+    return replace(mask, usable=usable & ~reflection, highlight=mask.highlight + extra)
+
+
 def read_iris(image_linear: np.ndarray, pupil: Optional[Circle] = None, iris: Optional[Circle] = None,
               minimum: float = MIN_USABLE, eyelids: bool = True,
               axes: Optional[Tuple[float, float, float]] = None) -> Reading:
@@ -328,6 +377,8 @@ def read_iris(image_linear: np.ndarray, pupil: Optional[Circle] = None, iris: Op
     for lid in lids:
         lidded |= lid.covers(x, y, found.iris, 0.04 * found.iris.r)
     mask = iris_mask(lab, inside, lidded, eyelids)
+    if eyelids and _in_colour(annulus, inside):
+        mask = _without_reflections(mask, annulus)
     if mask.share < minimum:
         raise UserError(f"only {mask.share:.0%} of the iris can be measured (eyelids {mask.eyelid:.0%}, "
                         f"highlights {mask.highlight:.0%}, unlike the iris {mask.outlier:.0%}, outside the "
