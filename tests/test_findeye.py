@@ -250,9 +250,12 @@ def test_the_iris_alone_given_finds_the_pupil_inside_it_or_says_it_is_assumed():
     assert any(not ok for _, _, ok in hidden.checks), hidden.checks
 
 
-def test_an_assumed_pupil_is_reported_and_keeps_the_model_s_size(tmp_path):
+@pytest.mark.parametrize("iris, mm, size", [((0.014, 0.014, 0.014), "4.00", "the model's size"),
+                                             ((0.016, 0.012, 0.010), "3.00", "3 mm, a pupil in visible light")])
+def test_an_assumed_pupil_is_reported_and_is_a_daylight_pupil_in_a_colour_photo(tmp_path, iris, mm, size):
     """match with only --iris on a photo whose pupil cannot be seen: exit 0, the report and --json
-    say the pupil is assumed, and the recipe keeps the model's 4 mm pupil."""
+    say the pupil is assumed; in a grey (NIR) frame the recipe keeps the model's 4 mm pupil, in a
+    colour photo, taken in visible light, it is a pupil in daylight (measure.DAYLIGHT_PUPIL_MM)."""
     import json
 
     from conftest import run_cli
@@ -260,14 +263,30 @@ def test_an_assumed_pupil_is_reported_and_keeps_the_model_s_size(tmp_path):
     from iriscompile.files import store
 
     photo, recipe, report = tmp_path / "dark.png", tmp_path / "dark.yaml", tmp_path / "dark.json"
-    dark = draw_eye(w=320, h=210, cx=160, cy=107, r=40, iris=(0.016, 0.012, 0.010))
+    dark = draw_eye(w=320, h=210, cx=160, cy=107, r=40, iris=iris)
     store.write_png(photo, srgb.linear_to_srgb(dark))
     done = run_cli("match", photo, "-o", recipe, "--iris", "160,107,40", "--rounds", "1", "--json", report,
                    timeout=300)
     assert done.returncode == 0, done.stderr
     assert "pupil: centre 160.0,107.0" in done.stdout and "(assumed: " in done.stdout, done.stdout
+    assert f"a concentric pupil of {size}," in done.stdout, done.stdout
     assert json.loads(report.read_text())["circles"]["pupil_assumed"] is True
-    assert "pupil_diameter: 4.00" in recipe.read_text()
+    assert f"pupil_diameter: {mm}" in recipe.read_text()
+
+
+def test_an_unseen_pupil_is_read_as_a_daylight_pupil_in_colour_and_the_model_s_in_grey():
+    """The photo is read (its annulus unwrapped) from the assumed pupil's edge: in a colour photo a
+    pupil in visible light, 3 mm, not the model's 4 mm, so that an iris whose real pupil is small
+    is not read from a third of the way out (p3-A020015: a 2.2 mm pupil under a window's
+    reflection, read from 4 mm out: its inner third dE00 4.3 from the photo's)."""
+    from iriscompile.match import measure, photograph
+
+    iris = photograph.Circle(320, 215, 80)
+    for colour, mm in (((0.016, 0.012, 0.010), measure.DAYLIGHT_PUPIL_MM), ((0.014, 0.014, 0.014), 4.0)):
+        reading = measure.read_iris(draw_eye(iris=colour), iris=iris)
+        d = reading.detection
+        assert d.pupil_assumed and (d.pupil.x, d.pupil.y) == (320, 215), d
+        assert photograph.pupil_mm(d.pupil.r / 80) == pytest.approx(mm), (colour, d.pupil)
 
 
 def test_the_sclera_colour_beside_the_limbus():
@@ -421,3 +440,29 @@ def test_a_crop_of_the_reduced_picture_is_the_reduced_crop():
             for x0, x1, y0, y1 in ((0, 40 * f, 0, 30 * f), (f * 7, shape[1], f * 3, shape[0]), (f, f * 2, 0, shape[0])):
                 a = findeye._reduce(img[y0:y1, x0:x1], f)
                 assert np.array_equal(a, whole[y0 // f:y1 // f, x0 // f:x1 // f]), (shape, f, x0, x1, y0, y1)
+
+
+def test_a_window_s_reflection_is_left_out_and_a_lighter_patch_of_the_iris_is_not():
+    """A window's reflection over a blue iris, L* ~72, far under a catch-light's L* 90: the light
+    it adds is near neutral, so the reading leaves it out (as a highlight) and measures the iris
+    under it; a patch as much lighter in the iris's own pigment (a crypt's edge, a collarette) is
+    iris, and stays."""
+    from iriscompile.colour import mixing
+    from iriscompile.match import measure, photograph
+
+    cx, cy, r = 320.0, 215.0, 80.0
+    pupil, iris = photograph.Circle(cx, cy, 0.3 * r), photograph.Circle(cx, cy, r)
+    yy, xx = np.mgrid[0:420, 0:640] + 0.5
+    rho, theta = np.hypot(xx - cx, yy - cy) / r, np.degrees(np.arctan2(-(yy - cy), xx - cx)) % 360
+    patch = ((rho > 0.35) & (rho < 0.6) & (theta > 200) & (theta < 250))[..., None]
+    clean = draw_eye()
+    want = mixing.linear_to_lab(np.array(measure.read_iris(clean, pupil, iris).measurement.thirds["inner third"]))
+    window = clean + 0.25 * patch                                   # the light's colour, added
+    lighter = clean * (1 + 1.5 * patch)                             # the iris's own pigment, lighter
+    read = {name: measure.read_iris(np.clip(img, 0, 1).astype(np.float32), pupil, iris)
+            for name, img in (("clean", clean), ("window", window), ("lighter", lighter))}
+    assert mixing.linear_to_lab(np.array([0.12, 0.18, 0.26]) + 0.25)[0] < 80   # no catch-light's core
+    assert read["window"].mask.highlight >= read["clean"].mask.highlight + 0.02, read["window"].mask
+    got = mixing.linear_to_lab(np.array(read["window"].measurement.thirds["inner third"]))
+    assert float(mixing.delta_e(want, got)) <= 1.0, (want, got)
+    assert read["lighter"].mask.highlight <= read["clean"].mask.highlight + 0.002, read["lighter"].mask
