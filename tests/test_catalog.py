@@ -467,7 +467,8 @@ def _oiio_resize(pixels: np.ndarray, tw: int, th: int) -> np.ndarray:
 
 @pytest.mark.parametrize("shape, size", [((256, 256, 3), (160, 160)), ((256, 256, 1), (160, 160)),
                                          ((480, 640, 3), (160, 120)), ((97, 131, 4), (37, 23)),
-                                         ((192, 192, 3), (192, 100)), ((64, 64, 1), (1, 1))])
+                                         ((192, 192, 3), (192, 100)), ((64, 64, 1), (1, 1)),
+                                         ((300, 1024, 2), (160, 47))])
 def test_the_kernel_scales_a_thumbnail_to_openimageios_bytes(shape, size):
     """eye/kernel.py resize_u8 (kernel.c's ic_resize_u8) gives OpenImageIO's resize byte for byte:
     noise (every rounding), and a picture with hard edges and flat areas (negative lobes, clamping

@@ -439,7 +439,7 @@ int ic_composite_rows(const ic_scene *s, const ic_map *maps, int n_maps, const i
  * A catalog index's thumbnails (catalog/gallery.py): OpenImageIO's ImageBufAlgo::resize of an
  * 8-bit image to a smaller one, its default filter there (lanczos3, width 6), operation for
  * operation, so that every thumbnail keeps its bytes. OpenImageIO evaluates the filter and iterates
- * the source pixel by pixel (~35 ms a 256 px picture); this is the same arithmetic in ~4 ms.
+ * the source pixel by pixel; this is the same arithmetic, several times cheaper (README, Performance).
  * What must agree, from OpenImageIO 3.x (imagebufalgo_xform.cpp resize_, filter.cpp lanczos3):
  * the separable path, each axis' taps computed and normalised once, per output pixel the sum over
  * the rows of taps (outer) and the columns (inner) of (wy * wx) * value, the source clamped at its
@@ -447,6 +447,7 @@ int ic_composite_rows(const ic_scene *s, const ic_map *maps, int n_maps, const i
  * product (with them, thousands of a 60-item index's values differ: tests/test_catalog.py). */
 #include <stdint.h>
 #include <stddef.h>
+#include <stdlib.h>
 #ifdef __clang__
 #pragma STDC FP_CONTRACT OFF
 #else
@@ -517,6 +518,33 @@ static inline void resize_row(const uint8_t *src, int sw, int sh, int nc, int y,
     }
 }
 
+/* resize_row with the source already read as floats, v * (1/255) each (the same products, made
+ * once per source value rather than once per tap: 11 x 11 taps at 256 -> 160 px read each value
+ * ~30 times), and the taps' loop outside the pixels' one (xw_t, cols_t: the tables transposed,
+ * tap-major), so that the compiler runs the pixels of a row side by side. Each pixel's sum still
+ * runs over the rows of taps (outer) and the columns (inner) in order: the same sums. */
+static inline void resize_row_f(const float *src, int sw, int sh, int nc, int y, int dw, int tx, int ty,
+                                const float *xw_t, const int *cols_t, const float *wy, const int *fy,
+                                float *restrict pel) {
+    const float *yw = wy + (size_t)y * ty;
+    for (int k = 0; k < dw * nc; k++) pel[k] = 0.0f;
+    for (int j = 0; j < ty; j++) {
+        float wj = yw[j];
+        int sy = fy[y] + j;
+        sy = sy < 0 ? 0 : (sy >= sh ? sh - 1 : sy);
+        const float *restrict line = src + (size_t)sy * sw * nc;
+        for (int i = 0; i < tx; i++) {
+            const float *restrict xw = xw_t + (size_t)i * dw;
+            const int *restrict cx = cols_t + (size_t)i * dw;
+            for (int x = 0; x < dw; x++) {
+                float w = wj * xw[x];
+                const float *q = line + cx[x];
+                for (int c = 0; c < nc; c++) pel[(size_t)x * nc + c] += w * q[c];
+            }
+        }
+    }
+}
+
 /* src: sh x sw x nc bytes (nc 1..4); dst: dh x dw x nc, no larger than src on either axis.
  * The caller's scratch: wx, cols (max_taps x dw), fx (dw), wy (max_taps x dh), fy (dh), pel (dw x nc). */
 int ic_resize_u8(const uint8_t *src, int sw, int sh, int nc, uint8_t *dst, int dw, int dh,
@@ -531,7 +559,27 @@ int ic_resize_u8(const uint8_t *src, int sw, int sh, int nc, uint8_t *dst, int d
             int sx = fx[x] + i;
             cols[x * tx + i] = (sx < 0 ? 0 : (sx >= sw ? sw - 1 : sx)) * nc;
         }
-    for (int y = 0; y < dh; y++) {
+    size_t n = (size_t)sw * sh * nc, taps = (size_t)tx * dw;
+    float *fsrc = malloc(n * sizeof(float) + taps * (sizeof(float) + sizeof(int)));
+    if (fsrc != NULL) {                     /* every value read as a float once; the tables tap-major */
+        float *xw_t = fsrc + n;
+        int *cols_t = (int *)(xw_t + taps);
+        for (size_t k = 0; k < n; k++) fsrc[k] = (float)src[k] * (1.0f / 255.0f);
+        for (int x = 0; x < dw; x++)
+            for (int i = 0; i < tx; i++) {
+                xw_t[(size_t)i * dw + x] = wx[(size_t)x * tx + i];
+                cols_t[(size_t)i * dw + x] = cols[(size_t)x * tx + i];
+            }
+        for (int y = 0; y < dh; y++) {
+            if (nc == 3) resize_row_f(fsrc, sw, sh, 3, y, dw, tx, ty, xw_t, cols_t, wy, fy, pel);
+            else if (nc == 1) resize_row_f(fsrc, sw, sh, 1, y, dw, tx, ty, xw_t, cols_t, wy, fy, pel);
+            else resize_row_f(fsrc, sw, sh, nc, y, dw, tx, ty, xw_t, cols_t, wy, fy, pel);
+            for (int k = 0; k < dw * nc; k++) dst[(size_t)y * dw * nc + k] = to_u8(pel[k]);
+        }
+        free(fsrc);
+        return 0;
+    }
+    for (int y = 0; y < dh; y++) {          /* no memory for that: each value read at each tap */
         if (nc == 3) resize_row(src, sw, sh, 3, y, dw, tx, ty, wx, cols, wy, fy, pel);
         else if (nc == 1) resize_row(src, sw, sh, 1, y, dw, tx, ty, wx, cols, wy, fy, pel);
         else resize_row(src, sw, sh, nc, y, dw, tx, ty, wx, cols, wy, fy, pel);
