@@ -370,7 +370,7 @@ def detect(image_linear: np.ndarray, pupil: Optional[Circle] = None, iris: Optio
     """The pupil and the limbus, found or honestly refused.
 
     Both given: used as they are. --iris alone: the pupil looked for inside it. Otherwise the eye
-    is found in the photo and in its mirror image (_found_once each), and the two answers must be
+    is found in the photo and in its mirror image (_settled each), and the two answers must be
     one eye (_mirror_agreed): a finder's answer should not depend on which way the camera saved
     the picture, and on real photos the answers that did were the wrong ones."""
     h, w = image_linear.shape[:2]
