@@ -278,6 +278,15 @@ def _as_rgb(image: np.ndarray) -> Tuple[np.ndarray, bool]:
     return a, grey
 
 
+def _channel_max(rgb: np.ndarray) -> np.ndarray:
+    # channel by channel: the same values as .max(axis=2), without a reduction over an axis of 3
+    return np.maximum(np.maximum(rgb[..., 0], rgb[..., 1]), rgb[..., 2])
+
+
+def _channel_min(rgb: np.ndarray) -> np.ndarray:
+    return np.minimum(np.minimum(rgb[..., 0], rgb[..., 1]), rgb[..., 2])
+
+
 def _maps(img: np.ndarray, grey: bool, clean_px: int, glint_px: int) -> _Maps:
     img = np.clip(np.nan_to_num(img, nan=0.0), 0.0, 1.0)
     if grey:
@@ -287,9 +296,9 @@ def _maps(img: np.ndarray, grey: bool, clean_px: int, glint_px: int) -> _Maps:
     else:
         lum = img[..., 0] * 0.2126 + img[..., 1] * 0.7152 + img[..., 2] * 0.0722
         enc = _srgb_encode(img)
-        mx_e = enc.max(axis=2)
-        sat = (mx_e - enc.min(axis=2)) / np.maximum(mx_e, 0.02)
-        mx = img.max(axis=2)
+        mx_e = _channel_max(enc)
+        sat = (mx_e - _channel_min(enc)) / np.maximum(mx_e, 0.02)
+        mx = _channel_max(img)
     luma = _srgb_encode(lum)
     if clean_px >= 2:
         luma = _opening(_closing(luma, clean_px), clean_px)
