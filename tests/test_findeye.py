@@ -466,3 +466,16 @@ def test_a_window_s_reflection_is_left_out_and_a_lighter_patch_of_the_iris_is_no
     got = mixing.linear_to_lab(np.array(read["window"].measurement.thirds["inner third"]))
     assert float(mixing.delta_e(want, got)) <= 1.0, (want, got)
     assert read["lighter"].mask.highlight <= read["clean"].mask.highlight + 0.002, read["lighter"].mask
+
+
+def test_the_search_on_the_mirror_image_from_the_photo_s_maps_mirrored():
+    """detect makes the search's per-pixel maps once: on the mirror image, the photo's maps
+    mirrored give exactly what the search finds from the mirror image itself."""
+    from iriscompile.match import detect
+
+    img = draw_eye(w=643, cx=300, shade_right=0.75, seed=4)    # an odd width: a ragged edge on one side
+    mirror = np.ascontiguousarray(img[:, ::-1])
+    grey, value = detect.legacy_maps(img)
+    own = detect.detect_legacy(mirror)
+    shared = detect.detect_legacy(img[:, ::-1], maps=(grey[:, ::-1], value[:, ::-1]))
+    assert own.pupil == shared.pupil and own.iris == shared.iris, (own, shared)
