@@ -28,7 +28,7 @@
  */
 #include <math.h>
 
-#define IC_ABI 6
+#define IC_ABI 7
 
 typedef struct {
     const float *values;        /* (h + 4) x (w + 4): the map, row 0 at the top (image order),
@@ -492,37 +492,13 @@ static inline uint8_t to_u8(float v) {
     return (uint8_t)(v < 0.0f ? 0.0f : (v > 255.0f ? 255.0f : v));
 }
 
-/* One output row, all its pixels at once (the source row of each tap read once for the whole row):
- * each pixel's sum still runs over the rows of taps (outer) and the columns (inner) in order.
- * OpenImageIO skips a zero weight; adding its +-0 products changes no sum (a sum is never -0),
- * so nothing is skipped here. nc is a constant in each call below, so its loop unrolls. */
-static inline void resize_row(const uint8_t *src, int sw, int sh, int nc, int y, int dw, int tx, int ty,
-                              const float *wx, const int *cols, const float *wy, const int *fy, float *pel) {
-    const float *yw = wy + (size_t)y * ty;
-    for (int k = 0; k < dw * nc; k++) pel[k] = 0.0f;
-    for (int j = 0; j < ty; j++) {
-        float wj = yw[j];
-        int sy = fy[y] + j;
-        sy = sy < 0 ? 0 : (sy >= sh ? sh - 1 : sy);
-        const uint8_t *line = src + (size_t)sy * sw * nc;
-        for (int x = 0; x < dw; x++) {
-            const float *xw = wx + (size_t)x * tx;
-            const int *cx = cols + (size_t)x * tx;
-            float *p = pel + (size_t)x * nc;
-            for (int i = 0; i < tx; i++) {
-                float w = wj * xw[i];
-                const uint8_t *q = line + cx[i];
-                for (int c = 0; c < nc; c++) p[c] += w * ((float)q[c] * (1.0f / 255.0f));
-            }
-        }
-    }
-}
-
-/* resize_row with the source already read as floats, v * (1/255) each (the same products, made
+/* One output row, all its pixels at once, from the source read as floats, v * (1/255) each (made
  * once per source value rather than once per tap: 11 x 11 taps at 256 -> 160 px read each value
- * ~30 times), and the taps' loop outside the pixels' one (xw_t, cols_t: the tables transposed,
- * tap-major), so that the compiler runs the pixels of a row side by side. Each pixel's sum still
- * runs over the rows of taps (outer) and the columns (inner) in order: the same sums. */
+ * ~30 times), with the taps' loop outside the pixels' one (xw_t, cols_t: the tables transposed,
+ * tap-major), so that the compiler runs the pixels of a row side by side. Each pixel's sum runs
+ * over the rows of taps (outer) and the columns (inner) in order. OpenImageIO skips a zero weight;
+ * adding its +-0 products changes no sum (a sum is never -0), so nothing is skipped here. nc is a
+ * constant in each call below, so its loop unrolls. */
 static inline void resize_row_f(const float *src, int sw, int sh, int nc, int y, int dw, int tx, int ty,
                                 const float *xw_t, const int *cols_t, const float *wy, const int *fy,
                                 float *restrict pel) {
@@ -546,43 +522,28 @@ static inline void resize_row_f(const float *src, int sw, int sh, int nc, int y,
 }
 
 /* src: sh x sw x nc bytes (nc 1..4); dst: dh x dw x nc, no larger than src on either axis.
- * The caller's scratch: wx, cols (max_taps x dw), fx (dw), wy (max_taps x dh), fy (dh), pel (dw x nc). */
+ * The caller's scratch: wx (max_taps x dw), fx (dw), wy (max_taps x dh), fy (dh), pel (dw x nc),
+ * fsrc (sw x sh x nc floats), xw_t, cols_t (max_taps x dw). */
 int ic_resize_u8(const uint8_t *src, int sw, int sh, int nc, uint8_t *dst, int dw, int dh,
-                 float *wx, int *fx, int *cols, float *wy, int *fy, float *pel, int max_taps) {
+                 float *wx, int *fx, float *wy, int *fy, float *pel, int max_taps,
+                 float *fsrc, float *xw_t, int *cols_t) {
     if (nc < 1 || nc > 4 || dw < 1 || dh < 1 || dw > sw || dh > sh)
         return -1;
     int tx = axis_taps(sw, dw, max_taps, wx, fx), ty = axis_taps(sh, dh, max_taps, wy, fy);
     if (tx < 0 || ty < 0)
         return -1;
-    for (int x = 0; x < dw; x++)            /* each tap's source column, clamped at the edges, in bytes */
+    size_t n = (size_t)sw * sh * nc;
+    for (size_t k = 0; k < n; k++) fsrc[k] = (float)src[k] * (1.0f / 255.0f);   /* each value once */
+    for (int x = 0; x < dw; x++)            /* each tap's source column, clamped at the edges; tap-major */
         for (int i = 0; i < tx; i++) {
             int sx = fx[x] + i;
-            cols[x * tx + i] = (sx < 0 ? 0 : (sx >= sw ? sw - 1 : sx)) * nc;
+            cols_t[(size_t)i * dw + x] = (sx < 0 ? 0 : (sx >= sw ? sw - 1 : sx)) * nc;
+            xw_t[(size_t)i * dw + x] = wx[(size_t)x * tx + i];
         }
-    size_t n = (size_t)sw * sh * nc, taps = (size_t)tx * dw;
-    float *fsrc = malloc(n * sizeof(float) + taps * (sizeof(float) + sizeof(int)));
-    if (fsrc != NULL) {                     /* every value read as a float once; the tables tap-major */
-        float *xw_t = fsrc + n;
-        int *cols_t = (int *)(xw_t + taps);
-        for (size_t k = 0; k < n; k++) fsrc[k] = (float)src[k] * (1.0f / 255.0f);
-        for (int x = 0; x < dw; x++)
-            for (int i = 0; i < tx; i++) {
-                xw_t[(size_t)i * dw + x] = wx[(size_t)x * tx + i];
-                cols_t[(size_t)i * dw + x] = cols[(size_t)x * tx + i];
-            }
-        for (int y = 0; y < dh; y++) {
-            if (nc == 3) resize_row_f(fsrc, sw, sh, 3, y, dw, tx, ty, xw_t, cols_t, wy, fy, pel);
-            else if (nc == 1) resize_row_f(fsrc, sw, sh, 1, y, dw, tx, ty, xw_t, cols_t, wy, fy, pel);
-            else resize_row_f(fsrc, sw, sh, nc, y, dw, tx, ty, xw_t, cols_t, wy, fy, pel);
-            for (int k = 0; k < dw * nc; k++) dst[(size_t)y * dw * nc + k] = to_u8(pel[k]);
-        }
-        free(fsrc);
-        return 0;
-    }
-    for (int y = 0; y < dh; y++) {          /* no memory for that: each value read at each tap */
-        if (nc == 3) resize_row(src, sw, sh, 3, y, dw, tx, ty, wx, cols, wy, fy, pel);
-        else if (nc == 1) resize_row(src, sw, sh, 1, y, dw, tx, ty, wx, cols, wy, fy, pel);
-        else resize_row(src, sw, sh, nc, y, dw, tx, ty, wx, cols, wy, fy, pel);
+    for (int y = 0; y < dh; y++) {
+        if (nc == 3) resize_row_f(fsrc, sw, sh, 3, y, dw, tx, ty, xw_t, cols_t, wy, fy, pel);
+        else if (nc == 1) resize_row_f(fsrc, sw, sh, 1, y, dw, tx, ty, xw_t, cols_t, wy, fy, pel);
+        else resize_row_f(fsrc, sw, sh, nc, y, dw, tx, ty, xw_t, cols_t, wy, fy, pel);
         for (int k = 0; k < dw * nc; k++) dst[(size_t)y * dw * nc + k] = to_u8(pel[k]);
     }
     return 0;

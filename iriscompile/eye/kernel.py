@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Optional
 
 LIBRARY = Path(__file__).with_name("_kernel.so")
-ABI = 6                         # IC_ABI in kernel.c
+ABI = 7                         # IC_ABI in kernel.c
 ENGINES = ("kernel", "numpy")   # IRISCOMPILE_ENGINE's values; unset or empty: the kernel where it loads
 
 
@@ -105,7 +105,7 @@ def load():
     u8, f32, i32 = (ctypes.POINTER(t) for t in (ctypes.c_uint8, ctypes.c_float, ctypes.c_int))
     lib.ic_resize_u8.restype = ctypes.c_int
     lib.ic_resize_u8.argtypes = [u8, ctypes.c_int, ctypes.c_int, ctypes.c_int, u8, ctypes.c_int, ctypes.c_int,
-                                 f32, i32, i32, f32, i32, f32, ctypes.c_int]
+                                 f32, i32, f32, i32, f32, ctypes.c_int, f32, f32, i32]
     lib.ic_polar_gather.restype = None
     lib.ic_polar_gather.argtypes = [f32, ctypes.POINTER(ctypes.c_int64), ctypes.POINTER(ctypes.c_int64), f32, f32,
                                     ctypes.c_long, f32]
@@ -203,11 +203,13 @@ def resize_u8(pixels, width: int, height: int):
         return None
     taps = 2 * math.ceil(3 * max(w / width, h / height)) + 3      # more than the kernel's rounding can ask
     wx, wy = np.empty(taps * width, np.float32), np.empty(taps * height, np.float32)
-    fx, fy, cols = np.empty(width, np.intc), np.empty(height, np.intc), np.empty(taps * width, np.intc)
+    fx, fy = np.empty(width, np.intc), np.empty(height, np.intc)
     pel = np.empty(width * c, np.float32)
+    fsrc, xw_t, cols_t = np.empty(w * h * c, np.float32), np.empty(taps * width, np.float32), np.empty(taps * width, np.intc)
     out = np.empty((height, width, c), np.uint8)
     if lib.ic_resize_u8(_ptr(src, ctypes.c_uint8), w, h, c, _ptr(out, ctypes.c_uint8), width, height,
-                        _ptr(wx, ctypes.c_float), _ptr(fx, ctypes.c_int), _ptr(cols, ctypes.c_int),
-                        _ptr(wy, ctypes.c_float), _ptr(fy, ctypes.c_int), _ptr(pel, ctypes.c_float), taps) != 0:
+                        _ptr(wx, ctypes.c_float), _ptr(fx, ctypes.c_int),
+                        _ptr(wy, ctypes.c_float), _ptr(fy, ctypes.c_int), _ptr(pel, ctypes.c_float), taps,
+                        _ptr(fsrc, ctypes.c_float), _ptr(xw_t, ctypes.c_float), _ptr(cols_t, ctypes.c_int)) != 0:
         raise ValueError(f"ic_resize_u8 refused {w} x {h} x {c} -> {width} x {height}")
     return out
