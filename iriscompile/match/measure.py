@@ -302,8 +302,9 @@ DAYLIGHT_PUPIL_MM = 3.0
 COLOUR_CHROMA = 3.0     # CIELAB C*: above it in most of the iris, the photo is in colour (session.GREY_CHROMA)
 
 
-def _in_colour(annulus: np.ndarray, inside: np.ndarray) -> bool:
-    chroma = np.hypot(*linear_to_lab(annulus[inside])[:, 1:].T)
+def _in_colour(lab: np.ndarray, inside: np.ndarray) -> bool:
+    """lab: the unwrapped iris in CIELAB."""
+    chroma = np.hypot(*lab[inside][:, 1:].T)
     return bool(chroma.size) and float(np.median(chroma)) >= COLOUR_CHROMA
 
 
@@ -365,19 +366,20 @@ def read_iris(image_linear: np.ndarray, pupil: Optional[Circle] = None, iris: Op
     if axes is not None:
         found = replace(found, iris_axes=tuple(float(v) for v in axes))
     annulus, inside = unwrap(image_linear, found.pupil, found.iris, axes=found.iris_axes)
-    if found.pupil_assumed and _in_colour(annulus, inside):
+    lab = linear_to_lab(annulus)
+    if found.pupil_assumed and _in_colour(lab, inside):
         # a pupil that could not be seen in a colour photo is a pupil in visible light
         found = replace(found, pupil=Circle(found.iris.x, found.iris.y,
                                             found.iris.r * pupil_ratio(DAYLIGHT_PUPIL_MM)))
         annulus, inside = unwrap(image_linear, found.pupil, found.iris, axes=found.iris_axes)
-    lab = linear_to_lab(annulus)
+        lab = linear_to_lab(annulus)
     lids = _lids_on_work_copy(image_linear, found) if eyelids else ()
     x, y = unwrap_coordinates(found.pupil, found.iris, axes=found.iris_axes)
     lidded = np.zeros(inside.shape, bool)
     for lid in lids:
         lidded |= lid.covers(x, y, found.iris, 0.04 * found.iris.r)
     mask = iris_mask(lab, inside, lidded, eyelids)
-    if eyelids and _in_colour(annulus, inside):
+    if eyelids and _in_colour(lab, inside):
         mask = _without_reflections(mask, annulus)
     if mask.share < minimum:
         raise UserError(f"only {mask.share:.0%} of the iris can be measured (eyelids {mask.eyelid:.0%}, "
